@@ -1,0 +1,133 @@
+"""VSGL generation: flux, moments, clusterings and their hard cases (vsgl-math.md §2, §8)."""
+import numpy as np
+import pytest
+
+from vsgl_addon.core import lights, sg, synthetic, vsgl
+from vsgl_addon.core.numerics import normalize
+
+
+def plane_rsm(n=64, offset=(0.0, 0.0, 0.0), albedo=0.5, specular=0.0, alpha=0.3, fov=np.radians(60)):
+    """A spot light 1 unit above a large plane that catches every texel."""
+    quads = [synthetic.Quad(np.array(offset) + [-50.0, -50.0, 0.0], (100.0, 0, 0), (0, 100.0, 0),
+                            albedo=(albedo,) * 3, specular=(specular,) * 3,
+                            roughness=float(np.sqrt(alpha)))]
+    pos = np.array(offset) + [0.0, 0.0, 1.0]
+    return synthetic.spot_rsm(quads, pos, (0.0, 0.0, -1.0), fov, n, (10.0, 10.0, 10.0))
+
+
+def test_hard_case_20_photon_power_jacobian():
+    fov = np.radians(60)
+    rsm = plane_rsm(64, fov=fov)
+    assert rsm.valid.all()
+    want = 10.0 * lights.square_frustum_solid_angle(fov)
+    assert rsm.flux[:, 0].sum() == pytest.approx(want, rel=1e-4)
+
+
+def test_spot_cone_falloff_matches_blender_mask():
+    size, blend = np.radians(50), 0.3
+    ch = np.cos(size / 2)
+    c = np.array([1.0, ch + 0.5 * (1 - ch) * blend, ch, ch - 1e-3])
+    f = lights.spot_cone_falloff(c, size, blend)
+    assert f[0] == 1 and f[1] == pytest.approx(0.5) and f[2] == 0 and f[3] == 0
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e3, 1e4, 1e5])
+def test_hard_case_5_variance_far_from_origin(offset):
+    # planar cluster of σ ≈ 1 cm, translated far away: σ² right to 1e-6 relative
+    rng = np.random.default_rng(0)
+    xy = rng.normal(scale=0.01, size=(128 * 128, 2))
+    pos = np.concatenate([xy, np.zeros((xy.shape[0], 1))], 1) + offset
+    w = rng.uniform(0.5, 1.5, size=xy.shape[0])
+    rsm = vsgl.RSM(pos, np.tile([0, 0, 1.0], (len(w), 1)), np.ones((len(w), 3)), np.zeros((len(w), 3)),
+                   0.5, w[:, None] * np.ones(3), np.tile([0, 0, 1.0], (len(w), 1)), (128, 128))
+    out = vsgl.generate(rsm, "two")
+    mu = (w[:, None] * xy).sum(0) / w.sum()
+    want = (w * ((xy - mu) ** 2).sum(1)).sum() / w.sum() / 2
+    assert out.variance[0] == pytest.approx(want, rel=1e-6)
+    assert np.allclose(out.origin + out.mean[0], [*mu + offset, offset], rtol=0, atol=1e-9 * max(1, offset))
+
+
+@pytest.mark.parametrize("clustering,kw", [("two", {}), ("tiles", {"level": 2}), ("texels", {}),
+                                           ("importance", {"count": 50})])
+def test_clusterings_conserve_power_and_are_deterministic(clustering, kw):
+    rsm = plane_rsm(32, specular=0.3)
+    a = vsgl.generate(rsm, clustering, **kw)
+    b = vsgl.generate(rsm, clustering, **kw)
+    total = (rsm.albedo + rsm.specular) * rsm.flux
+    assert a.power.sum(0) == pytest.approx(total.sum(0), rel=1e-12)
+    for name in ("mean", "variance", "axis", "sharpness", "power"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+    assert np.all(np.isfinite(a.sharpness)) and np.all(a.sharpness <= 2.0 ** 41)
+    assert np.all(a.variance >= 0)
+
+
+def test_cluster_counts():
+    rsm = plane_rsm(32, specular=0.3)
+    assert len(vsgl.generate(rsm, "two")) == 2
+    for level in range(6):
+        assert len(vsgl.generate(rsm, "tiles", level=level)) == 2 * (32 >> level) ** 2
+    imp = vsgl.generate(rsm, "importance", count=64)
+    assert len(imp) == 64
+    # MFIS criterion: clusters of one component carry nearly equal power
+    p = imp.power[imp.component == vsgl.DIFFUSE].sum(1)
+    assert p.max() / p.min() < 2.5
+
+
+def test_importance_partition_covers_every_texel_once():
+    rng = np.random.default_rng(5)
+    wts = rng.exponential(size=(40, 24)) * (rng.uniform(size=(40, 24)) > 0.3)
+    labels = vsgl.importance_labels((40, 24), wts.reshape(-1), 37)
+    assert labels.shape == (960,) and labels.max() + 1 <= 37
+    sums = np.bincount(labels, weights=wts.reshape(-1))
+    assert sums.sum() == pytest.approx(wts.sum())
+
+
+def test_two_vsgl_moments_against_direct_sums():
+    rsm = plane_rsm(16, specular=0.2, alpha=0.05)
+    out = vsgl.generate(rsm, "two", origin=np.zeros(3))
+    comps = vsgl.vpl_components(rsm)
+    for k, comp in enumerate((vsgl.DIFFUSE, vsgl.GLOSSY)):
+        power, weight, axis, lobe = comps[comp]
+        r = lobe if comp == vsgl.DIFFUSE else sg.banerjee_mean_length(lobe)
+        w = weight / weight.sum()
+        mu = (w[:, None] * rsm.position).sum(0)
+        var = 0.5 * (w * ((rsm.position - mu) ** 2).sum(1)).sum()
+        res = (w[:, None] * r[:, None] * axis).sum(0)
+        i = np.flatnonzero(out.component == comp)[0]
+        assert np.allclose(out.mean[i], mu, rtol=1e-12, atol=1e-12)
+        assert out.variance[i] == pytest.approx(var, rel=1e-10)
+        assert np.allclose(out.axis[i], res / np.linalg.norm(res), atol=1e-12)
+        assert out.sharpness[i] == pytest.approx(sg.banerjee_sharpness(np.linalg.norm(res)), rel=1e-10)
+        assert np.allclose(out.intensity[i], out.power[i] / (2 * np.pi * sg.sg_integral(out.sharpness[i])))
+
+
+def test_hard_case_17_zero_power_rsm_gives_empty_set():
+    rsm = plane_rsm(16, albedo=0.0, specular=0.0)
+    out = vsgl.generate(rsm, "importance", count=32)
+    assert len(out) == 0
+    assert len(vsgl.generate(rsm, "two")) == 0
+
+
+def test_hard_case_9_mirror_vpls_have_finite_sharpness():
+    for alpha in (2.0 ** -31, 1e-3):
+        rsm = plane_rsm(16, albedo=0.0, specular=1.0, alpha=alpha)
+        out = vsgl.generate(rsm, "texels")
+        assert np.all(np.isfinite(out.sharpness)) and np.all(out.sharpness <= 2.0 ** 41)
+        assert np.all(out.sharpness > 1e3)
+
+
+def test_nan_texels_are_ignored():
+    rsm = plane_rsm(8)
+    rsm.position[3] = np.nan
+    rsm = vsgl.RSM(rsm.position, rsm.normal, rsm.albedo, rsm.specular, rsm.alpha, rsm.flux,
+                   rsm.to_light, rsm.shape, rsm.valid)
+    out = vsgl.generate(rsm, "two")
+    assert np.all(np.isfinite(out.mean)) and np.isfinite(out.variance).all()
+
+
+def test_toksvig_map_is_selectable():
+    rsm = plane_rsm(16, specular=0.5, alpha=0.1)
+    a = vsgl.generate(rsm, "two", mean_length_map="toksvig")
+    b = vsgl.generate(rsm, "two")
+    assert np.all(np.isfinite(a.sharpness)) and not np.allclose(a.sharpness, b.sharpness)
+    assert np.allclose(normalize(a.axis), normalize(b.axis), atol=1e-2)

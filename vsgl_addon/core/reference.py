@@ -1,0 +1,104 @@
+"""Oracles: the brute-force VPL sum that VSGLs approximate, and dense quadrature on the sphere.
+
+Brute-force VPL sum (evaluation.md §2.1; Dachsbacher & Stamminger 2005), float64, no visibility —
+the exact quantity VSGLs approximate, with the exact BRDFs at both bounces::
+
+    I_k(ω)  = Φ_in,k · [ρ_d,k/π + ρ_s,k f_s(l_k, ω; α_k)] · max(0, n_k·ω)      (VPL intensity)
+    L(x, v) = Σ_k I_k(−ω_k) · [ρ_d/π + ρ_s f_s(v, ω_k; α)] · max(0, n·ω_k) / max(d_k², r_min²)
+
+with ω_k the direction from x to texel k and f_s the microfacet BRDF of :mod:`.brdf` (F = 1).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import brdf
+from .numerics import dot, normalize
+from .shading import Cancelled, GBuffer, Indirect
+from .vsgl import RSM
+
+
+def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chunk_pairs=1 << 18,
+                    should_stop=None) -> Indirect:
+    """The unclamped (``min_distance = 0``) brute-force VPL sum over every valid RSM texel."""
+    n_pix = len(gbuffer)
+    out_d = np.zeros((n_pix, 3))
+    out_g = np.zeros((n_pix, 3))
+    tex = np.flatnonzero(rsm.valid & (rsm.flux.sum(-1) > 0))
+    pix = np.flatnonzero(gbuffer.valid)
+    if tex.size == 0 or pix.size == 0:
+        return Indirect(out_d, out_g)
+    y = rsm.position[tex]
+    ny = normalize(rsm.normal[tex])
+    ly = normalize(rsm.to_light[tex])
+    phi = rsm.flux[tex]
+    rho_d = rsm.albedo[tex]
+    rho_s = rsm.specular[tex]
+    a_y = rsm.alpha[tex]
+    r2min = max(min_distance, 0.0) ** 2
+    tchunk = max(1, min(tex.size, chunk_pairs // 64))
+    pchunk = max(1, chunk_pairs // tchunk)
+    for p0 in range(0, pix.size, pchunk):
+        if should_stop is not None and should_stop():
+            raise Cancelled()
+        sel = pix[p0:p0 + pchunk]
+        x = gbuffer.position[sel][:, None, :]
+        n = normalize(gbuffer.normal[sel])[:, None, :]
+        v = normalize(gbuffer.view[sel])[:, None, :]
+        ax = gbuffer.alpha[sel][:, None]
+        acc_d = np.zeros((sel.size, 3))
+        acc_g = np.zeros((sel.size, 3))
+        for t0 in range(0, tex.size, tchunk):
+            s = slice(t0, t0 + tchunk)
+            ell = y[None, s] - x                                 # x → texel
+            d2 = dot(ell, ell)
+            w = ell / np.sqrt(np.maximum(d2, 1e-300))[..., None]
+            cos_y = np.maximum(dot(ny[None, s], -w), 0.0)
+            f_y = brdf.specular_brdf(ny[None, s], ly[None, s], -w, a_y[None, s], ndf)
+            emit = phi[None, s] * (rho_d[None, s] / np.pi + rho_s[None, s] * f_y[..., None])
+            g = (cos_y * np.maximum(dot(n, w), 0.0) / np.maximum(d2, max(r2min, 1e-300)))
+            weight = emit * g[..., None]
+            acc_d += weight.sum(1) / np.pi
+            f_x = brdf.specular_brdf(n, v, w, ax, ndf)
+            acc_g += (weight * f_x[..., None]).sum(1)
+        out_d[sel] = gbuffer.albedo[sel] * acc_d
+        out_g[sel] = gbuffer.specular[sel] * acc_g
+    return Indirect(out_d, out_g)
+
+
+# --- quadrature on the sphere -----------------------------------------------------------------------
+def sphere_quadrature(axis, width=None, n_theta=256, n_phi=256, splits=()):
+    """Directions and weights of a Gauss–Legendre × trapezoid rule on S² in a frame about ``axis``.
+
+    With ``width`` (an angular scale such as ``1/√η``) the polar range is split at
+    ``θ_c = min(π, 12·width)`` so sharp lobes about ``axis`` are resolved; ``splits`` adds polar
+    break points (e.g. π/2 for an integrand with a horizon about ``axis``). Every piece gets
+    ``n_theta`` nodes. Returns ``(omega (M, 3), weight (M,))``, float64; weights sum to 4π.
+    """
+    axis = normalize(np.asarray(axis, dtype=np.float64))
+    t = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t = t / np.linalg.norm(t)
+    b = np.cross(axis, t)
+    xg, wg = np.polynomial.legendre.leggauss(n_theta)
+    cuts = sorted({0.0, np.pi, *[float(c) for c in splits if 0.0 < c < np.pi]}
+                  | ({12.0 * width} if width is not None and 12.0 * width < np.pi else set()))
+    pieces = list(zip(cuts[:-1], cuts[1:]))
+    thetas, wts = [], []
+    for lo, hi in pieces:
+        th = 0.5 * (hi - lo) * xg + 0.5 * (hi + lo)
+        thetas.append(th)
+        wts.append(0.5 * (hi - lo) * wg * np.sin(th))
+    th = np.concatenate(thetas)
+    wt = np.concatenate(wts)
+    ph = (np.arange(n_phi) + 0.5) * (2.0 * np.pi / n_phi)
+    st, ct = np.sin(th)[:, None], np.cos(th)[:, None]
+    omega = (st * np.cos(ph)[None, :])[..., None] * t + (st * np.sin(ph)[None, :])[..., None] * b \
+        + ct[..., None] * axis
+    weight = wt[:, None] * np.full(n_phi, 2.0 * np.pi / n_phi)[None, :]
+    return omega.reshape(-1, 3), weight.reshape(-1)
+
+
+def integrate(func, axis, width=None, n_theta=256, n_phi=256, splits=()):
+    """``∫_{S²} func(ω) dω`` with :func:`sphere_quadrature` about ``axis``."""
+    omega, weight = sphere_quadrature(axis, width, n_theta, n_phi, splits)
+    return float(np.sum(func(omega) * weight))

@@ -1,0 +1,273 @@
+"""One-bounce indirect radiance from a VSGL set at G-buffer pixels (vsgl-math.md §4).
+
+Incident radiance of VSGL l at a receiver x (§4.1, supplement Eq. 1)::
+
+    L_i(ω) = E · G(ω; −ξ_e, η) · G(ω; ω_c, η_V) = E · a · G(ω; ξ_m, κ),
+    ℓ = μ − x,  d = |ℓ|,  ω_c = ℓ/d,  σ̃² = max(σ², d²/2^41, floor),  η_V = d²/σ̃²,  E = J/σ̃².
+
+``η_V = d²/σ²`` is the supplement's ``4π/|Ω_i|`` with ``|Ω_i| = 2π(1 − cos θ_i)`` and
+``1 − cos θ_i = 2σ²/d²`` (θ_i ≈ 2σ/d, the cap whose second moment matches the cluster's spread):
+with it the far field is exactly the inverse-square law of a point light (§4.1 derivation, hard
+case 19 in the tests), and d < √2·σ degrades smoothly to an isotropic lobe instead of an
+undefined cap.
+
+Receiver models (``model``):
+
+``pg2015``   the paper: glossy = ASG reflection lobe × SG light (supplement Eq. 2); diffuse ×
+             diffuse VSGL = Eq. 3 (``∫G_V``, emission lobe and cosine taken at ω_c), diffuse ×
+             glossy VSGL = the SG light's integral with the cosine at its axis (``Ġ = 1``).
+``sg``       glossy = isotropic reflection SG × SG light (exact SG product integral, Eq. 1).
+``asg-asg``  glossy = reflection ASG × light as an isotropic ASG (two-ASG variant of Fig. 1).
+``sg2024``   glossy = NDF filtering (Tokuyoshi et al. 2024, Eq. 12, §4.3) times Smith G2/G1 at
+             the light axis (the §4.3 recommendation); diffuse = SG × clamped cosine (2024, §3.5a).
+``sg`` and ``asg-asg`` also use the 2024 diffuse term.
+
+The ASG/SG receivers multiply by ``f·cos/(D/D_peak)`` at the product lobe's dominant direction
+(§4.6 ``Ccoef``). Fresnel = 1 (as in the author's code). Pixels × VSGLs are processed in chunks of
+at most ``chunk_pairs`` pairs, so memory is O(chunk) at any resolution.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import brdf
+from .asg import asg_asg_product_integral, asg_sg_product_integral
+from .lobes import dominant_visible_normal, reflection_asg
+from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
+                       onb_duff, reflect, to_local)
+from .sg import (sg_clamped_cosine_integral, sg_eval, sg_integral, sg_product,
+                 vmf_hemispherical_integral)
+from .vsgl import DIFFUSE, VSGLSet
+
+MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
+DEFAULT_MODEL = "sg2024"
+
+
+@dataclass
+class GBuffer:
+    """Camera-visible points as flat per-pixel arrays.
+
+    ``view`` is the unit direction from the point towards the camera; ``alpha`` GGX alpha;
+    ``valid`` False for background pixels (they get 0 and cost nothing).
+    """
+    position: np.ndarray
+    normal: np.ndarray
+    view: np.ndarray
+    albedo: np.ndarray
+    specular: np.ndarray
+    alpha: np.ndarray
+    valid: np.ndarray | None = None
+
+    def __post_init__(self):
+        n = np.asarray(self.position).reshape(-1, 3).shape[0]
+        for name in ("position", "normal", "view", "albedo", "specular"):
+            setattr(self, name, np.asarray(getattr(self, name), dtype=np.float64).reshape(n, 3))
+        self.alpha = np.broadcast_to(np.asarray(self.alpha, np.float64), (n,)).reshape(n)
+        valid = np.ones(n, bool) if self.valid is None else np.asarray(self.valid, bool).reshape(n)
+        finite = np.all(np.isfinite(self.position), -1) & np.all(np.isfinite(self.normal), -1)
+        finite &= np.all(np.isfinite(self.view), -1)
+        self.valid = valid & finite
+
+    def __len__(self):
+        return int(self.position.shape[0])
+
+
+@dataclass
+class Indirect:
+    """Outgoing one-bounce radiance per pixel (RGB, W/(sr·m²)), colours included."""
+    diffuse: np.ndarray
+    glossy: np.ndarray
+
+    @property
+    def total(self):
+        return self.diffuse + self.glossy
+
+
+class Cancelled(Exception):
+    """Raised when the ``should_stop`` callback asks to stop between chunks."""
+
+
+def _ggx_g1(z, alpha):
+    a2 = alpha * alpha
+    zc = np.clip(z, 1e-7, 1.0)
+    return 2.0 * zc / (zc + np.sqrt(a2 + (1.0 - a2) * zc * zc))
+
+
+def ndf_filter(beta_x, beta_y, s2, mxx, myy, mxy, det4m):
+    """Filtered slope-space roughness ``A_f = A'(I + A')⁻¹`` with ``A' = diag(β) + 2s²M``
+    (Tokuyoshi et al. 2024 §5; vsgl-math.md §4.3, H12).
+
+    ``det' = β_xβ_y + 2s²(β_x M_yy + β_y M_xx) + s⁴·4det M`` is the expanded determinant with the
+    cross term of §4.5 (the author's HLSL pairs β_x with M_xx, wrong for anisotropic β).
+    Stable form ``(A' + det'I)/(1 + tr' + det')``; where that overflows (s² huge, grazing w_z),
+    the per-diagonal map ``a/(a + 1)`` (each clamped to FLT_MAX) is used. Returns (xx, yy, xy).
+    """
+    axx = beta_x + 2.0 * s2 * mxx
+    ayy = beta_y + 2.0 * s2 * myy
+    axy = 2.0 * s2 * mxy
+    with np.errstate(over="ignore", invalid="ignore"):
+        det = beta_x * beta_y + 2.0 * s2 * (beta_x * myy + beta_y * mxx) + s2 * s2 * det4m
+        den = 1.0 + axx + ayy + det
+        fin = np.isfinite(den) & np.isfinite(det)
+        dens = np.where(fin, den, 1.0)
+        cxx = np.minimum(axx, FLT_MAX)
+        cyy = np.minimum(ayy, FLT_MAX)
+        fxx = np.where(fin, (axx + det) / dens, cxx / (cxx + 1.0))
+        fyy = np.where(fin, (ayy + det) / dens, cyy / (cyy + 1.0))
+        fxy = np.where(fin, axy / dens, 0.0)
+    return fxx, fyy, fxy
+
+
+def _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a):
+    """Eq. 12 of Tokuyoshi et al. 2024 (vsgl-math.md §4.3), isotropic α, per pair (C, K).
+
+    Per pixel: projected roughness β = α²/(1−α²), Jacobian ``M = J Jᵀ`` at h = n with
+    ``J = Rot(v̂)·diag(½, 1/(2w_z))``. Per pair: ``A' = βI + 2s²M`` (s² = 1/κ), the determinant in
+    its expanded form (the §4.5 cross term), ``A_f = (A' + det'I)/(1 + tr' + det')`` with the
+    per-diagonal fallback when that overflows (H12), ``p = D_{A_f}(h)/(4√(w_xyᵀA_f w_xy + w_z²))``,
+    filtered visibility ``V = H_vMF`` of the product with the conservative reflection SG, and
+    ``S = a·V·p·I(κ)``; then × G2/G1 (height-correlated Smith) at ω = ξ_m.
+    """
+    dt = xi_m.dtype
+    t, b = onb_duff(n)
+    w = to_local(v, t, b, n)                                    # (C, 3)
+    wz = np.maximum(w[:, 2], 1e-6)
+    wxy = np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2)
+    ok = wxy > 0
+    vx = np.where(ok, w[:, 0] / np.where(ok, wxy, 1.0), 1.0)
+    vy = np.where(ok, w[:, 1] / np.where(ok, wxy, 1.0), 0.0)
+    ja, jb = 0.5, 0.5 / wz                                      # diag(½, 1/(2 w_z))
+    mxx = (vx * ja) ** 2 + (vy * jb) ** 2
+    myy = (vy * ja) ** 2 + (vx * jb) ** 2
+    mxy = vx * vy * (ja * ja - jb * jb)
+    det4m = 1.0 / (4.0 * wz * wz)                               # 4 det M, closed form (H12)
+    a2 = alpha * alpha
+    beta = a2 / np.maximum(1.0 - a2, FLT_MIN)
+    kappa_r = (1.0 - a2) / np.maximum(2.0 * a2, FLT_MIN)
+    md = dominant_visible_normal(np.stack([w[:, 0], w[:, 1], wz], -1), alpha)
+    rd_l = reflect(np.stack([w[:, 0], w[:, 1], wz], -1), md)
+    r_d = rd_l[:, 0:1] * t + rd_l[:, 1:2] * b + rd_l[:, 2:3] * n
+
+    s2 = 1.0 / np.maximum(kappa, FLT_MIN)                      # (C, K)
+    be = beta[:, None]
+    fxx, fyy, fxy = ndf_filter(be, be, s2, mxx[:, None], myy[:, None], mxy[:, None],
+                               det4m[:, None])
+    fdet = np.maximum(fxx * fyy - fxy * fxy, FLT_MIN)
+    # half vector of view and light axis, tangent space
+    xl = np.stack([dot(xi_m, t[:, None]), dot(xi_m, b[:, None]), dot(xi_m, n[:, None])], -1)
+    h = normalize(w[:, None, :] + xl)
+    hx, hy, hz = h[..., 0], h[..., 1], h[..., 2]
+    q = (fyy * hx * hx - 2.0 * fxy * hx * hy + fxx * hy * hy) / fdet + hz * hz   # m_xyᵀA⁻¹m_xy + m_z²
+    d = 1.0 / (np.pi * np.sqrt(fdet) * np.maximum(q * q, FLT_MIN))
+    wx, wy = w[:, 0:1], w[:, 1:2]
+    proj = np.sqrt(np.maximum(fxx * wx * wx + 2.0 * fxy * wx * wy + fyy * wy * wy
+                              + (wz * wz)[:, None], FLT_MIN))
+    p = d / (4.0 * proj)
+    u_p = (kappa_r[:, None, None] * r_d[:, None, :]) + kappa[..., None] * xi_m
+    kp = np.sqrt(dot(u_p, u_p))
+    vis = vmf_hemispherical_integral(dot(normalize(u_p), n[:, None, :]), kp)
+    g_ratio = brdf.masking_over_4(wz[:, None], np.clip(dot(xi_m, n[:, None, :]), 1e-7, 1.0),
+                                  alpha[:, None]) * 4.0 * wz[:, None] \
+        * np.clip(dot(xi_m, n[:, None, :]), 1e-7, 1.0) / _ggx_g1(wz, alpha)[:, None]
+    g_ratio = np.where(dot(xi_m, n[:, None, :]) > 0, g_ratio, 1.0)
+    return (np.exp(log_a) * vis * p * sg_integral(kappa) * g_ratio).astype(dt, copy=False)
+
+
+def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse):
+    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo."""
+    dt = x.dtype
+    ell = mu[None, :, :] - x[:, None, :]                        # (C, K, 3)
+    d2 = dot(ell, ell)
+    near = d2 <= floor
+    inv_d = 1.0 / np.sqrt(np.where(near, 1.0, d2))
+    omega_c = np.where(near[..., None], np.broadcast_to(n[:, None, :], ell.shape),
+                       ell * inv_d[..., None])
+    var_t = np.maximum(np.maximum(var[None, :], d2 * (2.0 ** -41)), floor)
+    eta_v = np.minimum(d2 / var_t, SHARPNESS_MAX)
+    inv_var = 1.0 / var_t
+    xi_m, kappa, log_a = sg_product(axis_s[None, :, :], eta[None, :], omega_c, eta_v)
+    a = np.exp(log_a)
+
+    nn = n[:, None, :]
+    if model == "pg2015":
+        cos_c = np.maximum(dot(nn, omega_c), 0.0)
+        dd = sg_integral(eta_v) * sg_eval(omega_c, axis_s[None, :, :], eta[None, :]) * cos_c / np.pi
+        dg = a * sg_integral(kappa) * np.maximum(dot(nn, xi_m), 0.0) / np.pi
+        diff = np.where(comp_diffuse[None, :], dd, dg)
+    else:
+        diff = a * sg_clamped_cosine_integral(dot(nn, xi_m), kappa)
+
+    nv = dot(n, v)
+    front = (nv > 0)[:, None]
+    if model == "sg2024":
+        gl = _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a)
+    else:
+        (ax, ay, az), (lx, ly) = reflection_asg(n, v, alpha, ndf)
+        u_r = (2.0 * np.sqrt(lx * ly))[:, None, None] * az[:, None, :]
+        w_dom = normalize(u_r + kappa[..., None] * xi_m)
+        coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf)
+        if model == "pg2015":
+            integral = asg_sg_product_integral(ax[:, None], ay[:, None], az[:, None], lx[:, None],
+                                               ly[:, None], xi_m, kappa)
+        elif model == "sg":
+            _, k2, la2 = sg_product(az[:, None, :], (2.0 * np.sqrt(lx * ly))[:, None], xi_m, kappa)
+            integral = np.exp(la2) * sg_integral(k2)
+        else:
+            tl, bl = onb_duff(xi_m)
+            half = 0.5 * kappa
+            k = xi_m.shape[1]
+            integral = asg_asg_product_integral(
+                (np.repeat(ax[:, None], k, 1), np.repeat(ay[:, None], k, 1), np.repeat(az[:, None], k, 1)),
+                (np.repeat(lx[:, None], k, 1), np.repeat(ly[:, None], k, 1)),
+                (tl, bl, xi_m), (half, half))
+        gl = coef * a * integral
+    gl = np.where(front, gl, 0.0)
+    return (finite_or_zero(diff * inv_var).astype(dt, copy=False),
+            finite_or_zero(gl * inv_var).astype(dt, copy=False))
+
+
+def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
+          chunk_pairs=32768, should_stop=None, progress=None) -> Indirect:
+    """Indirect outgoing radiance ``L = Σ_l E_l ⊙ (ρ_d D_l + ρ_s S_l)`` (§1.1 step 8, §4.4).
+
+    ``dtype`` is float32 (the product path) or float64 (the oracle). ``should_stop()`` is polled
+    between chunks (raises :class:`Cancelled`); ``progress(fraction)`` is called after each.
+    Never returns NaN or Inf.
+    """
+    if model not in MODELS:
+        raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
+    if ndf not in brdf.NDFS:
+        raise ValueError(f"unknown NDF {ndf!r}; expected one of {brdf.NDFS}")
+    dtype = np.dtype(dtype)
+    n_pix = len(gbuffer)
+    out_d = np.zeros((n_pix, 3), dtype)
+    out_g = np.zeros((n_pix, 3), dtype)
+    k = len(vsgls)
+    idx = np.flatnonzero(gbuffer.valid)
+    if k == 0 or idx.size == 0:
+        return Indirect(out_d, out_g)
+    origin = vsgls.origin
+    mu = asf(vsgls.mean, dtype)
+    var = asf(vsgls.variance, dtype)
+    axis_s = asf(-vsgls.axis, dtype)
+    eta = asf(vsgls.sharpness, dtype)
+    j = asf(vsgls.intensity, dtype)
+    comp_diffuse = vsgls.component == DIFFUSE
+    floor = dtype.type(max(vsgls.variance_floor, float(np.finfo(dtype).tiny) * 1e8))
+    chunk = max(16, int(chunk_pairs) // k)
+    for start in range(0, idx.size, chunk):
+        if should_stop is not None and should_stop():
+            raise Cancelled()
+        sel = idx[start:start + chunk]
+        x = asf(gbuffer.position[sel] - origin, dtype)          # local origin: float32 holds (H8)
+        n = asf(normalize(gbuffer.normal[sel]), dtype)
+        v = asf(normalize(gbuffer.view[sel]), dtype)
+        al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
+        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu, var, floor, axis_s, eta, comp_diffuse)
+        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j)
+        out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j)
+        if progress is not None:
+            progress(min(1.0, (start + sel.size) / idx.size))
+    return Indirect(finite_or_zero(out_d), finite_or_zero(out_g))

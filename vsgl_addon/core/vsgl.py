@@ -1,0 +1,273 @@
+"""VSGL generation from reflective-shadow-map arrays (vsgl-math.md §2).
+
+Every RSM texel is a VPL with two components (§2.8): a diffuse lobe (axis n, mean length
+``B⁻¹(2.292504)``) weighted by ``P^d = ρ_d Φ_in`` and a glossy lobe (reflection SG of §2.4) weighted
+by ``P^s = ρ_s Φ_in``. A VSGL summarises one cluster of one component by power-weighted moments
+(§2.6), accumulated in float64 relative to a local origin (H8), and the parameters of §2.7:
+
+    μ = Σωy/W,  σ² = Σω|y − μ|²/(2W),  ξ_e = R/|R|,  η = min(B(|R|/W), 2^41),  J = P/(2π I(η)).
+
+The variance uses a second pass about μ (exact, no ``E|y|² − |μ|²`` cancellation, H7/H8).
+
+Clusterings (all exact partitions of the texels, so power is conserved):
+``two``         one diffuse + one glossy VSGL over the whole RSM (the author's two-VSGL variant);
+``tiles``       uniform 2^L × 2^L tiles = mip level L: 2·(N/2^L)² VSGLs;
+``texels``      one VSGL per texel and component (level 0; the VPL limit);
+``importance``  power-balanced k-d clusters — each split cuts the most powerful cluster across
+                its longer side at its power median, so every cluster carries ≈ the same share
+                of the PDF, the MFIS criterion (Tokuyoshi 2016) without FIS's overlaps and gaps;
+                deterministic (no random numbers, no flicker on a static frame).
+"""
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .brdf import NDFS
+from .lobes import vpl_glossy_lobe
+from .numerics import SHARPNESS_MAX
+from .sg import (LAMBERT_MEAN_LENGTH, banerjee_mean_length, banerjee_sharpness, sg_integral,
+                 toksvig_mean_length, toksvig_sharpness)
+
+CLUSTERINGS = ("two", "tiles", "texels", "importance")
+DIFFUSE, GLOSSY = 0, 1
+MEAN_LENGTH_MAPS = {"banerjee": (banerjee_sharpness, banerjee_mean_length),
+                    "toksvig": (toksvig_sharpness, toksvig_mean_length)}
+
+
+@dataclass
+class RSM:
+    """One reflective shadow map as flat per-texel arrays (row-major, ``shape = (H, W)``).
+
+    ``flux`` is the incident flux Φ_in per texel (RGB, W) and ``to_light`` the unit direction from
+    the texel to the light, both from :mod:`.lights`; ``alpha`` is GGX alpha (:func:`brdf.ggx_alpha`);
+    ``valid`` marks texels that saw geometry.
+    """
+    position: np.ndarray
+    normal: np.ndarray
+    albedo: np.ndarray
+    specular: np.ndarray
+    alpha: np.ndarray
+    flux: np.ndarray
+    to_light: np.ndarray
+    shape: tuple
+    valid: np.ndarray | None = None
+    ndf: str = "ggx"
+
+    def __post_init__(self):
+        n = int(np.prod(self.shape))
+        for name in ("position", "normal", "albedo", "specular", "flux", "to_light"):
+            a = np.asarray(getattr(self, name), dtype=np.float64).reshape(n, 3)
+            setattr(self, name, a)
+        self.alpha = np.broadcast_to(np.asarray(self.alpha, dtype=np.float64), (n,)).reshape(n)
+        valid = np.ones(n, bool) if self.valid is None else np.asarray(self.valid, bool).reshape(n)
+        # NaN texels (degenerate geometry) are never VPLs.
+        finite = np.all(np.isfinite(self.position), -1) & np.all(np.isfinite(self.normal), -1)
+        finite &= np.all(np.isfinite(self.flux), -1)
+        self.valid = valid & finite
+        if self.ndf not in NDFS:
+            raise ValueError(f"unknown NDF {self.ndf!r}; expected one of {NDFS}")
+
+    @property
+    def n_texels(self):
+        return int(np.prod(self.shape))
+
+
+@dataclass
+class VSGLSet:
+    """K VSGLs as float64 arrays; positions are relative to ``origin`` (world = origin + mean)."""
+    origin: np.ndarray
+    mean: np.ndarray          # (K, 3)
+    variance: np.ndarray      # (K,)   per-axis positional variance σ²
+    axis: np.ndarray          # (K, 3) mean emission axis ξ_e (the shading lobe uses −ξ_e)
+    sharpness: np.ndarray     # (K,)   η of the emission vMF
+    power: np.ndarray         # (K, 3) reflected power Φ (RGB, W)
+    component: np.ndarray     # (K,)   DIFFUSE or GLOSSY
+    texels: np.ndarray        # (K,)   texels in the cluster
+    variance_floor: float = 0.0
+    stats: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return int(self.mean.shape[0])
+
+    @property
+    def intensity(self):
+        """``J = Φ/(2π I(η))`` (§2.7): the shading pass divides by σ² (§4.1)."""
+        return self.power / (2.0 * np.pi * sg_integral(self.sharpness))[:, None]
+
+    def scaled(self, factor):
+        """A copy with every power multiplied by ``factor`` (linearity tests)."""
+        return VSGLSet(self.origin, self.mean, self.variance, self.axis, self.sharpness,
+                       self.power * factor, self.component, self.texels, self.variance_floor,
+                       dict(self.stats))
+
+    @staticmethod
+    def concatenate(sets):
+        """Merge VSGL sets (several lights) into one, re-expressed about the first origin."""
+        sets = [s for s in sets if s is not None]
+        if not sets:
+            return empty_set()
+        o = sets[0].origin
+        return VSGLSet(
+            o,
+            np.concatenate([s.mean + (s.origin - o) for s in sets]),
+            np.concatenate([s.variance for s in sets]),
+            np.concatenate([s.axis for s in sets]),
+            np.concatenate([s.sharpness for s in sets]),
+            np.concatenate([s.power for s in sets]),
+            np.concatenate([s.component for s in sets]),
+            np.concatenate([s.texels for s in sets]),
+            max(s.variance_floor for s in sets))
+
+
+def empty_set(origin=(0.0, 0.0, 0.0)):
+    z3 = np.zeros((0, 3))
+    z1 = np.zeros(0)
+    return VSGLSet(np.asarray(origin, float), z3, z1, z3.copy(), z1.copy(), z3.copy(),
+                   np.zeros(0, np.int8), np.zeros(0, np.int64))
+
+
+def vpl_components(rsm: RSM):
+    """Per-texel weights, powers and lobes of both VPL components (§2.2–§2.4).
+
+    Returns ``{component: (power (T,3), weight (T,), axis (T,3), mean_length (T,))}`` where the
+    scalar weight is the plain RGB channel sum of the power (§2.6) and ``mean_length`` is the
+    Banerjee mean resultant length of the lobe (kept as a length so lobes average linearly).
+    """
+    v = rsm.valid[:, None]
+    p_d = np.where(v, rsm.albedo * rsm.flux, 0.0)
+    p_s = np.where(v, rsm.specular * rsm.flux, 0.0)
+    axis_s, eta_s = vpl_glossy_lobe(rsm.normal, rsm.to_light, rsm.alpha, rsm.ndf)
+    axis_d = np.where(v, rsm.normal, 0.0)
+    return {
+        DIFFUSE: (p_d, p_d.sum(-1), axis_d, np.full(rsm.n_texels, LAMBERT_MEAN_LENGTH)),
+        GLOSSY: (p_s, p_s.sum(-1), axis_s, eta_s),
+    }
+
+
+def tile_labels(shape, level):
+    """Cluster id per texel for uniform 2^L tiles (mip level L of the RSM)."""
+    h, w = shape
+    size = 1 << int(level)
+    ty = np.arange(h) // size
+    tx = np.arange(w) // size
+    nx = -(-w // size)
+    return (ty[:, None] * nx + tx[None, :]).reshape(-1)
+
+
+def importance_labels(shape, weight, count):
+    """Power-balanced k-d partition of the RSM into at most ``count`` rectangles (MFIS criterion).
+
+    Greedy and deterministic: repeatedly split the cluster of largest power (ties: lowest id)
+    across its longer side at the texel row/column where its cumulative power reaches one half.
+    Zero-power clusters are never split.
+    """
+    h, w = shape
+    grid = np.asarray(weight, dtype=np.float64).reshape(h, w)
+    labels = np.zeros((h, w), dtype=np.int64)
+    heap = [(-grid.sum(), 0, (0, h, 0, w))]
+    next_id = 1
+    done = []
+    while heap and len(heap) + len(done) < count:
+        neg_power, cid, (y0, y1, x0, x1) = heapq.heappop(heap)
+        if -neg_power <= 0 or (y1 - y0) * (x1 - x0) <= 1:
+            done.append((neg_power, cid, (y0, y1, x0, x1)))
+            continue
+        block = grid[y0:y1, x0:x1]
+        axis = 0 if (y1 - y0) >= (x1 - x0) else 1
+        if block.shape[axis] == 1:
+            axis = 1 - axis
+        marginal = block.sum(axis=1 - axis)
+        cum = np.cumsum(marginal)
+        cut = int(np.searchsorted(cum, 0.5 * cum[-1])) + 1
+        cut = min(max(cut, 1), marginal.size - 1)
+        if axis == 0:
+            a, b = (y0, y0 + cut, x0, x1), (y0 + cut, y1, x0, x1)
+        else:
+            a, b = (y0, y1, x0, x0 + cut), (y0, y1, x0 + cut, x1)
+        labels[b[0]:b[1], b[2]:b[3]] = next_id
+        pa = grid[a[0]:a[1], a[2]:a[3]].sum()
+        heapq.heappush(heap, (-pa, cid, a))
+        heapq.heappush(heap, (-(-neg_power - pa), next_id, b))
+        next_id += 1
+    return labels.reshape(-1)
+
+
+def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters):
+    """Float64 power-weighted moments per cluster (§2.6), variance in a second pass about μ."""
+    wsum = np.bincount(labels, weights=weight, minlength=n_clusters)
+    keep = wsum > 0
+    safe = np.where(keep, wsum, 1.0)
+    mean = np.stack([np.bincount(labels, weights=weight * positions[:, i], minlength=n_clusters)
+                     for i in range(3)], -1) / safe[:, None]
+    dev = positions - mean[labels]
+    var = np.bincount(labels, weights=weight * np.einsum("ij,ij->i", dev, dev),
+                      minlength=n_clusters) / (2.0 * safe)
+    rw = weight * mean_length
+    res = np.stack([np.bincount(labels, weights=rw * axis[:, i], minlength=n_clusters)
+                    for i in range(3)], -1) / safe[:, None]
+    pw = np.stack([np.bincount(labels, weights=power[:, i], minlength=n_clusters)
+                   for i in range(3)], -1)
+    count = np.bincount(labels, minlength=n_clusters)
+    return keep, mean, var, res, pw, count
+
+
+def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
+             mean_length_map="banerjee") -> VSGLSet:
+    """Build the VSGLs of one RSM (vsgl-math.md §2.6–§2.9).
+
+    ``level`` selects the tile size for ``tiles``; ``count`` is the *total* VSGL budget for
+    ``importance`` (split evenly between the components present). ``origin`` defaults to the mean
+    of the valid texel positions; all moments are taken relative to it in float64.
+    ``mean_length_map`` is ``banerjee`` (the author's current code) or ``toksvig`` (PG2015 era).
+    Clusters of zero power are dropped, so an all-black RSM gives an empty set (H18).
+    """
+    if clustering not in CLUSTERINGS:
+        raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
+    to_eta, to_len = MEAN_LENGTH_MAPS[mean_length_map]
+    valid = rsm.valid
+    if origin is None:
+        origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
+    origin = np.asarray(origin, dtype=np.float64)
+    rel = np.where(valid[:, None], rsm.position - origin, 0.0)
+    extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    comps = vpl_components(rsm)
+    present = [c for c in (DIFFUSE, GLOSSY) if comps[c][1].sum() > 0]
+    parts = []
+    for comp in present:
+        power, weight, axis, lobe = comps[comp]
+        mean_length = lobe if comp == DIFFUSE else to_len(lobe)
+        if comp == DIFFUSE and mean_length_map != "banerjee":
+            mean_length = np.full_like(mean_length, float(to_len(np.float64(2.292504))))
+        if clustering == "two":
+            labels = np.zeros(rsm.n_texels, np.int64)
+        elif clustering == "texels":
+            labels = np.arange(rsm.n_texels)
+        elif clustering == "tiles":
+            if level is None:
+                raise ValueError("clustering='tiles' needs a level")
+            labels = tile_labels(rsm.shape, level)
+        else:
+            if count is None:
+                raise ValueError("clustering='importance' needs a count")
+            labels = importance_labels(rsm.shape, weight, max(1, int(count) // len(present)))
+        n = int(labels.max()) + 1
+        keep, mean, var, res, pw, cnt = _cluster_moments(labels, power, weight, axis, mean_length,
+                                                         rel, n)
+        r = np.linalg.norm(res, axis=-1)
+        ax = np.where((r > 0)[:, None], res / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
+        eta = np.minimum(to_eta(np.clip(r, 0.0, 1.0)), SHARPNESS_MAX)
+        parts.append((mean[keep], var[keep], ax[keep], eta[keep], pw[keep],
+                      np.full(int(keep.sum()), comp, np.int8), cnt[keep]))
+    if not parts:
+        out = empty_set(origin)
+    else:
+        cols = [np.concatenate(c) for c in zip(*parts)]
+        out = VSGLSet(origin, *cols)
+    # Scale-aware floor of σ²: keeps E = J/σ² finite for a receiver on a zero-variance cluster
+    # (H6, H17) without touching any cluster wider than 1e-7 of the RSM's extent.
+    out.variance_floor = (1e-7 * extent) ** 2 if extent > 0 else 1e-30
+    out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
+    return out
