@@ -1,0 +1,14 @@
+"""Operators, one module per user action."""
+from . import direct_pass
+
+MODULES = (direct_pass,)
+
+
+def register():
+    for m in MODULES:
+        m.register()
+
+
+def unregister():
+    for m in reversed(MODULES):
+        m.unregister()

@@ -1,0 +1,40 @@
+"""Set up / remove the EEVEE direct-light twin scene and its compositor group."""
+import bpy
+
+from ..vsgl_addon import direct
+
+
+class VSGL_OT_setup_direct(bpy.types.Operator):
+    """Create or refresh the EEVEE twin scene that supplies direct light, and the compositor group"""
+    bl_idname = "vsgl.setup_direct"
+    bl_label = "Set Up EEVEE Direct"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        twin = direct.setup(context.scene)
+        self.report({"INFO"}, f"EEVEE direct pass from scene '{twin.name}'")
+        return {"FINISHED"}
+
+
+class VSGL_OT_remove_direct(bpy.types.Operator):
+    """Remove the EEVEE twin scene and the VSGL compositor group"""
+    bl_idname = "vsgl.remove_direct"
+    bl_label = "Remove EEVEE Direct"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        direct.remove(context.scene)
+        return {"FINISHED"}
+
+
+CLASSES = (VSGL_OT_setup_direct, VSGL_OT_remove_direct)
+
+
+def register():
+    for c in CLASSES:
+        bpy.utils.register_class(c)
+
+
+def unregister():
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)

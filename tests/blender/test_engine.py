@@ -1,0 +1,151 @@
+"""The installed extension end to end: registration, passes, EEVEE composite, bad input."""
+import os
+
+import numpy as np
+import OpenEXR
+import pytest
+
+bpy = pytest.importorskip("bpy")
+import addon_utils  # noqa: E402
+
+from conftest import MODULE  # noqa: E402
+
+
+def render_exr(scene, path, animation=False):
+    im = scene.render.image_settings
+    im.media_type = "MULTI_LAYER_IMAGE"
+    im.color_depth = "32"
+    scene.render.filepath = str(path)
+    if animation:
+        bpy.ops.render.render(animation=True, scene=scene.name)
+    else:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+
+
+def read_exr(path):
+    out = {}
+    for part in OpenEXR.File(str(path), separate_channels=True).parts:
+        for name, ch in part.channels.items():
+            out[name] = np.asarray(ch.pixels, np.float64)
+    return out
+
+
+def rgb(exr, layer):
+    return np.stack([exr[f"{layer}.{c}"] for c in "RGB"], -1)
+
+
+def engine_available():
+    """The engine dropdown is a dynamic enum: assigning the id is the real check."""
+    scene = bpy.context.scene
+    old = scene.render.engine
+    try:
+        scene.render.engine = "VSGL"
+    except TypeError:
+        return False
+    scene.render.engine = old
+    return True
+
+
+def test_engine_is_in_the_dropdown(vsgl_module):
+    assert engine_available()
+    assert addon_utils.check(MODULE)[1]
+
+
+def test_disable_enable_leaves_nothing_stale(vsgl_module):
+    addon_utils.disable(MODULE, default_set=True)
+    assert not hasattr(bpy.types.Scene, "vsgl")
+    assert not engine_available()
+    from bpy.types import EEVEE_MATERIAL_PT_surface
+    assert "VSGL" not in EEVEE_MATERIAL_PT_surface.COMPAT_ENGINES
+    assert not any("vsgl" in getattr(h, "__module__", "") for h in bpy.app.handlers.depsgraph_update_post)
+    addon_utils.enable(MODULE, default_set=True)
+    assert hasattr(bpy.types.Scene, "vsgl") and "VSGL" in EEVEE_MATERIAL_PT_surface.COMPAT_ENGINES
+
+
+def test_render_writes_finite_passes(demo_scene, tmp_path):
+    demo_scene.vsgl.direct_source = "NONE"
+    render_exr(demo_scene, tmp_path / "f.exr")
+    exr = read_exr(tmp_path / "f.exr")
+    for layer in ("ViewLayer.VSGL Indirect", "ViewLayer.VSGL Diffuse", "ViewLayer.VSGL Glossy"):
+        px = rgb(exr, layer)
+        assert px.shape == (18, 32, 3) and np.all(np.isfinite(px)) and np.all(px >= 0)
+    ind = rgb(exr, "ViewLayer.VSGL Indirect")
+    assert ind.max() > 0
+    assert np.allclose(ind, rgb(exr, "ViewLayer.VSGL Diffuse") + rgb(exr, "ViewLayer.VSGL Glossy"), atol=1e-6)
+    assert np.isfinite(exr["ViewLayer.Depth.Z"]).all()
+
+
+def test_composite_is_eevee_plus_indirect(demo_scene, tmp_path):
+    with bpy.context.temp_override(scene=demo_scene):
+        bpy.ops.vsgl.setup_direct()
+    render_exr(demo_scene, tmp_path / "vsgl.exr")
+    twin = bpy.data.scenes[demo_scene.name + " EEVEE Direct"]
+    render_exr(twin, tmp_path / "eevee.exr")
+    a = read_exr(tmp_path / "vsgl.exr")
+    e = read_exr(tmp_path / "eevee.exr")
+    comp = rgb(a, "Composite.Combined")
+    want = rgb(a, "ViewLayer.VSGL Indirect") + rgb(e, "ViewLayer.Combined")
+    assert np.abs(rgb(e, "ViewLayer.Combined")).max() > 0
+    assert np.allclose(comp, want, atol=2e-3)
+
+
+def test_user_compositor_group_is_kept(demo_scene):
+    user = bpy.data.node_groups.new("My Grade", "CompositorNodeTree")
+    user.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
+    demo_scene.compositing_node_group = user
+    with bpy.context.temp_override(scene=demo_scene):
+        bpy.ops.vsgl.setup_direct()
+    tree = demo_scene.compositing_node_group
+    assert tree is not user and any(getattr(n, "node_tree", None) == user for n in tree.nodes)
+    with bpy.context.temp_override(scene=demo_scene):
+        bpy.ops.vsgl.remove_direct()
+    assert demo_scene.compositing_node_group == user
+    assert demo_scene.name + " EEVEE Direct" not in bpy.data.scenes
+
+
+def test_missing_twin_is_reported_and_indirect_still_written(demo_scene, tmp_path, capfd):
+    render_exr(demo_scene, tmp_path / "f.exr")
+    out = capfd.readouterr().out
+    assert "EEVEE direct pass is not set up" in out
+    assert rgb(read_exr(tmp_path / "f.exr"), "ViewLayer.VSGL Indirect").max() > 0
+
+
+def test_two_frame_animation(demo_scene, tmp_path):
+    demo_scene.vsgl.direct_source = "NONE"
+    demo_scene.frame_start, demo_scene.frame_end = 1, 2
+    sphere = bpy.data.objects["Metal Sphere"]
+    sphere.location = (0.6, -1.2, 0.6)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (0.6, 0.0, 1.6)
+    sphere.keyframe_insert("location", frame=2)
+    render_exr(demo_scene, tmp_path / "anim_", animation=True)
+    frames = sorted(p for p in os.listdir(tmp_path) if p.startswith("anim_"))
+    assert len(frames) == 2
+    a, b = (rgb(read_exr(tmp_path / f), "ViewLayer.VSGL Indirect") for f in frames)
+    assert np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and not np.allclose(a, b)
+
+
+@pytest.mark.parametrize("case", ["no_camera", "no_light", "area_light", "empty"])
+def test_bad_input_gives_a_message_and_a_valid_image(demo_scene, tmp_path, capfd, case):
+    demo_scene.vsgl.direct_source = "NONE"
+    expect = {"no_camera": None, "no_light": "No spot, point or sun light",
+              "area_light": "skipped: Spot (area)", "empty": "No spot, point or sun light"}[case]
+    if case == "no_camera":
+        demo_scene.camera = None
+    elif case == "no_light":
+        bpy.data.objects.remove(bpy.data.objects["Spot"])
+    elif case == "area_light":
+        bpy.data.objects["Spot"].data.type = "AREA"
+    else:
+        for ob in list(demo_scene.collection.objects):
+            if ob.type != "CAMERA":
+                bpy.data.objects.remove(ob)
+    if case == "no_camera":
+        with pytest.raises(RuntimeError, match="camera"):
+            render_exr(demo_scene, tmp_path / "f.exr")   # Blender itself refuses, with a message
+        return
+    render_exr(demo_scene, tmp_path / "f.exr")
+    assert expect in capfd.readouterr().out
+    exr = read_exr(tmp_path / "f.exr")
+    ind = rgb(exr, "ViewLayer.VSGL Indirect")
+    assert np.all(np.isfinite(ind)) and np.all(ind == 0)

@@ -1,0 +1,94 @@
+"""The VSGL ``RenderEngine``: thin — it delegates to export → pipeline (raster, VSGL, shading) →
+passes, and reports progress, stats and errors. Never calls ``bpy.ops`` and never writes
+``bpy.data`` (``render()`` runs on a worker thread under F12)."""
+from __future__ import annotations
+
+import time
+import tracemalloc
+
+import bpy
+import numpy as np
+
+from . import direct
+from .pipeline import run_frame
+from .properties import frame_settings
+from .scene.export import export_scene
+
+PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLOR"),
+          ("VSGL Glossy", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"), ("Normal", 3, "XYZ", "VECTOR"))
+
+
+class VSGLRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "VSGL"
+    bl_label = "VSGL"
+    bl_use_preview = False
+    bl_use_postprocess = True          # the compositor adds EEVEE's direct pass
+    bl_use_gpu_context = True          # the gpu module rasterizes G-buffer and RSMs
+    bl_use_shading_nodes_custom = False
+    bl_use_eevee_viewport = True
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+
+    def update_render_passes(self, scene=None, renderlayer=None):
+        self.register_pass(scene, renderlayer, "Combined", 4, "RGBA", "COLOR")
+        for name, channels, chan_id, kind in PASSES:
+            self.register_pass(scene, renderlayer, name, channels, chan_id, kind)
+
+    def render(self, depsgraph):
+        scene = depsgraph.scene
+        w, h = self.resolution_x, self.resolution_y
+        layer = depsgraph.view_layer.name
+        tracemalloc.start()
+        t_start = time.perf_counter()
+        try:
+            self.update_stats("", "VSGL | exporting scene")
+            snapshot = export_scene(depsgraph, w, h)
+            if self.test_break():
+                return self._write({}, w, h, layer)
+            stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
+            from .gpu.raster import rasterize
+            self.update_stats("", "VSGL | rasterizing, generating, shading")
+            result = run_frame(snapshot, rasterize, frame_settings(scene),
+                               should_stop=self.test_break,
+                               progress=lambda f: self.update_progress(0.1 + 0.9 * f))
+            for msg in result.messages + ([stale] if stale else []):
+                self.report({"WARNING"}, msg)
+            self._write(result.passes, w, h, layer)
+            cur, peak = tracemalloc.get_traced_memory()
+            self.update_memory_stats(memory_used=cur / 2 ** 20, memory_peak=peak / 2 ** 20)
+            t = result.timings
+            self.update_stats("", "VSGL | {} VSGLs | raster {:.2f}s gen {:.2f}s shade {:.2f}s | total {:.2f}s"
+                              .format(result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
+                                      t.get("shade", 0), time.perf_counter() - t_start))
+            print("VSGL timings: " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
+                  + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB")
+        except Exception as exc:  # the image stays valid (black passes) and the user is told why
+            from .core.shading import Cancelled
+            if isinstance(exc, Cancelled):
+                self._write({}, w, h, layer)
+                return
+            msg = f"VSGL render failed: {type(exc).__name__}: {exc}"
+            self.report({"ERROR"}, msg)
+            self.error_set(msg)
+            self._write({}, w, h, layer)
+        finally:
+            tracemalloc.stop()
+
+    def _write(self, passes, w, h, layer):
+        """Write every registered pass (black where missing); never NaN/Inf."""
+        result = self.begin_result(0, 0, w, h, layer=layer)
+        try:
+            rl = result.layers[0]
+            for p in rl.passes:
+                arr = passes.get(p.name)
+                if arr is None:
+                    arr = np.zeros((w * h, p.channels), np.float32)
+                    if p.name == "Depth":
+                        arr[:] = 1e10
+                    elif p.name == "Combined":
+                        arr[:, 3] = 1.0
+                arr = np.nan_to_num(np.asarray(arr, np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+                p.rect.foreach_set(arr.reshape(-1))
+        finally:
+            self.end_result(result)

@@ -1,0 +1,210 @@
+"""One frame: snapshot → raster (G-buffer + RSMs) → VSGL generation → shading → pass arrays.
+
+Plain data in, plain data out; the engine only feeds it and writes the passes. Everything is
+expressed relative to one local origin (the centre of the scene's bounds) so float32 targets and
+the float32 shading path hold far from the world origin (vsgl-math.md H8).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .core import lights as core_lights
+from .core import shading, vsgl
+from .core.brdf import ggx_alpha
+from .core.numerics import normalize
+
+
+@dataclass
+class FrameSettings:
+    rsm_resolution: int = 128
+    clustering: str = "importance"
+    level: int = 4
+    vsgl_count: int = 64
+    model: str = shading.DEFAULT_MODEL
+    precision: str = "float32"
+    chunk_pairs: int = 32768
+
+
+@dataclass
+class FrameResult:
+    passes: dict
+    timings: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+    messages: list = field(default_factory=list)
+    rsms: list = field(default_factory=list)
+    gbuffer: shading.GBuffer | None = None
+    vsgls: vsgl.VSGLSet | None = None
+
+
+def _translate(origin):
+    t = np.eye(4)
+    t[:3, 3] = origin
+    return t
+
+
+def look_at(eye, axis, up):
+    """World → view matrix of a camera at ``eye`` looking along ``axis`` (OpenGL: view −Z)."""
+    f = normalize(np.asarray(axis, float))
+    up = np.asarray(up, float)
+    if abs(float(np.dot(f, up))) > 0.999:
+        up = np.array([0.0, 1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    s = normalize(np.cross(f, up))
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ np.asarray(eye, float)
+    return m
+
+
+def perspective(fov, near, far):
+    """OpenGL perspective projection, square aspect, full angle ``fov``."""
+    f = 1.0 / np.tan(0.5 * fov)
+    p = np.zeros((4, 4))
+    p[0, 0] = p[1, 1] = f
+    p[2, 2] = (far + near) / (near - far)
+    p[2, 3] = 2.0 * far * near / (near - far)
+    p[3, 2] = -1.0
+    return p
+
+
+def orthographic(half, near, far):
+    p = np.eye(4)
+    p[0, 0] = p[1, 1] = 1.0 / half
+    p[2, 2] = -2.0 / (far - near)
+    p[2, 3] = -(far + near) / (far - near)
+    return p
+
+
+def _geometry(snapshot, origin):
+    spec = np.concatenate([snapshot.specular, snapshot.roughness[:, None]], 1)
+    return {"pos": (snapshot.positions - origin).astype(np.float32),
+            "nor": snapshot.normals.astype(np.float32),
+            "albedo": snapshot.albedo.astype(np.float32),
+            "spec": spec.astype(np.float32)}
+
+
+def _rsm_faces(light, lo, hi, resolution):
+    """(view_proj, fov, face_axis, kind) for each RSM face of one light, fitted to the bounds."""
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    if light["type"] == "SUN":
+        centre = 0.5 * (lo + hi)
+        radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+        eye = centre - light["axis"] * 2.0 * radius
+        view = look_at(eye, light["axis"], light["up"])
+        return [(orthographic(radius, radius * 1e-3, 4.0 * radius) @ view, None, light["axis"], "ortho", radius)]
+    far = max(float(np.max(np.linalg.norm(corners - light["position"], axis=1))) * 1.01, 1e-6)
+    near = far * 1e-4
+    if light["type"] == "SPOT":
+        fov = min(light["spot_size"], np.radians(179.0))
+        faces = [(light["axis"], fov)]
+    else:
+        faces = [(np.array(a, float), 0.5 * np.pi) for a in
+                 ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))]
+    out = []
+    for axis, fov in faces:
+        view = look_at(light["position"], axis, light["up"] if light["type"] == "SPOT" else (0, 0, 1))
+        out.append((perspective(fov, near, far) @ view, fov, axis, "persp", None))
+    return out
+
+
+def build_rsms(snapshot, raster, origin, geometry, resolution):
+    """Rasterize and light every RSM face of every VSGL-casting light (core.lights flux)."""
+    rsms = []
+    lo, hi = snapshot.bounds()
+    for light in snapshot.lights:
+        for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi, resolution):
+            img = raster(geometry, vp @ _translate(origin), resolution, resolution)
+            ok = img["covered"]
+            pos = img["position"][:, :3].astype(np.float64)
+            nrm = normalize(img["normal"][:, :3].astype(np.float64))
+            if kind == "ortho":
+                flux, to_light = core_lights.sun_texel_flux(pos.shape[0], 2.0 * radius / resolution,
+                                                            light["irradiance"], light["axis"])
+            else:
+                spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+                flux, to_light = core_lights.local_light_texel_flux(
+                    pos, light["position"] - origin, axis, fov, resolution, light["intensity"], spot)
+            # two-sided surfaces: the normal faces the light that hit it
+            flip = np.einsum("ij,ij->i", nrm, to_light) < 0
+            nrm = np.where(flip[:, None], -nrm, nrm)
+            rsms.append(vsgl.RSM(pos, nrm, img["albedo"][:, :3], img["spec"][:, :3],
+                                 ggx_alpha(img["spec"][:, 3]), flux * ok[:, None], to_light,
+                                 (resolution, resolution), ok))
+    return rsms
+
+
+def camera_gbuffer(snapshot, raster, origin, geometry):
+    cam = snapshot.camera
+    vp = cam["projection"] @ np.linalg.inv(cam["world"]) @ _translate(origin)
+    img = raster(geometry, vp, snapshot.width, snapshot.height)
+    ok = img["covered"]
+    pos = img["position"][:, :3].astype(np.float64)
+    if cam["ortho"]:
+        view = np.broadcast_to(-cam["forward"], pos.shape)
+    else:
+        view = normalize(cam["position"] - origin - pos)
+    nrm = normalize(img["normal"][:, :3].astype(np.float64))
+    flip = np.einsum("ij,ij->i", nrm, view) < 0
+    nrm = np.where(flip[:, None], -nrm, nrm)
+    spec = img["spec"]
+    return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], ggx_alpha(spec[:, 3]), ok)
+
+
+def generate_all(rsms, settings):
+    sets = [vsgl.generate(r, settings.clustering, level=settings.level, count=settings.vsgl_count)
+            for r in rsms]
+    return vsgl.VSGLSet.concatenate(sets)
+
+
+def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progress=None,
+              keep_intermediates=False) -> FrameResult:
+    """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`."""
+    w, h = snapshot.width, snapshot.height
+    zeros = np.zeros((w * h, 3), np.float32)
+    timings = {}
+    lo, hi = snapshot.bounds()
+    origin = 0.5 * (lo + hi)
+    messages = list(snapshot.warnings)
+    if snapshot.camera is None:
+        messages.append("The scene has no camera: VSGL passes are black")
+        return FrameResult(_passes(zeros, zeros, None, None, w, h), timings, {}, messages)
+    t0 = time.perf_counter()
+    geometry = _geometry(snapshot, origin)
+    gbuf = camera_gbuffer(snapshot, raster, origin, geometry)
+    rsms = build_rsms(snapshot, raster, origin, geometry, settings.rsm_resolution)
+    timings["raster"] = time.perf_counter() - t0
+    if not snapshot.lights:
+        messages.append("No spot, point or sun light casts VSGL indirect light: indirect passes are black")
+    t0 = time.perf_counter()
+    vs = generate_all(rsms, settings)
+    timings["generate"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    dtype = np.float64 if settings.precision == "float64" else np.float32
+    ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
+                        should_stop=should_stop, progress=progress)
+    timings["shade"] = time.perf_counter() - t0
+    stats = {"vsgls": len(vs), "rsm_faces": len(rsms), "pixels": int(gbuf.valid.sum()),
+             "triangles": snapshot.n_triangles}
+    res = FrameResult(_passes(ind.diffuse, ind.glossy, gbuf, snapshot, w, h, origin), timings, stats,
+                      messages)
+    if keep_intermediates:
+        res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
+    return res
+
+
+def _passes(diffuse, glossy, gbuf, snapshot, w, h, origin=None):
+    """Pass arrays (w·h, channels), float32, rows bottom-to-top."""
+    total = (diffuse + glossy).astype(np.float32)
+    combined = np.concatenate([total, np.ones((w * h, 1), np.float32)], 1)
+    depth = np.full((w * h, 1), 1e10, np.float32)
+    normal = np.zeros((w * h, 3), np.float32)
+    if gbuf is not None:
+        cam = snapshot.camera
+        z = (gbuf.position - (cam["position"] - origin)) @ cam["forward"]
+        depth[gbuf.valid, 0] = z[gbuf.valid]
+        normal[gbuf.valid] = gbuf.normal[gbuf.valid]
+    return {"Combined": combined, "VSGL Indirect": total, "VSGL Diffuse": diffuse.astype(np.float32),
+            "VSGL Glossy": glossy.astype(np.float32), "Depth": depth, "Normal": normal}

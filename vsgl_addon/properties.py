@@ -1,0 +1,69 @@
+"""Settings stored in the .blend: per scene (``scene.vsgl``) and per light (``light.vsgl``)."""
+from __future__ import annotations
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, IntProperty, PointerProperty
+
+from .core.shading import DEFAULT_MODEL
+
+MODEL_ITEMS = [
+    ("sg2024", "NDF filtering (2024)", "Tokuyoshi et al. 2024 NDF-filtered SG lighting with Smith masking"),
+    ("pg2015", "ASG × SG (paper)", "PG2015: anisotropic reflection lobe at the first bounce, SG light"),
+    ("sg", "SG × SG", "Isotropic reflection SG: cheapest, wrong at grazing angles"),
+    ("asg-asg", "ASG × ASG", "Two ASGs: expensive, float64 recommended"),
+]
+CLUSTER_ITEMS = [
+    ("importance", "Importance", "Power-balanced clusters (deterministic, MFIS-style)"),
+    ("tiles", "Uniform tiles", "2·(N/2^L)² VSGLs from mip level L of the RSM"),
+    ("two", "Two VSGLs", "One diffuse and one glossy VSGL for the whole RSM"),
+]
+
+
+class VSGLSceneSettings(bpy.types.PropertyGroup):
+    rsm_resolution: IntProperty(name="RSM Resolution", default=128, min=8, max=2048,
+                                description="Texels per side of each light's reflective shadow map")
+    clustering: EnumProperty(name="Clustering", items=CLUSTER_ITEMS, default="importance")
+    vsgl_count: IntProperty(name="VSGL Count", default=64, min=2, max=16384,
+                            description="VSGLs per light for importance clustering")
+    level: IntProperty(name="Tile Level", default=4, min=0, max=11,
+                       description="Mip level L of the uniform tiles (tile = 2^L texels)")
+    model: EnumProperty(name="Receiver Model", items=MODEL_ITEMS, default=DEFAULT_MODEL)
+    precision: EnumProperty(name="Precision", items=[("float32", "Float32", ""), ("float64", "Float64", "")],
+                            default="float32")
+    backend: EnumProperty(name="Backend", items=[
+        ("NUMPY", "NumPy", "Reference backend, always available"),
+    ], default="NUMPY")
+    direct_source: EnumProperty(name="Direct Light", items=[
+        ("EEVEE", "EEVEE twin scene", "Composite over EEVEE's direct lighting (set up with the operator)"),
+        ("NONE", "None", "Output the indirect term only"),
+    ], default="EEVEE")
+
+
+class VSGLLightSettings(bpy.types.PropertyGroup):
+    cast_indirect: BoolProperty(name="Casts VSGL Indirect", default=True,
+                                description="Build an RSM and VSGLs for this light")
+
+
+CLASSES = (VSGLSceneSettings, VSGLLightSettings)
+
+
+def register():
+    for c in CLASSES:
+        bpy.utils.register_class(c)
+    bpy.types.Scene.vsgl = PointerProperty(type=VSGLSceneSettings)
+    bpy.types.Light.vsgl = PointerProperty(type=VSGLLightSettings)
+
+
+def unregister():
+    del bpy.types.Light.vsgl
+    del bpy.types.Scene.vsgl
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)
+
+
+def frame_settings(scene):
+    """Scene properties → :class:`pipeline.FrameSettings`."""
+    from .pipeline import FrameSettings
+    s = scene.vsgl
+    return FrameSettings(rsm_resolution=s.rsm_resolution, clustering=s.clustering, level=s.level,
+                         vsgl_count=s.vsgl_count, model=s.model, precision=s.precision)

@@ -1,0 +1,101 @@
+"""Panels: VSGL settings, the per-light toggle, and EEVEE's material/world/light panels made
+available to the VSGL engine (the COMPAT_ENGINES pattern of Cycles, Hydra Storm and Malt)."""
+from __future__ import annotations
+
+import bpy
+
+from . import direct
+
+ENGINE = "VSGL"
+# generic panels that make no sense for VSGL
+EXCLUDE = {"RENDER_PT_stamp", "RENDER_PT_freestyle", "RENDER_PT_simplify", "SCENE_PT_audio"}
+INCLUDE_PREFIXES = ("EEVEE_MATERIAL_PT_", "EEVEE_WORLD_PT_", "DATA_PT_EEVEE_light", "MATERIAL_PT_preview")
+
+
+def _panels():
+    seen, stack = [], list(bpy.types.Panel.__subclasses__())
+    while stack:
+        p = stack.pop()
+        if p not in seen:
+            seen.append(p)
+            stack.extend(p.__subclasses__())
+    return seen
+
+
+def _compatible(panel):
+    names = getattr(panel, "COMPAT_ENGINES", None)
+    if names is None or panel.__name__ in EXCLUDE:
+        return False
+    return "BLENDER_RENDER" in names or panel.__name__.startswith(INCLUDE_PREFIXES) \
+        or panel.__name__ in {"DATA_PT_light", "DATA_PT_spot"}
+
+
+class VSGLPanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
+    bl_label = "VSGL"
+    bl_context = "render"
+
+    def draw(self, context):
+        s = context.scene.vsgl
+        lay = self.layout
+        lay.use_property_split = True
+        lay.prop(s, "rsm_resolution")
+        lay.prop(s, "clustering")
+        if s.clustering == "importance":
+            lay.prop(s, "vsgl_count")
+        elif s.clustering == "tiles":
+            lay.prop(s, "level")
+        lay.prop(s, "model")
+        lay.prop(s, "precision")
+        lay.prop(s, "backend")
+        lay.prop(s, "direct_source")
+        if s.direct_source == "EEVEE":
+            problem = direct.twin_problem(context.scene)
+            row = lay.row()
+            row.operator("vsgl.setup_direct", icon="SCENE_DATA")
+            row.operator("vsgl.remove_direct", icon="X")
+            if problem:
+                lay.label(text=problem, icon="ERROR")
+
+
+class DATA_PT_vsgl_light(VSGLPanel, bpy.types.Panel):
+    bl_label = "VSGL"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.light is not None
+
+    def draw(self, context):
+        self.layout.prop(context.light.vsgl, "cast_indirect")
+        if context.light.type not in {"SPOT", "POINT", "SUN"}:
+            self.layout.label(text="Only spot, point and sun lights cast VSGL indirect", icon="INFO")
+
+
+CLASSES = (RENDER_PT_vsgl, DATA_PT_vsgl_light)
+
+
+def register():
+    for p in _panels():
+        if _compatible(p):
+            p.COMPAT_ENGINES.add(ENGINE)
+    for c in CLASSES:
+        bpy.utils.register_class(c)
+
+
+def unregister():
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)
+    for p in _panels():
+        names = getattr(p, "COMPAT_ENGINES", None)
+        if names is not None and p not in CLASSES:
+            names.discard(ENGINE)
