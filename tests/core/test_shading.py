@@ -143,11 +143,6 @@ def test_float32_agrees_with_float64(scene, model):
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("dt", [np.float32, F64])
 def test_hard_case_21_translation_rotation_invariance(model, dt):
-    if model == "asg-asg" and dt == np.float32:
-        # Measured: the float32 3×3 eigen-decomposition of the two-ASG product loses the small
-        # eigenvalue under a general rotation (2× energy error) — supplement Fig. 1(b)'s
-        # "precision errors in single precision". Kept out of the float32 product path.
-        pytest.skip("asg-asg is float64-only for rotated scenes (documented)")
     rng = np.random.default_rng(11)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     results = []

@@ -64,12 +64,17 @@ def asg_asg_product_integral(frame1, bw1, frame2, bw2):
     expand it about its minimum on the sphere, the eigenvector e1 of the smallest eigenvalue q1
     (sign chosen towards z1 + z2), exactly as Xu et al. expand an ASG about z:
     ``∫ ≈ S1(e1) S2(e1) e^{−q1} π/√((q2 − q1)(q3 − q1))``, with S the smoothing terms.
-    For one ASG (Q2 = 0) this is Eq. 5. It needs a 3×3 eigen-decomposition per pair, and in float32
-    the eigenvalue gaps lose precision when λ ≫ μ — the cost and the precision loss that the
-    supplement reports for variant (b).
+    For one ASG (Q2 = 0) this is Eq. 5. It needs a 3×3 eigen-decomposition per pair. In float32 the
+    small eigenvalue and the gaps are lost when the bandwidths are large or very unequal — the
+    precision loss the supplement reports for variant (b); measured here as a 3·10⁴ relMSE blow-up
+    with point-like VSGLs — so the decomposition is always done in float64 and only the result is
+    cast back to the input precision.
     """
-    x1, y1, z1 = frame1
-    x2, y2, z2 = frame2
+    out_dtype = np.result_type(np.asarray(frame1[0]).dtype, np.float32)
+    x1, y1, z1 = (np.asarray(a, np.float64) for a in frame1)
+    x2, y2, z2 = (np.asarray(a, np.float64) for a in frame2)
+    bw1 = tuple(np.asarray(b, np.float64) for b in bw1)
+    bw2 = tuple(np.asarray(b, np.float64) for b in bw2)
     q = _quadratic_form(x1, y1, bw1[0], bw1[1]) + _quadratic_form(x2, y2, bw2[0], bw2[1])
     w, v = np.linalg.eigh(q)
     e = v[..., :, 0]
@@ -77,4 +82,4 @@ def asg_asg_product_integral(frame1, bw1, frame2, bw2):
     gap = np.maximum((w[..., 1] - w[..., 0]) * (w[..., 2] - w[..., 0]), FLT_MIN)
     smooth = np.maximum(dot(e, z1), 0.0) * np.maximum(dot(e, z2), 0.0)
     val = smooth * np.exp(-np.maximum(w[..., 0], 0.0)) * np.pi / np.sqrt(gap)
-    return np.minimum(val, TWO_PI)
+    return np.minimum(val, TWO_PI).astype(out_dtype)
