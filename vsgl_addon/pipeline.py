@@ -86,7 +86,7 @@ def _geometry(snapshot, origin):
             "spec": spec.astype(np.float32)}
 
 
-def _rsm_faces(light, lo, hi, resolution):
+def _rsm_faces(light, lo, hi):
     """(view_proj, fov, face_axis, kind) for each RSM face of one light, fitted to the bounds."""
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     if light["type"] == "SUN":
@@ -115,7 +115,7 @@ def build_rsms(snapshot, raster, origin, geometry, resolution):
     rsms = []
     lo, hi = snapshot.bounds()
     for light in snapshot.lights:
-        for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi, resolution):
+        for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi):
             img = raster(geometry, vp @ _translate(origin), resolution, resolution)
             ok = img["covered"]
             pos = img["position"][:, :3].astype(np.float64)
