@@ -70,6 +70,7 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, nargs=2, metavar=("START", "END"), help="render an animation")
     ap.add_argument("--zip", default=None, help="extension zip (default: newest dist/vsgl-*.zip)")
     ap.add_argument("--no-direct", action="store_true", help="skip the EEVEE direct twin")
+    ap.add_argument("--backend", choices=("AUTO", "GLSL", "NUMPY"), help="override the scene's VSGL backend")
     args = ap.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_user_"))
     import bpy
@@ -85,6 +86,8 @@ def main(argv=None):
         scene.render.engine = "VSGL"
     else:
         ap.error("give a .blend or --demo")
+    if args.backend:
+        scene.vsgl.backend = args.backend
     if not args.no_direct and scene.vsgl.direct_source == "EEVEE":
         with bpy.context.temp_override(scene=scene):
             bpy.ops.vsgl.setup_direct()

@@ -9,7 +9,7 @@ import tracemalloc
 import bpy
 import numpy as np
 
-from . import direct
+from . import backend, direct
 from .pipeline import run_frame
 from .properties import frame_settings
 from .scene.export import export_scene
@@ -48,20 +48,22 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 return self._write({}, w, h, layer)
             stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
             from .gpu.raster import rasterize
-            self.update_stats("", "VSGL | rasterizing, generating, shading")
-            result = run_frame(snapshot, rasterize, frame_settings(scene),
+            settings = frame_settings(scene)
+            settings.backend, why = backend.resolve(settings.backend, settings.precision, settings.model)
+            self.update_stats("", f"VSGL | rasterizing, generating, shading ({settings.backend})")
+            result = run_frame(snapshot, rasterize, settings,
                                should_stop=self.test_break,
                                progress=lambda f: self.update_progress(0.1 + 0.9 * f))
-            for msg in result.messages + ([stale] if stale else []):
+            for msg in result.messages + [m for m in (stale, why) if m]:
                 self.report({"WARNING"}, msg)
             self._write(result.passes, w, h, layer)
             cur, peak = tracemalloc.get_traced_memory()
             self.update_memory_stats(memory_used=cur / 2 ** 20, memory_peak=peak / 2 ** 20)
             t = result.timings
-            self.update_stats("", "VSGL | {} VSGLs | raster {:.2f}s gen {:.2f}s shade {:.2f}s | total {:.2f}s"
-                              .format(result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
+            self.update_stats("", "VSGL | {} | {} VSGLs | raster {:.2f}s gen {:.2f}s shade {:.2f}s | total {:.2f}s"
+                              .format(settings.backend, result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
                                       t.get("shade", 0), time.perf_counter() - t_start))
-            print("VSGL timings: " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
+            print(f"VSGL timings ({settings.backend}): " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
                   + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB")
         except Exception as exc:  # the image stays valid (black passes) and the user is told why
             from .core.shading import Cancelled

@@ -13,7 +13,6 @@ import numpy as np
 
 from .core import lights as core_lights
 from .core import shading, vsgl
-from .core.brdf import ggx_alpha
 from .core.numerics import normalize
 
 
@@ -25,6 +24,7 @@ class FrameSettings:
     vsgl_count: int = 64
     model: str = shading.DEFAULT_MODEL
     precision: str = "float32"
+    backend: str = "numpy"
     chunk_pairs: int = 32768
 
 
@@ -110,36 +110,77 @@ def _rsm_faces(light, lo, hi):
     return out
 
 
-def build_rsms(snapshot, raster, origin, geometry, resolution):
-    """Rasterize and light every RSM face of every VSGL-casting light (core.lights flux)."""
-    rsms = []
+def rsm_faces(snapshot, origin, resolution):
+    """Every RSM face of every VSGL-casting light, in the frame's local coordinates.
+
+    Each face is a dict: ``view_proj`` (including the translation to the local frame), ``eye``,
+    ``axis``, ``ortho`` and the light data its texel flux needs (core.lights units).
+    """
     lo, hi = snapshot.bounds()
+    faces = []
     for light in snapshot.lights:
         for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi):
-            img = raster(geometry, vp @ _translate(origin), resolution, resolution)
-            ok = img["covered"]
-            pos = img["position"][:, :3].astype(np.float64)
-            nrm = normalize(img["normal"][:, :3].astype(np.float64))
-            if kind == "ortho":
-                flux, to_light = core_lights.sun_texel_flux(pos.shape[0], 2.0 * radius / resolution,
-                                                            light["irradiance"], light["axis"])
-            else:
-                spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
-                flux, to_light = core_lights.local_light_texel_flux(
-                    pos, light["position"] - origin, axis, fov, resolution, light["intensity"], spot)
-            # two-sided surfaces: the normal faces the light that hit it
-            flip = np.einsum("ij,ij->i", nrm, to_light) < 0
-            nrm = np.where(flip[:, None], -nrm, nrm)
-            rsms.append(vsgl.RSM(pos, nrm, img["albedo"][:, :3], img["spec"][:, :3],
-                                 ggx_alpha(img["spec"][:, 3]), flux * ok[:, None], to_light,
-                                 (resolution, resolution), ok))
-    return rsms
+            face = {"view_proj": vp @ _translate(origin), "axis": np.asarray(axis, float),
+                    "ortho": kind == "ortho", "light": light, "fov": fov, "radius": radius,
+                    "resolution": resolution}
+            face["eye"] = (np.zeros(3) if kind == "ortho" else light["position"] - origin)
+            faces.append(face)
+    return faces
 
 
-def camera_gbuffer(snapshot, raster, origin, geometry):
+def face_light_uniforms(face):
+    """The GLSL VPL kernel's light constants for one face (same units as :func:`face_flux`)."""
+    from .gpu.generate import light_uniforms
+    light, n = face["light"], face["resolution"]
+    if face["ortho"]:
+        texel = 2.0 * face["radius"] / n
+        return light_uniforms("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * texel ** 2)
+    plane = 2.0 * np.tan(0.5 * face["fov"]) / n
+    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+    return light_uniforms("spot" if spot else "point", face["eye"], face["axis"], light["intensity"],
+                          plane, spot)
+
+
+def face_flux(face, pos):
+    """Incident flux and direction to the light of the texels of one face (core.lights)."""
+    light, n = face["light"], face["resolution"]
+    if face["ortho"]:
+        return core_lights.sun_texel_flux(pos.shape[0], 2.0 * face["radius"] / n, light["irradiance"],
+                                          light["axis"])
+    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+    return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], n,
+                                              light["intensity"], spot)
+
+
+def raster_face(raster, geometry, face, read=True):
+    n = face["resolution"]
+    return raster(geometry, face["view_proj"], n, n, face["eye"], face["axis"], face["ortho"], read=read)
+
+
+def rsm_from_image(face, img):
+    """Core :class:`vsgl.RSM` arrays of one rasterized face (the numpy backend's input)."""
+    n = face["resolution"]
+    ok = img["covered"]
+    pos = img["position"][:, :3].astype(np.float64)
+    flux, to_light = face_flux(face, pos)
+    return vsgl.RSM(pos, normalize(img["normal"][:, :3].astype(np.float64)), img["albedo"][:, :3],
+                    img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok)
+
+
+def _camera_view_proj(snapshot, origin):
     cam = snapshot.camera
-    vp = cam["projection"] @ np.linalg.inv(cam["world"]) @ _translate(origin)
-    img = raster(geometry, vp, snapshot.width, snapshot.height)
+    return cam["projection"] @ np.linalg.inv(cam["world"]) @ _translate(origin)
+
+
+def raster_camera(snapshot, raster, origin, geometry):
+    cam = snapshot.camera
+    return raster(geometry, _camera_view_proj(snapshot, origin), snapshot.width, snapshot.height,
+                  cam["position"] - origin, cam["forward"], cam["ortho"])
+
+
+def gbuffer_from_image(snapshot, origin, img):
+    """Core :class:`shading.GBuffer` of the camera raster; the view is recomputed in float64."""
+    cam = snapshot.camera
     ok = img["covered"]
     pos = img["position"][:, :3].astype(np.float64)
     if cam["ortho"]:
@@ -147,21 +188,28 @@ def camera_gbuffer(snapshot, raster, origin, geometry):
     else:
         view = normalize(cam["position"] - origin - pos)
     nrm = normalize(img["normal"][:, :3].astype(np.float64))
-    flip = np.einsum("ij,ij->i", nrm, view) < 0
-    nrm = np.where(flip[:, None], -nrm, nrm)
     spec = img["spec"]
-    return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], ggx_alpha(spec[:, 3]), ok)
+    return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], spec[:, 3], ok)
 
 
-def generate_all(rsms, settings):
-    sets = [vsgl.generate(r, settings.clustering, level=settings.level, count=settings.vsgl_count)
-            for r in rsms]
+def scene_extent(snapshot):
+    lo, hi = snapshot.bounds()
+    return float(np.max(hi - lo)) if np.all(np.isfinite(hi - lo)) else 0.0
+
+
+def generate_all(rsms, settings, extent=None):
+    sets = [vsgl.generate(r, settings.clustering, level=settings.level, count=settings.vsgl_count,
+                          extent=extent) for r in rsms]
     return vsgl.VSGLSet.concatenate(sets)
 
 
 def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progress=None,
               keep_intermediates=False) -> FrameResult:
-    """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`."""
+    """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`.
+
+    ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
+    ``render()``); both take the same raster, clusters and σ² floor.
+    """
     w, h = snapshot.width, snapshot.height
     zeros = np.zeros((w * h, 3), np.float32)
     timings = {}
@@ -171,28 +219,67 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if snapshot.camera is None:
         messages.append("The scene has no camera: VSGL passes are black")
         return FrameResult(_passes(zeros, zeros, None, None, w, h), timings, {}, messages)
-    t0 = time.perf_counter()
-    geometry = _geometry(snapshot, origin)
-    gbuf = camera_gbuffer(snapshot, raster, origin, geometry)
-    rsms = build_rsms(snapshot, raster, origin, geometry, settings.rsm_resolution)
-    timings["raster"] = time.perf_counter() - t0
     if not snapshot.lights:
         messages.append("No spot, point or sun light casts VSGL indirect light: indirect passes are black")
+    glsl = settings.backend == "glsl"
     t0 = time.perf_counter()
-    vs = generate_all(rsms, settings)
+    geometry = _geometry(snapshot, origin)
+    cam_img = raster_camera(snapshot, raster, origin, geometry)
+    gbuf = gbuffer_from_image(snapshot, origin, cam_img)
+    faces = rsm_faces(snapshot, origin, settings.rsm_resolution)
+    images = [raster_face(raster, geometry, f, read=not glsl or keep_intermediates) for f in faces]
+    timings["raster"] = time.perf_counter() - t0
+    extent = scene_extent(snapshot)
+    rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if not glsl or keep_intermediates else []
+    t0 = time.perf_counter()
+    if glsl:
+        from .gpu import generate as gpu_generate
+        sets = []
+        for f, img in zip(faces, images):
+            vs_f, _ = gpu_generate.generate_textures(
+                _kernel_inputs(img["textures"]), (f["resolution"],) * 2, face_light_uniforms(f), settings.clustering,
+                settings.level, settings.vsgl_count, extent)
+            sets.append(vs_f)
+        vs = vsgl.VSGLSet.concatenate(sets) if sets else vsgl.empty_set()
+    else:
+        vs = generate_all(rsms, settings, extent)
     timings["generate"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    dtype = np.float64 if settings.precision == "float64" else np.float32
-    ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
-                        should_stop=should_stop, progress=progress)
+    if glsl:
+        ind = _shade_glsl(cam_img["textures"], w, h, vs, settings, should_stop, progress)
+    else:
+        dtype = np.float64 if settings.precision == "float64" else np.float32
+        ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
+                            should_stop=should_stop, progress=progress)
     timings["shade"] = time.perf_counter() - t0
-    stats = {"vsgls": len(vs), "rsm_faces": len(rsms), "pixels": int(gbuf.valid.sum()),
-             "triangles": snapshot.n_triangles}
+    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": int(gbuf.valid.sum()),
+             "triangles": snapshot.n_triangles, "backend": settings.backend}
     res = FrameResult(_passes(ind.diffuse, ind.glossy, gbuf, snapshot, w, h, origin), timings, stats,
                       messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
     return res
+
+
+def _kernel_inputs(tex):
+    """Raster targets under the names the GLSL kernels bind."""
+    return {"pos": tex["position"], "nor": tex["normal"], "view": tex["view"], "albedo": tex["albedo"],
+            "spec": tex["spec"]}
+
+
+def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress):
+    """GLSL shading straight from the camera raster textures (VSGL means are frame-local)."""
+    from .gpu import shade as gpu_shade
+    from .gpu.textures import download
+    if len(vs) == 0:
+        return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32))
+    # the raster's frame is the VSGLs' frame: re-express the means about origin 0
+    local = vsgl.VSGLSet(np.zeros(3), vs.mean + vs.origin, vs.variance, vs.axis, vs.sharpness,
+                         vs.power, vs.component, vs.texels, vs.variance_floor)
+    out_d, out_g = gpu_shade.shade_textures(_kernel_inputs(cam_tex), w, h, gpu_shade.vsgl_table(local), len(local),
+                                            gpu_shade.variance_floor(local), settings.model,
+                                            should_stop, progress)
+    return shading.Indirect(download(out_d)[:, :3], download(out_g)[:, :3])
 
 
 def _passes(diffuse, glossy, gbuf, snapshot, w, h, origin=None):

@@ -31,8 +31,10 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     precision: EnumProperty(name="Precision", items=[("float32", "Float32", ""), ("float64", "Float64", "")],
                             default="float32")
     backend: EnumProperty(name="Backend", items=[
-        ("NUMPY", "NumPy", "Reference backend, always available"),
-    ], default="NUMPY")
+        ("AUTO", "Auto", "GLSL on the GPU when it works, NumPy otherwise (the render reports why)"),
+        ("GLSL", "GLSL (GPU)", "VSGL generation and shading in compute shaders (float32)"),
+        ("NUMPY", "NumPy", "Reference backend on the CPU, always available (float32 or float64)"),
+    ], default="AUTO")
     direct_source: EnumProperty(name="Direct Light", items=[
         ("EEVEE", "EEVEE twin scene", "Composite over EEVEE's direct lighting (set up with the operator)"),
         ("NONE", "None", "Output the indirect term only"),
@@ -66,4 +68,5 @@ def frame_settings(scene):
     from .pipeline import FrameSettings
     s = scene.vsgl
     return FrameSettings(rsm_resolution=s.rsm_resolution, clustering=s.clustering, level=s.level,
-                         vsgl_count=s.vsgl_count, model=s.model, precision=s.precision)
+                         vsgl_count=s.vsgl_count, model=s.model, precision=s.precision,
+                         backend=s.backend)

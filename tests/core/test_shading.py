@@ -255,3 +255,22 @@ def test_background_pixels_and_empty_sets_are_zero(scene):
     assert np.all(out.total[~gb.valid] == 0)
     empty = shading.shade(gb, vsgl.empty_set())
     assert np.all(empty.total == 0)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_near_mirror_receivers_reach_the_mirror_limit(model):
+    """α → 2^-31: the glossy term tends to the incident radiance at the mirror direction,
+    L_i(r) = (J/σ²)·G(r; −ξ_e, η)·G(r; ω_c, d²/σ²), at any view angle — the 2^41 bandwidth clamps
+    must not leak into the result (lobes.reflection_cap_ratio; 10^10 too bright without it)."""
+    from vsgl_addon.core.numerics import reflect
+    n = np.array([0.0, 0.0, 1.0])
+    for nv in (0.7, 0.05, 1e-4):
+        tv = np.arccos(nv)
+        v = np.array([np.sin(tv), 0.0, nv])
+        r = reflect(v, n)
+        sigma = 0.1
+        vs = single_vsgl(2.0 * r, sigma ** 2, -r)
+        li = vs.intensity[0, 0] / sigma ** 2   # both SGs peak at r
+        for alpha in (1e-7, 2.0 ** -31) if nv < 1e-3 else (1e-5, 1e-7, 2.0 ** -31):
+            got = shading.shade(pixel(n, v, alpha, albedo=0.0), vs, model, dtype=F64).glossy[0, 0]
+            assert got == pytest.approx(li, rel=0.01), (nv, alpha, got / li)

@@ -90,6 +90,28 @@ def reflection_asg(normal, view, alpha, ndf="ggx"):
     return (x, y, z), (lam_x, lam_y)
 
 
+def reflection_cap_ratio(lam_x, lam_y, normal, view, alpha, ndf="ggx"):
+    """``√(λ_x^c λ_y^c / (λ_x λ_y))``: the lobe integral lost to the 2^41 clamps (H1, H16).
+
+    ``lam_x, lam_y`` are the clamped bandwidths :func:`reflection_asg` returned. The receivers
+    multiply ``f·cos/(D/D_peak)`` (with the true, unclamped ``D_peak``) by that lobe; for
+    near-mirror α (< 2^-20) and at grazing view (λ_x = λ_h/(4(n·v)²)) the clamped lobe is wider
+    than the true one and the product overshoots by the ratio of the lobe integrals
+    ``π/√(λ_xλ_y)`` — by 10^10 at α = 2^-31 before this factor. Multiplying by the ratio makes the
+    result independent of the clamp [INFER; tested: the mirror limit L_i(r) for α → 2^-31].
+    Computed as a product of two square roots so float32 never overflows.
+    """
+    n = normalize(asf(normal))
+    v = normalize(asf(view))
+    a = np.maximum(asf(alpha), ALPHA_MIN)
+    eta_h = 2.0 / (a * a) - 2.0 if ndf == "ggx" else phong_exponent(a)
+    lam_h = np.maximum(0.5 * eta_h, FLT_MIN)
+    nv = np.maximum(dot(n, v), 1e-7)
+    true_x = lam_h / (4.0 * nv * nv)
+    true_y = lam_h / 4.0
+    return np.sqrt(np.minimum(asf(lam_x) / true_x, 1.0)) * np.sqrt(np.minimum(asf(lam_y) / true_y, 1.0))
+
+
 def reflection_sg(normal, view, alpha, ndf="ggx"):
     """Isotropic SG reduction of :func:`reflection_asg`: axis z, ``η = 2√(λ_xλ_y) = η_NDF/(4 n·v)``."""
     (_, _, z), (lx, ly) = reflection_asg(normal, view, alpha, ndf)

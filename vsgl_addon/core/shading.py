@@ -23,7 +23,7 @@ Receiver models (``model``):
 ``sg`` and ``asg-asg`` also use the 2024 diffuse term.
 
 The ASG/SG receivers multiply by ``f·cos/(D/D_peak)`` at the product lobe's dominant direction
-(§4.6 ``Ccoef``). Fresnel = 1 (as in the author's code). Pixels × VSGLs are processed in chunks of
+(§4.6 ``Ccoef``), times :func:`lobes.reflection_cap_ratio` where the 2^41 bandwidth clamp binds. Fresnel = 1 (as in the author's code). Pixels × VSGLs are processed in chunks of
 at most ``chunk_pairs`` pairs, so memory is O(chunk) at any resolution.
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ import numpy as np
 
 from . import brdf
 from .asg import asg_asg_product_integral, asg_sg_product_integral
-from .lobes import dominant_visible_normal, reflection_asg
+from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
 from .sg import (sg_clamped_cosine_integral, sg_eval, sg_integral, sg_product,
@@ -207,7 +207,8 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
         (ax, ay, az), (lx, ly) = reflection_asg(n, v, alpha, ndf)
         u_r = (2.0 * np.sqrt(lx * ly))[:, None, None] * az[:, None, :]
         w_dom = normalize(u_r + kappa[..., None] * xi_m)
-        coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf)
+        coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf) \
+            * reflection_cap_ratio(lx, ly, n, v, alpha, ndf)[:, None]
         if model == "pg2015":
             integral = asg_sg_product_integral(ax[:, None], ay[:, None], az[:, None], lx[:, None],
                                                ly[:, None], xi_m, kappa)

@@ -147,52 +147,107 @@ def vpl_components(rsm: RSM):
     }
 
 
-def tile_labels(shape, level):
-    """Cluster id per texel for uniform 2^L tiles (mip level L of the RSM)."""
+def tile_rectangles(shape, level):
+    """Uniform 2^L × 2^L tiles (mip level L of the RSM) as (y0, y1, x0, x1) texel rectangles."""
     h, w = shape
     size = 1 << int(level)
-    ty = np.arange(h) // size
-    tx = np.arange(w) // size
-    nx = -(-w // size)
-    return (ty[:, None] * nx + tx[None, :]).reshape(-1)
+    return [(y, min(y + size, h), x, min(x + size, w))
+            for y in range(0, h, size) for x in range(0, w, size)]
 
 
-def importance_labels(shape, weight, count):
+#: significant digits of the cluster powers compared when choosing the next split
+TIE_DIGITS = 5
+#: relative slack of "the cumulative power reaches one half"
+TIE_TOLERANCE = 1e-5
+
+
+def _tie_key(power):
+    return float(f"{power:.{TIE_DIGITS - 1}e}")
+
+
+def importance_rectangles(shape, weight, count):
     """Power-balanced k-d partition of the RSM into at most ``count`` rectangles (MFIS criterion).
 
     Greedy and deterministic: repeatedly split the cluster of largest power (ties: lowest id)
     across its longer side at the texel row/column where its cumulative power reaches one half.
-    Zero-power clusters are never split.
+    Zero-power clusters are never split. Returns (y0, y1, x0, x1) rectangles indexed by cluster id.
+
+    Ties are decided on powers rounded to :data:`TIE_DIGITS` significant digits and the half is
+    reached within a relative :data:`TIE_TOLERANCE`: a symmetric scene has exact ties, and without
+    this, rounding noise — a translated scene (hard case: 1e4 from the origin) or float32 powers
+    from the GLSL backend — would pick different cells.
     """
     h, w = shape
     grid = np.asarray(weight, dtype=np.float64).reshape(h, w)
-    labels = np.zeros((h, w), dtype=np.int64)
-    heap = [(-grid.sum(), 0, (0, h, 0, w))]
-    next_id = 1
-    done = []
-    while heap and len(heap) + len(done) < count:
-        neg_power, cid, (y0, y1, x0, x1) = heapq.heappop(heap)
+    rects = {0: (0, h, 0, w)}
+    heap = [(-_tie_key(grid.sum()), 0)]
+    while heap and len(rects) < count:
+        neg_power, cid = heapq.heappop(heap)
+        y0, y1, x0, x1 = rects[cid]
         if -neg_power <= 0 or (y1 - y0) * (x1 - x0) <= 1:
-            done.append((neg_power, cid, (y0, y1, x0, x1)))
-            continue
+            continue  # closed: never split again
         block = grid[y0:y1, x0:x1]
         axis = 0 if (y1 - y0) >= (x1 - x0) else 1
         if block.shape[axis] == 1:
             axis = 1 - axis
         marginal = block.sum(axis=1 - axis)
         cum = np.cumsum(marginal)
-        cut = int(np.searchsorted(cum, 0.5 * cum[-1])) + 1
+        cut = int(np.searchsorted(cum, 0.5 * cum[-1] * (1.0 - TIE_TOLERANCE))) + 1
         cut = min(max(cut, 1), marginal.size - 1)
         if axis == 0:
             a, b = (y0, y0 + cut, x0, x1), (y0 + cut, y1, x0, x1)
         else:
             a, b = (y0, y1, x0, x0 + cut), (y0, y1, x0 + cut, x1)
-        labels[b[0]:b[1], b[2]:b[3]] = next_id
+        new_id = len(rects)
+        rects[cid], rects[new_id] = a, b
         pa = grid[a[0]:a[1], a[2]:a[3]].sum()
-        heapq.heappush(heap, (-pa, cid, a))
-        heapq.heappush(heap, (-(-neg_power - pa), next_id, b))
-        next_id += 1
+        pb = grid[b[0]:b[1], b[2]:b[3]].sum()
+        heapq.heappush(heap, (-_tie_key(pa), cid))
+        heapq.heappush(heap, (-_tie_key(pb), new_id))
+    return [rects[i] for i in range(len(rects))]
+
+
+def rectangle_labels(shape, rects):
+    """Cluster id per texel (row-major) of a partition given as rectangles."""
+    labels = np.zeros(shape, dtype=np.int64)
+    for i, (y0, y1, x0, x1) in enumerate(rects):
+        labels[y0:y1, x0:x1] = i
     return labels.reshape(-1)
+
+
+def cluster_rectangles(shape, clustering, level=None, count=None, weight=None):
+    """The clusters of one component as an (n, 4) int array of (y0, y1, x0, x1) rectangles.
+
+    Every clustering is a partition into texel rectangles (``count`` and ``weight`` are used by
+    ``importance``); the GLSL backend reduces moments over exactly these rectangles.
+    """
+    h, w = shape
+    if clustering == "two":
+        rects = [(0, h, 0, w)]
+    elif clustering == "texels":
+        y, x = np.divmod(np.arange(h * w), w)
+        return np.stack([y, y + 1, x, x + 1], -1)
+    elif clustering == "tiles":
+        if level is None:
+            raise ValueError("clustering='tiles' needs a level")
+        rects = tile_rectangles(shape, level)
+    elif clustering == "importance":
+        if count is None:
+            raise ValueError("clustering='importance' needs a count")
+        rects = importance_rectangles(shape, weight, count)
+    else:
+        raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
+    return np.asarray(rects, dtype=np.int64).reshape(-1, 4)
+
+
+def tile_labels(shape, level):
+    """Cluster id per texel for uniform 2^L tiles (mip level L of the RSM)."""
+    return rectangle_labels(shape, tile_rectangles(shape, level))
+
+
+def importance_labels(shape, weight, count):
+    """Cluster id per texel of :func:`importance_rectangles`."""
+    return rectangle_labels(shape, importance_rectangles(shape, weight, count))
 
 
 def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters):
@@ -214,14 +269,21 @@ def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clus
     return keep, mean, var, res, pw, count
 
 
+def variance_floor(extent):
+    """Scale-aware floor of σ²: keeps E = J/σ² finite for a receiver on a zero-variance cluster
+    (H6, H17) without touching any cluster wider than 1e-7 of the scene's ``extent``."""
+    return (1e-7 * extent) ** 2 if extent > 0 else 1e-30
+
+
 def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
-             mean_length_map="banerjee") -> VSGLSet:
+             mean_length_map="banerjee", extent=None) -> VSGLSet:
     """Build the VSGLs of one RSM (vsgl-math.md §2.6–§2.9).
 
     ``level`` selects the tile size for ``tiles``; ``count`` is the *total* VSGL budget for
     ``importance`` (split evenly between the components present). ``origin`` defaults to the mean
     of the valid texel positions; all moments are taken relative to it in float64.
     ``mean_length_map`` is ``banerjee`` (the author's current code) or ``toksvig`` (PG2015 era).
+    ``extent`` (default: that of the valid texels) sets the σ² floor (:func:`variance_floor`).
     Clusters of zero power are dropped, so an all-black RSM gives an empty set (H18).
     """
     if clustering not in CLUSTERINGS:
@@ -232,7 +294,8 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
         origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
     origin = np.asarray(origin, dtype=np.float64)
     rel = np.where(valid[:, None], rsm.position - origin, 0.0)
-    extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    if extent is None:
+        extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
     comps = vpl_components(rsm)
     present = [c for c in (DIFFUSE, GLOSSY) if comps[c][1].sum() > 0]
     parts = []
@@ -266,8 +329,6 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
     else:
         cols = [np.concatenate(c) for c in zip(*parts)]
         out = VSGLSet(origin, *cols)
-    # Scale-aware floor of σ²: keeps E = J/σ² finite for a receiver on a zero-variance cluster
-    # (H6, H17) without touching any cluster wider than 1e-7 of the RSM's extent.
-    out.variance_floor = (1e-7 * extent) ** 2 if extent > 0 else 1e-30
+    out.variance_floor = variance_floor(extent)
     out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
     return out

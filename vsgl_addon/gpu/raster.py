@@ -1,13 +1,17 @@
 """Rasterize a scene snapshot into float G-buffer targets with Blender's ``gpu`` module.
 
-One shader serves the camera G-buffer and every RSM face: it writes world position, shading
-normal, diffuse albedo and specular colour + GGX alpha to four RGBA32F targets (a float32 target
-holds positions exactly enough once they are relative to a local origin, vsgl-math.md H8).
-Rows come back bottom-to-top, as Blender's passes store them.
+One shader serves the camera G-buffer and every RSM face: it writes position (w = 1 where
+covered), the shading normal turned towards the eye (surfaces are two-sided), diffuse albedo,
+specular colour + GGX alpha, and the unit direction to the eye to five RGBA32F targets (a float32
+target holds positions exactly enough once they are relative to a local origin, vsgl-math.md H8).
+The GLSL backend reads these textures where they are; the numpy backend reads them back.
+Rows are bottom-to-top, as Blender's passes store them.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from .textures import download
 
 _SHADER = None
 
@@ -25,13 +29,21 @@ void main()
 _FRAG = """
 void main()
 {
-  vec3 n = normalize(v_nor);
+  vec3 to_eye = eye_ortho > 0.5 ? -eye_axis : normalize(eye - v_pos);
+  float n2 = dot(v_nor, v_nor);
+  vec3 n = n2 > 0.0 ? v_nor * inversesqrt(n2) : to_eye;
+  if (dot(n, to_eye) < 0.0) {
+    n = -n;
+  }
   out_pos = vec4(v_pos, 1.0);
   out_nor = vec4(n, 1.0);
   out_albedo = vec4(v_albedo, 1.0);
-  out_spec = v_spec;
+  /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
+  out_spec = vec4(v_spec.rgb, clamp(v_spec.w * v_spec.w, 4.656612873077393e-10, 1.0));
+  out_view = vec4(to_eye, 0.0);
 }
 """
+TARGETS = ("position", "normal", "albedo", "spec", "view")
 
 
 def _shader():
@@ -45,6 +57,9 @@ def _shader():
         iface.flat("VEC4", "v_spec")
         info = gpu.types.GPUShaderCreateInfo()
         info.push_constant("MAT4", "view_proj")
+        info.push_constant("VEC3", "eye")
+        info.push_constant("VEC3", "eye_axis")
+        info.push_constant("FLOAT", "eye_ortho")
         info.vertex_in(0, "VEC3", "pos")
         info.vertex_in(1, "VEC3", "nor")
         info.vertex_in(2, "VEC3", "albedo")
@@ -54,31 +69,28 @@ def _shader():
         info.fragment_out(1, "VEC4", "out_nor")
         info.fragment_out(2, "VEC4", "out_albedo")
         info.fragment_out(3, "VEC4", "out_spec")
+        info.fragment_out(4, "VEC4", "out_view")
         info.vertex_source(_VERT)
         info.fragment_source(_FRAG)
         _SHADER = gpu.shader.create_from_info(info)
     return _SHADER
 
 
-def _read(tex, w, h):
-    buf = tex.read()
-    # gpu.types.Buffer exposes a Fortran-strided view; .T.reshape restores row-major (blender-5.md §7)
-    return np.asarray(buf).T.reshape(-1).reshape(h, w, 4).astype(np.float32, copy=True)
-
-
-def rasterize(geometry, view_proj, width, height):
+def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True):
     """Draw ``geometry`` (dict of per-vertex arrays: pos, nor, albedo, spec) with ``view_proj``.
 
     ``pos`` is relative to the frame's local origin (``view_proj`` includes that translation);
-    the returned positions are in the same local frame.
-    Returns a dict of (h·w, 4) float32 arrays ``position``, ``normal``, ``albedo``, ``spec`` and a
-    boolean ``covered`` mask; rows bottom-to-top.
+    the returned positions are in the same local frame, as is ``eye`` (camera or light position);
+    ``eye_axis`` is the viewing direction, used for the direction to the eye when ``ortho``.
+    Returns a dict with ``textures`` (name → GPUTexture, names in :data:`TARGETS`) and, when
+    ``read``, the (h·w, 4) float32 arrays of every target plus the boolean ``covered`` mask.
     """
     import gpu
     from gpu_extras.batch import batch_for_shader
+    from mathutils import Matrix
 
     shader = _shader()
-    targets = [gpu.types.GPUTexture((width, height), format="RGBA32F") for _ in range(4)]
+    targets = [gpu.types.GPUTexture((width, height), format="RGBA32F") for _ in TARGETS]
     depth = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
     fb = gpu.types.GPUFrameBuffer(color_slots=targets, depth_slot=depth)
     with fb.bind():
@@ -91,12 +103,16 @@ def rasterize(geometry, view_proj, width, height):
             gpu.state.depth_mask_set(True)
             gpu.state.face_culling_set("NONE")
             shader.bind()
-            from mathutils import Matrix
             shader.uniform_float("view_proj", Matrix(np.asarray(view_proj, np.float64).tolist()))
+            shader.uniform_float("eye", tuple(map(float, eye)))
+            shader.uniform_float("eye_axis", tuple(map(float, eye_axis)))
+            shader.uniform_float("eye_ortho", 1.0 if ortho else 0.0)
             batch.draw(shader)
             gpu.state.depth_test_set("NONE")
             gpu.state.depth_mask_set(False)
-    out = {name: _read(t, width, height).reshape(-1, 4)
-           for name, t in zip(("position", "normal", "albedo", "spec"), targets)}
-    out["covered"] = out["position"][:, 3] > 0.5
+    out = {"textures": dict(zip(TARGETS, targets))}
+    if read:
+        for name, t in zip(TARGETS, targets):
+            out[name] = download(t)
+        out["covered"] = out["position"][:, 3] > 0.5
     return out

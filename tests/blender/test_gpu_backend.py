@@ -1,0 +1,184 @@
+"""GLSL backend (gpu module, llvmpipe in CI) against the core's float64 numpy path.
+
+Stated tolerances (float32 GLSL vs float64 numpy), per quantity:
+
+* shading, every receiver model except asg-asg: relative L2 of the indirect pass ≤ 2e-5 and
+  max |error| ≤ 1e-4 · max |reference|; asg-asg (3×3 eigen-decomposition in float32): 5e-4 / 2e-3;
+* generation (importance cells equal too: ties are decided at 5 significant digits): μ within 1e-6 of the RSM extent, power and J relative 1e-5 (J 2e-3:
+  η = B(r) amplifies the float32 rounding of the mean length r by 1/(1 − r)), axis 1e-5,
+  η relative 2e-3;
+* zero NaN/Inf anywhere, including the hard cases.
+"""
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from test_engine import read_exr, render_exr, rgb  # noqa: E402
+
+MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
+TOL = {"pg2015": (2e-5, 1e-4), "sg": (2e-5, 1e-4), "sg2024": (2e-5, 1e-4), "asg-asg": (5e-4, 2e-3)}
+
+
+@pytest.fixture(scope="module")
+def vsgl_pkg(vsgl_module):
+    import importlib
+    return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon")
+
+
+def in_gpu(pkg, fn):
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
+    return call_with_gpu_context(fn)
+
+
+def scene_inputs(core, offset=(0.0, 0.0, 0.0), rsm_res=32, w=40, h=24):
+    quads, light, cam = core.synthetic.wall_and_floor(offset=offset)
+    rsm = core.synthetic.spot_rsm(quads, light[0], light[1], light[2], rsm_res, light[3])
+    gb = core.synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+    return rsm, gb
+
+
+def rel_errors(a, b):
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    l2 = np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-30)
+    mx = np.abs(a - b).max() / max(np.abs(b).max(), 1e-30)
+    return l2, mx
+
+
+def core_of(pkg):
+    import importlib
+    names = ("synthetic", "vsgl", "shading", "reference", "metrics")
+    mods = {n: importlib.import_module(f"{pkg.__name__}.core.{n}") for n in names}
+    return type("Core", (), mods)
+
+
+def test_shading_parity_every_model(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm, gb = scene_inputs(core)
+    sets = {"importance": core.vsgl.generate(rsm, "importance", count=32),
+            "texels": core.vsgl.generate(rsm, "texels")}
+    out = in_gpu(vsgl_pkg, lambda: {(c, m): gshade.shade(gb, vs, m) for c, vs in sets.items()
+                                    for m in MODELS})
+    for (c, m), g in out.items():
+        ref = core.shading.shade(gb, sets[c], m, dtype=np.float64)
+        assert np.isfinite(g.total).all()
+        l2, mx = rel_errors(g.total, ref.total)
+        tol_l2, tol_max = TOL[m]
+        assert l2 <= tol_l2 and mx <= tol_max, (c, m, l2, mx)
+        assert np.abs(ref.total).max() > 0  # the comparison is not vacuous
+
+
+def test_shading_far_from_origin(vsgl_pkg):
+    """Hard case: the whole scene 1e4 units away — the image equals the canonical one."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm0, gb0 = scene_inputs(core)
+    rsm1, gb1 = scene_inputs(core, offset=(1e4, -1e4, 1e4))
+    vs0 = core.vsgl.generate(rsm0, "importance", count=32)
+    vs1 = core.vsgl.generate(rsm1, "importance", count=32)
+    g = in_gpu(vsgl_pkg, lambda: gshade.shade(gb1, vs1, "sg2024"))
+    ref = core.shading.shade(gb0, vs0, "sg2024", dtype=np.float64)
+    l2, _ = rel_errors(g.total, ref.total)
+    assert l2 < 1e-3, l2
+
+
+def hard_gbuffer(core, vs, rng):
+    """Receivers at VSGL means, grazing and back-facing views, roughness 2^-31 … 1, black albedo."""
+    n = 512
+    pos = np.concatenate([vs.origin + vs.mean[rng.integers(0, len(vs), n // 2)],
+                          vs.origin + rng.normal(size=(n // 2, 3))])
+    nrm = rng.normal(size=(n, 3))
+    view = rng.normal(size=(n, 3))
+    view[: n // 4] = nrm[: n // 4] * 1e-7 + np.cross(nrm[: n // 4], [0.0, 0.0, 1.0])  # grazing
+    alpha = rng.choice([2.0 ** -31, 1e-4, 0.0225, 0.5, 1.0], n)
+    albedo = rng.uniform(size=(n, 3))
+    albedo[:32] = 0.0
+    return core.shading.GBuffer(pos, nrm, view, albedo, np.full((n, 3), 0.9), alpha)
+
+
+def test_hard_cases_finite_and_in_parity(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rng = np.random.default_rng(7)
+    rsm, _ = scene_inputs(core)
+    vs = core.vsgl.generate(rsm, "tiles", level=2)
+    gb = hard_gbuffer(core, vs, rng)
+    out = in_gpu(vsgl_pkg, lambda: {m: gshade.shade(gb, vs, m) for m in MODELS})
+    for m, g in out.items():
+        assert np.isfinite(g.diffuse).all() and np.isfinite(g.glossy).all(), m
+        ref = core.shading.shade(gb, vs, m, dtype=np.float64)
+        f32 = core.shading.shade(gb, vs, m, dtype=np.float32)
+        # near-mirror receivers at n·v = 1e-7 are ill-conditioned in any float32 code (n·v itself
+        # is rounded by ~50 %): the GLSL pass must be as close to float64 as numpy's float32 is
+        l2, _ = rel_errors(g.total, ref.total)
+        l2_np32, _ = rel_errors(f32.total, ref.total)
+        assert l2 <= 2.0 * l2_np32 + 10 * TOL[m][0], (m, l2, l2_np32)
+
+
+@pytest.mark.parametrize("clustering,kw", [("two", {}), ("tiles", {"level": 2}), ("texels", {}),
+                                           ("importance", {"count": 48})])
+def test_generation_parity(vsgl_pkg, clustering, kw):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import generate as ggen
+    rsm, _ = scene_inputs(core, offset=(1e4, 0.0, -1e4))  # far from the origin (H8)
+    ref = core.vsgl.generate(rsm, clustering, **kw)
+    g = in_gpu(vsgl_pkg, lambda: ggen.generate(rsm, clustering, **kw))
+    assert len(g) == len(ref) > 0
+    extent = np.ptp(rsm.position[rsm.valid], axis=0).max()
+    assert np.abs((g.origin + g.mean) - (ref.origin + ref.mean)).max() <= 1e-6 * extent
+    assert np.abs(g.variance - ref.variance).max() <= 1e-6 * extent ** 2
+    assert rel_errors(g.power, ref.power)[1] <= 1e-5
+    assert np.abs(g.axis - ref.axis).max() <= 1e-5
+    assert np.abs(g.sharpness / ref.sharpness - 1).max() <= 2e-3
+    assert rel_errors(g.intensity, ref.intensity)[1] <= 2e-3
+    assert (g.component == ref.component).all()
+    assert g.variance_floor == pytest.approx(ref.variance_floor)
+
+
+def test_zero_power_rsm_gives_no_vsgls(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import generate as ggen
+    rsm, _ = scene_inputs(core)
+    rsm.albedo[:] = 0.0
+    rsm.specular[:] = 0.0
+    for clustering in ("two", "importance"):
+        g = in_gpu(vsgl_pkg, lambda: ggen.generate(rsm, clustering, count=16))
+        assert len(g) == 0
+
+
+def test_cancel_between_bands(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm, gb = scene_inputs(core)
+    vs = core.vsgl.generate(rsm, "two")
+    with pytest.raises(core.shading.Cancelled):
+        in_gpu(vsgl_pkg, lambda: gshade.shade(gb, vs, "sg2024", should_stop=lambda: True))
+
+
+def test_rendered_scene_glsl_equals_numpy(demo_scene, tmp_path):
+    """The engine end to end: same raster, same clusters, GLSL vs NumPy indirect pass."""
+    demo_scene.vsgl.direct_source = "NONE"
+    demo_scene.vsgl.clustering = "tiles"
+    demo_scene.vsgl.level = 3
+    out = {}
+    for backend in ("GLSL", "NUMPY"):
+        demo_scene.vsgl.backend = backend
+        render_exr(demo_scene, tmp_path / f"{backend}.exr")
+        out[backend] = read_exr(tmp_path / f"{backend}.exr")
+    for layer in ("VSGL Indirect", "VSGL Diffuse", "VSGL Glossy"):
+        a, b = rgb(out["GLSL"], f"ViewLayer.{layer}"), rgb(out["NUMPY"], f"ViewLayer.{layer}")
+        assert np.isfinite(a).all()
+        assert np.abs(b).max() > 0
+        l2, mx = rel_errors(a, b)
+        assert l2 <= 1e-4 and mx <= 1e-3, (layer, l2, mx)
+
+
+def test_float64_runs_on_numpy_with_a_message(demo_scene, tmp_path, capfd):
+    demo_scene.vsgl.direct_source = "NONE"
+    demo_scene.vsgl.backend = "AUTO"
+    demo_scene.vsgl.precision = "float64"
+    render_exr(demo_scene, tmp_path / "f64.exr")
+    captured = capfd.readouterr()
+    assert "Float64 precision runs on the NumPy backend" in captured.out + captured.err
+    assert "VSGL timings (numpy)" in captured.out + captured.err

@@ -1,0 +1,161 @@
+"""GLSL VSGL generation: per-texel VPLs and power-weighted cluster moments on the GPU.
+
+Two kernels (``shaders/vpl.glsl``, ``shaders/moments.glsl``) read the RSM textures the raster
+stage left on the GPU — the RSM itself is never read back. Clusters are texel rectangles
+(:func:`core.vsgl.cluster_rectangles`); for ``importance`` the k-d split needs the per-texel
+power, so only that (one float per texel and component) is read back, split on the CPU and the
+rectangles sent back up. The small VSGL table (K × 16 floats) is read back to drop zero-power
+clusters and to report statistics.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.numerics import normalize
+from ..core.vsgl import DIFFUSE, GLOSSY, VSGLSet, cluster_rectangles, empty_set, variance_floor
+from . import textures
+
+_SHADERS = {}
+LOCAL = 8
+GROUP = 256
+MAX_GROUPS = 65535
+
+
+def _vpl_shader(from_texture):
+    key = ("vpl", bool(from_texture))
+    if key not in _SHADERS:
+        import gpu
+        info = gpu.types.GPUShaderCreateInfo()
+        names = ["r_pos", "r_nor", "r_albedo", "r_spec"] + (["r_flux", "r_tolight"] if from_texture else [])
+        for slot, name in enumerate(names):
+            info.sampler(slot, "FLOAT_2D", name)
+        for slot, name in enumerate(("vpl_d", "vpl_s", "vpl_lobe")):
+            info.image(slot, "RGBA32F", "FLOAT_2D", name, qualifiers={"WRITE"})
+        info.push_constant("IVEC2", "size")
+        info.push_constant("VEC3", "light_pos")
+        info.push_constant("VEC3", "face_axis")
+        info.push_constant("VEC3", "light_rgb")
+        info.push_constant("VEC4", "light_params")
+        info.define("FLUX_FROM_TEXTURE", "1" if from_texture else "0")
+        info.local_group_size(LOCAL, LOCAL)
+        info.compute_source(textures.shader_source("sg_lib.glsl", "vpl.glsl"))
+        _SHADERS[key] = gpu.shader.create_from_info(info)
+    return _SHADERS[key]
+
+
+def _moments_shader():
+    if "moments" not in _SHADERS:
+        import gpu
+        info = gpu.types.GPUShaderCreateInfo()
+        for slot, name in enumerate(("r_pos", "r_nor", "vpl_d", "vpl_s", "vpl_lobe", "clusters")):
+            info.sampler(slot, "FLOAT_2D", name)
+        info.image(0, "RGBA32F", "FLOAT_2D", "vsgl_out", qualifiers={"WRITE"})
+        info.push_constant("INT", "cluster0")
+        info.local_group_size(GROUP, 1)
+        info.compute_source(textures.shader_source("sg_lib.glsl", "moments.glsl"))
+        _SHADERS["moments"] = gpu.shader.create_from_info(info)
+    return _SHADERS["moments"]
+
+
+def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=None):
+    """Push constants of the VPL kernel for one RSM face (same units as core.lights).
+
+    ``kind`` is ``point``, ``spot`` or ``sun``; ``plane = 2 tan(φ/2)/N``; ``light_rgb`` is the
+    radiant intensity (W/sr) or, for the sun, the flux per texel (W); ``spot = (size, blend)``.
+    """
+    cos_half, width, code = 1.0, 1.0, {"point": 0.0, "spot": 1.0, "sun": 2.0}[kind]
+    if spot is not None:
+        cos_half = float(np.cos(0.5 * spot[0]))
+        width = max((1.0 - cos_half) * spot[1], 1e-8)
+    return {"light_pos": tuple(map(float, light_position)), "face_axis": tuple(map(float, face_axis)),
+            "light_rgb": tuple(map(float, light_rgb)), "light_params": (float(plane), cos_half, width, code)}
+
+
+def _vpl(rtex, shape, uniforms):
+    import gpu
+    h, w = shape
+    shader = _vpl_shader("flux" in rtex)
+    out = {name: textures.empty(w, h) for name in ("vpl_d", "vpl_s", "vpl_lobe")}
+    shader.bind()
+    for name, key in (("r_pos", "pos"), ("r_nor", "nor"), ("r_albedo", "albedo"), ("r_spec", "spec")):
+        shader.uniform_sampler(name, rtex[key])
+    if "flux" in rtex:
+        shader.uniform_sampler("r_flux", rtex["flux"])
+        shader.uniform_sampler("r_tolight", rtex["to_light"])
+        uniforms = {}  # the light's push constants are compiled out
+    for name, tex in out.items():
+        shader.image(name, tex)
+    shader.uniform_int("size", (int(w), int(h)))
+    for name, value in uniforms.items():
+        shader.uniform_float(name, value)
+    gpu.compute.dispatch(shader, -(-w // LOCAL), -(-h // LOCAL), 1)
+    return out
+
+
+def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None, extent=0.0):
+    """VSGLs of one RSM face whose textures (``pos`` xyz + valid, ``nor``, ``albedo``, ``spec``
+    rgb + GGX α, optionally ``flux``/``to_light``) are on the GPU. Means are in the textures' frame
+    (origin 0)."""
+    import gpu
+    h, w = shape
+    vpl = _vpl(rtex, shape, uniforms)
+    comps = [DIFFUSE, GLOSSY]
+    if clustering == "importance":
+        weights = {DIFFUSE: textures.download(vpl["vpl_d"])[:, 3].astype(np.float64),
+                   GLOSSY: textures.download(vpl["vpl_s"])[:, 3].astype(np.float64)}
+        comps = [c for c in comps if weights[c].sum() > 0]
+        rect_sets = [cluster_rectangles(shape, clustering, count=max(1, int(count) // max(1, len(comps))),
+                                        weight=weights[c]) for c in comps]
+    else:
+        rect_sets = [cluster_rectangles(shape, clustering, level=level) for _ in comps]
+    if not comps:
+        return empty_set(), 0
+    rects = np.concatenate(rect_sets).astype(np.float32)
+    comp = np.concatenate([np.full(len(r), c, np.float32) for r, c in zip(rect_sets, comps)])
+    n = rects.shape[0]
+    table = np.zeros((2, n, 4), np.float32)
+    table[0] = rects
+    table[1, :, 0] = comp
+    clusters = textures.upload(table, n, 2)
+    out = textures.empty(n, 4)
+    shader = _moments_shader()
+    for c0 in range(0, n, MAX_GROUPS):
+        shader.bind()
+        for name, tex in (("r_pos", rtex["pos"]), ("r_nor", rtex["nor"]), ("vpl_d", vpl["vpl_d"]),
+                          ("vpl_s", vpl["vpl_s"]), ("vpl_lobe", vpl["vpl_lobe"]), ("clusters", clusters)):
+            shader.uniform_sampler(name, tex)
+        shader.image("vsgl_out", out)
+        shader.uniform_int("cluster0", int(c0))
+        gpu.compute.dispatch(shader, min(MAX_GROUPS, n - c0), 1, 1)
+    return _table_to_set(textures.download(out).reshape(4, n, 4), rects, extent), n
+
+
+def _table_to_set(tab, rects, extent):
+    keep = tab[3, :, 3] > 0
+    t = tab[:, keep].astype(np.float64)
+    size = (rects[keep, 1] - rects[keep, 0]) * (rects[keep, 3] - rects[keep, 2])
+    out = VSGLSet(np.zeros(3), t[0, :, :3], t[0, :, 3], -t[1, :, :3], t[1, :, 3], t[3, :, :3],
+                  t[2, :, 3].round().astype(np.int8), size.astype(np.int64), variance_floor(extent))
+    return out
+
+
+def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=None):
+    """GLSL counterpart of :func:`core.vsgl.generate` for an RSM given as arrays (GGX, Banerjee)."""
+    valid = rsm.valid
+    if origin is None:
+        origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
+    origin = np.asarray(origin, np.float64)
+    rel = np.where(valid[:, None], rsm.position - origin, 0.0)
+    if extent is None:
+        extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    h, w = rsm.shape
+    n = rsm.n_texels
+    z = np.zeros(n)
+    cols = {"pos": [rel, valid], "nor": [normalize(rsm.normal), z], "albedo": [rsm.albedo, z],
+            "spec": [rsm.specular, np.clip(rsm.alpha, 2.0 ** -31, 1.0)],
+            "flux": [np.where(valid[:, None], rsm.flux, 0.0), z], "to_light": [rsm.to_light, z]}
+    rtex = {k: textures.upload(textures.pack(c, n, w)[0], w, h) for k, c in cols.items()}
+    vs, _ = generate_textures(rtex, rsm.shape, None, clustering, level, count, extent)
+    vs.origin = origin
+    vs.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(vs), "backend": "glsl"}
+    return vs

@@ -1,0 +1,127 @@
+"""GLSL shading backend: the indirect term of every receiver model on the GPU (gpu module).
+
+The kernel (``shaders/shade.glsl``) runs one invocation per pixel and loops over the VSGL table,
+so memory is O(pixels + VSGLs). Work is dispatched in bands of rows so that ``should_stop`` and
+``progress`` are honoured between bands; the result comes back in one read-back.
+Must run inside a GPU context (``render()`` with ``bl_use_gpu_context``, or
+:func:`.context.call_with_gpu_context`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.numerics import finite_or_zero, normalize
+from ..core.shading import MODELS, Cancelled, Indirect
+from . import textures
+
+MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
+_SHADERS = {}
+#: (pixel × VSGL) pairs per dispatch: small enough for a responsive cancel and no GPU watchdog
+BAND_PAIRS = 1 << 24
+LOCAL = 8
+
+
+def _shader(model):
+    if model not in _SHADERS:
+        import gpu
+        info = gpu.types.GPUShaderCreateInfo()
+        for slot, name in enumerate(("g_pos", "g_nor", "g_view", "g_albedo", "g_spec", "vsgl_tab")):
+            info.sampler(slot, "FLOAT_2D", name)
+        info.image(0, "RGBA32F", "FLOAT_2D", "out_diffuse", qualifiers={"WRITE"})
+        info.image(1, "RGBA32F", "FLOAT_2D", "out_glossy", qualifiers={"WRITE"})
+        info.push_constant("INT", "k_count")
+        info.push_constant("INT", "row0")
+        info.push_constant("IVEC2", "size")
+        info.push_constant("FLOAT", "var_floor")
+        info.define("MODEL", str(MODEL_IDS[model]))
+        info.local_group_size(LOCAL, LOCAL)
+        info.compute_source(textures.shader_source("sg_lib.glsl", "shade.glsl"))
+        _SHADERS[model] = gpu.shader.create_from_info(info)
+    return _SHADERS[model]
+
+
+def vsgl_table(vsgls):
+    """The (K × 3) RGBA table the kernel reads: (μ, σ²), (−ξ_e, η), (J, component)."""
+    k = len(vsgls)
+    tab = np.zeros((3, max(k, 1), 4), np.float32)
+    if k:
+        tab[0, :k, :3] = vsgls.mean
+        tab[0, :k, 3] = vsgls.variance
+        tab[1, :k, :3] = -vsgls.axis
+        tab[1, :k, 3] = vsgls.sharpness
+        tab[2, :k, :3] = vsgls.intensity
+        tab[2, :k, 3] = vsgls.component
+    return textures.upload(tab, max(k, 1), 3)
+
+
+def variance_floor(vsgls):
+    """The same σ² floor as the float32 numpy path (core.shading.shade)."""
+    return float(max(vsgls.variance_floor, float(np.finfo(np.float32).tiny) * 1e8))
+
+
+def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None):
+    """Dispatch the kernel over a G-buffer already on the GPU.
+
+    ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``view``, ``albedo``, ``spec`` (rgb, w = GGX α)
+    to textures of ``width × height``. Returns the (diffuse, glossy) output textures.
+    """
+    import gpu
+    if model not in MODEL_IDS:
+        raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
+    shader = _shader(model)
+    out_d = textures.empty(width, height)
+    out_g = textures.empty(width, height)
+    band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
+    groups_x = -(-width // LOCAL)
+    for row0 in range(0, height, band):
+        if should_stop is not None and should_stop():
+            raise Cancelled()
+        rows = min(band, height - row0)
+        shader.bind()
+        for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_view", "view"),
+                          ("g_albedo", "albedo"), ("g_spec", "spec")):
+            shader.uniform_sampler(name, gtex[key])
+        shader.uniform_sampler("vsgl_tab", table)
+        shader.image("out_diffuse", out_d)
+        shader.image("out_glossy", out_g)
+        shader.uniform_int("k_count", int(k))
+        shader.uniform_int("row0", int(row0))
+        shader.uniform_int("size", (int(width), int(height)))
+        shader.uniform_float("var_floor", float(floor))
+        gpu.compute.dispatch(shader, groups_x, -(-rows // LOCAL), 1)
+        if progress is not None:
+            progress(min(1.0, (row0 + rows) / height))
+    return out_d, out_g
+
+
+def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024):
+    """GLSL counterpart of :func:`core.shading.shade` for G-buffer arrays (float32, GGX).
+
+    Positions are uploaded relative to ``vsgls.origin`` like the numpy path (H8).
+    """
+    n = len(gbuffer)
+    w = max(1, min(width, n))
+    valid = gbuffer.valid
+    x = np.where(valid[:, None], gbuffer.position - vsgls.origin, 0.0)
+    alpha = np.clip(gbuffer.alpha, 2.0 ** -31, 1.0)
+    cols = {
+        "pos": [x, valid.astype(np.float32)],
+        "nor": [normalize(gbuffer.normal), np.zeros(n)],
+        "view": [normalize(gbuffer.view), np.zeros(n)],
+        "albedo": [gbuffer.albedo, np.zeros(n)],
+        "spec": [gbuffer.specular, alpha],
+    }
+    gtex = {}
+    for key, c in cols.items():
+        data, w_, h = textures.pack(c, n, w)
+        gtex[key] = textures.upload(data, w_, h)
+    h = gtex["pos"].height
+    k = len(vsgls)
+    if k == 0 or not valid.any():
+        z = np.zeros((n, 3), np.float32)
+        return Indirect(z, z.copy())
+    out_d, out_g = shade_textures(gtex, w, h, vsgl_table(vsgls), k, variance_floor(vsgls), model,
+                                  should_stop, progress)
+    d = textures.download(out_d)[:n, :3]
+    g = textures.download(out_g)[:n, :3]
+    return Indirect(finite_or_zero(d), finite_or_zero(g))

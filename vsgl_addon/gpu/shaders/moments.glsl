@@ -1,0 +1,103 @@
+/* Power-weighted VSGL moments of one cluster per work group (core/vsgl._cluster_moments and
+ * generate, §2.6–§2.7). A cluster is a texel rectangle (y0, y1, x0, x1) of one component; every
+ * clustering the core has (two, tiles, texels, importance k-d cells) is a list of rectangles.
+ * Each of the GROUP threads sums a strided subset, then a shared-memory tree adds the partial sums
+ * (pairwise summation: error O(ε log n) instead of O(ε n)). The variance is a second pass about μ,
+ * exact where E|y|² − |μ|² would cancel (H7). Positions are relative to the frame's local origin
+ * (H8). Output rows: 0 (μ, σ²), 1 (−ξ_e, η), 2 (J, component), 3 (Φ, W). */
+#define GROUP 256
+#define LAMBERT_MEAN_LENGTH 0.5749255543539332
+shared float s_w[GROUP];
+shared vec3 s_y[GROUP];
+shared vec3 s_r[GROUP];
+shared vec3 s_p[GROUP];
+
+void reduce_shared(uint lid)
+{
+  for (uint stride = uint(GROUP) / 2u; stride > 0u; stride >>= 1u) {
+    if (lid < stride) {
+      s_w[lid] += s_w[lid + stride];
+      s_y[lid] += s_y[lid + stride];
+      s_r[lid] += s_r[lid + stride];
+      s_p[lid] += s_p[lid + stride];
+    }
+    barrier();
+  }
+}
+
+void main()
+{
+  int cid = int(gl_WorkGroupID.x) + cluster0;
+  uint lid = gl_LocalInvocationID.x;
+  vec4 rect = texelFetch(clusters, ivec2(cid, 0), 0);
+  int comp = int(texelFetch(clusters, ivec2(cid, 1), 0).x + 0.5);
+  int y0 = int(rect.x + 0.5), y1 = int(rect.y + 0.5), x0 = int(rect.z + 0.5), x1 = int(rect.w + 0.5);
+  int wdt = max(x1 - x0, 1);
+  int count = max(y1 - y0, 0) * max(x1 - x0, 0);
+
+  float w_acc = 0.0;
+  vec3 y_acc = vec3(0.0), r_acc = vec3(0.0), p_acc = vec3(0.0);
+  for (int i = int(lid); i < count; i += GROUP) {
+    ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
+    vec4 pw = comp == 0 ? texelFetch(vpl_d, px, 0) : texelFetch(vpl_s, px, 0);
+    if (pw.w > 0.0) {
+      vec3 pos = texelFetch(r_pos, px, 0).xyz;
+      vec3 axis;
+      float ml;
+      if (comp == 0) {
+        axis = safe_normalize(texelFetch(r_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+        ml = LAMBERT_MEAN_LENGTH;
+      }
+      else {
+        vec4 lobe = texelFetch(vpl_lobe, px, 0);
+        axis = lobe.xyz;
+        ml = lobe.w;
+      }
+      w_acc += pw.w;
+      y_acc += pw.w * pos;
+      r_acc += (pw.w * ml) * axis;
+      p_acc += pw.rgb;
+    }
+  }
+  s_w[lid] = w_acc;
+  s_y[lid] = y_acc;
+  s_r[lid] = r_acc;
+  s_p[lid] = p_acc;
+  barrier();
+  reduce_shared(lid);
+  float W = s_w[0];
+  vec3 mu = W > 0.0 ? s_y[0] / W : vec3(0.0);
+  vec3 res = W > 0.0 ? s_r[0] / W : vec3(0.0);
+  vec3 power = s_p[0];
+  barrier();
+
+  /* second pass: Σ w |y − μ|² */
+  float v_acc = 0.0;
+  for (int i = int(lid); i < count; i += GROUP) {
+    ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
+    float w = comp == 0 ? texelFetch(vpl_d, px, 0).w : texelFetch(vpl_s, px, 0).w;
+    if (w > 0.0) {
+      vec3 d = texelFetch(r_pos, px, 0).xyz - mu;
+      v_acc += w * dot(d, d);
+    }
+  }
+  s_w[lid] = v_acc;
+  barrier();
+  for (uint stride = uint(GROUP) / 2u; stride > 0u; stride >>= 1u) {
+    if (lid < stride) {
+      s_w[lid] += s_w[lid + stride];
+    }
+    barrier();
+  }
+  if (lid == 0u) {
+    float var = W > 0.0 ? s_w[0] / (2.0 * W) : 0.0;
+    float r = length(res);
+    vec3 axis = r > 0.0 ? res / r : vec3(0.0, 0.0, 1.0);
+    float eta = min(banerjee_sharpness(clamp(r, 0.0, 1.0)), SHARPNESS_MAX);
+    vec3 j = power / (TWO_PI_F * sg_integral(eta));
+    imageStore(vsgl_out, ivec2(cid, 0), vec4(mu, var));
+    imageStore(vsgl_out, ivec2(cid, 1), vec4(-axis, eta));
+    imageStore(vsgl_out, ivec2(cid, 2), vec4(W > 0.0 ? j : vec3(0.0), float(comp)));
+    imageStore(vsgl_out, ivec2(cid, 3), vec4(power, W));
+  }
+}

@@ -1,0 +1,175 @@
+/* One-bounce indirect radiance from a VSGL table at G-buffer pixels: the GLSL twin of
+ * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
+ * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
+ * pixel × VSGL temporary exists anywhere. VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). */
+
+float ggx_g1(float z, float alpha)
+{
+  float a2 = alpha * alpha;
+  float zc = clamp(z, 1e-7, 1.0);
+  return 2.0 * zc / (zc + sqrt(a2 + (1.0 - a2) * zc * zc));
+}
+
+/* Per-pixel part of Eq. 12 of Tokuyoshi et al. 2024 (core/shading._sg2024_glossy). */
+struct Pixel2024 {
+  vec3 t, b, w, r_d;
+  float wz, mxx, myy, mxy, det4m, beta, kappa_r, g1v;
+};
+
+Pixel2024 setup_2024(vec3 n, vec3 v, float alpha)
+{
+  Pixel2024 P;
+  onb_duff(n, P.t, P.b);
+  P.w = vec3(dot(v, P.t), dot(v, P.b), dot(v, n));
+  P.wz = max(P.w.z, 1e-6);
+  float wxy = sqrt(P.w.x * P.w.x + P.w.y * P.w.y);
+  float vx = wxy > 0.0 ? P.w.x / wxy : 1.0;
+  float vy = wxy > 0.0 ? P.w.y / wxy : 0.0;
+  float ja = 0.5;
+  float jb = 0.5 / P.wz;
+  P.mxx = (vx * ja) * (vx * ja) + (vy * jb) * (vy * jb);
+  P.myy = (vy * ja) * (vy * ja) + (vx * jb) * (vx * jb);
+  P.mxy = vx * vy * (ja * ja - jb * jb);
+  P.det4m = 1.0 / (4.0 * P.wz * P.wz);
+  float a2 = alpha * alpha;
+  /* β ≥ 1e15 and s² ≥ 1e15 (below) give A_f = I to float precision: clamping them keeps every
+   * later product finite without changing the result. */
+  P.beta = min(a2 / max(1.0 - a2, FLT_MIN), 1e15);
+  P.kappa_r = (1.0 - a2) / max(2.0 * a2, FLT_MIN);
+  vec3 wl = vec3(P.w.x, P.w.y, P.wz);
+  vec3 md = dominant_visible_normal(wl, alpha);
+  vec3 rl = reflect_about(wl, md);
+  P.r_d = rl.x * P.t + rl.y * P.b + rl.z * n;
+  P.g1v = ggx_g1(P.wz, alpha);
+  return P;
+}
+
+float glossy_2024(Pixel2024 P, vec3 n, float alpha, vec3 xi, float kappa, float log_a)
+{
+  float s2 = min(1.0 / max(kappa, FLT_MIN), 1e15);
+  float be = P.beta;
+  float axx = be + 2.0 * s2 * P.mxx;
+  float ayy = be + 2.0 * s2 * P.myy;
+  float axy = 2.0 * s2 * P.mxy;
+  /* the expanded determinant with the §4.5 cross term; the per-diagonal map where it would
+   * overflow (H12), decided in log2 so no Inf is ever formed */
+  bool fin = log2(s2) + log2(max(be * (P.mxx + P.myy), FLT_MIN)) < 118.0 &&
+             2.0 * log2(s2) + log2(P.det4m) < 118.0;
+  float fxx, fyy, fxy;
+  if (fin) {
+    float det = be * be + 2.0 * s2 * (be * P.myy + be * P.mxx) + s2 * s2 * P.det4m;
+    float den = 1.0 + axx + ayy + det;
+    fxx = (axx + det) / den;
+    fyy = (ayy + det) / den;
+    fxy = axy / den;
+  }
+  else {
+    fxx = axx / (axx + 1.0);
+    fyy = ayy / (ayy + 1.0);
+    fxy = 0.0;
+  }
+  float fdet = max(fxx * fyy - fxy * fxy, FLT_MIN);
+  vec3 xl = vec3(dot(xi, P.t), dot(xi, P.b), dot(xi, n));
+  vec3 h = safe_normalize(P.w + xl, vec3(0.0, 0.0, 1.0));
+  float q = min((fyy * h.x * h.x - 2.0 * fxy * h.x * h.y + fxx * h.y * h.y) / fdet + h.z * h.z,
+                1e18);
+  float d = 1.0 / max(M_PI_F * sqrt(fdet) * q * q, FLT_MIN);
+  float proj = sqrt(max(fxx * P.w.x * P.w.x + 2.0 * fxy * P.w.x * P.w.y + fyy * P.w.y * P.w.y
+                        + P.wz * P.wz, FLT_MIN));
+  float p = d / (4.0 * proj);
+  vec3 u_p = P.kappa_r * P.r_d + kappa * xi;
+  float kp = length(u_p);
+  float vis = vmf_hemispherical_integral(dot(safe_normalize(u_p, n), n), kp);
+  float zl = dot(xi, n);
+  float g_ratio = 1.0;
+  if (zl > 0.0) {
+    float zc = clamp(zl, 1e-7, 1.0);
+    g_ratio = masking_over_4(P.wz, zc, alpha) * 4.0 * P.wz * zc / P.g1v;
+  }
+  return exp(log_a) * vis * p * sg_integral(kappa) * g_ratio;
+}
+
+float finite_weight(float w) { return (w >= 0.0 && w <= FLT_MAX) ? w : 0.0; }
+
+void main()
+{
+  ivec2 px = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, row0);
+  if (px.x >= size.x || px.y >= size.y) {
+    return;
+  }
+  vec4 p4 = texelFetch(g_pos, px, 0);
+  vec3 acc_d = vec3(0.0);
+  vec3 acc_g = vec3(0.0);
+  vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
+  vec4 spec = texelFetch(g_spec, px, 0);
+  if (p4.w > 0.5) {
+    vec3 x = p4.xyz;
+    vec3 n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+    vec3 v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+    float alpha = clamp(spec.w, ALPHA_MIN, 1.0);
+    bool front = dot(n, v) > 0.0;
+#if MODEL == 3
+    Pixel2024 P = setup_2024(n, v, alpha);
+#else
+    vec3 rx, ry, rz;
+    float rlx, rly;
+    reflection_asg(n, v, alpha, rx, ry, rz, rlx, rly);
+    float eta_r = 2.0 * sqrt(rlx * rly);
+    float cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
+#endif
+    for (int k = 0; k < k_count; k++) {
+      vec4 t0 = texelFetch(vsgl_tab, ivec2(k, 0), 0);
+      vec4 t1 = texelFetch(vsgl_tab, ivec2(k, 1), 0);
+      vec4 t2 = texelFetch(vsgl_tab, ivec2(k, 2), 0);
+      vec3 ell = t0.xyz - x;
+      float d2 = dot(ell, ell);
+      bool near_ = d2 <= var_floor;
+      vec3 omega_c = near_ ? n : ell * inversesqrt(d2);
+      float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);  /* d²/2^41 */
+      float eta_v = min(d2 / var_t, SHARPNESS_MAX);
+      float inv_var = 1.0 / var_t;
+      vec3 xi;
+      float kappa, log_a;
+      sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
+      float a = exp(log_a);
+      float wd;
+#if MODEL == 0
+      if (t2.w < 0.5) {
+        wd = sg_integral(eta_v) * sg_eval(omega_c, t1.xyz, t1.w) * max(dot(n, omega_c), 0.0) / M_PI_F;
+      }
+      else {
+        wd = a * sg_integral(kappa) * max(dot(n, xi), 0.0) / M_PI_F;
+      }
+#else
+      wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
+#endif
+      float wg = 0.0;
+      if (front) {
+#if MODEL == 3
+        wg = glossy_2024(P, n, alpha, xi, kappa, log_a);
+#else
+        vec3 w_dom = safe_normalize(eta_r * rz + kappa * xi, vec3(0.0, 0.0, 1.0));
+        float coef = brdf_cos_over_ndf(n, v, w_dom, alpha) * cap_ratio;
+#  if MODEL == 0
+        float integral = asg_sg_product_integral(rx, ry, rz, rlx, rly, xi, kappa);
+#  elif MODEL == 1
+        vec3 xi2;
+        float k2, la2;
+        sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
+        float integral = exp(la2) * sg_integral(k2);
+#  else
+        vec3 tl, bl;
+        onb_duff(xi, tl, bl);
+        float integral = asg_asg_product_integral(rx, ry, rz, rlx, rly, tl, bl, xi,
+                                                  0.5 * kappa, 0.5 * kappa);
+#  endif
+        wg = coef * a * integral;
+#endif
+      }
+      acc_d += finite_weight(wd * inv_var) * t2.rgb;
+      acc_g += finite_weight(wg * inv_var) * t2.rgb;
+    }
+  }
+  imageStore(out_diffuse, px, vec4(albedo * acc_d, 1.0));
+  imageStore(out_glossy, px, vec4(spec.rgb * acc_g, 1.0));
+}

@@ -1,0 +1,56 @@
+"""numpy ↔ ``gpu.types.GPUTexture`` at the boundary of the GLSL backend (RGBA32F only).
+
+Rows are bottom-to-top as in OpenGL; a flat array of n items is laid out row-major in a
+``width × ceil(n/width)`` texture, padded with zeros.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+_SHADER_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders")
+
+
+def shader_source(*names):
+    """Concatenated GLSL sources from ``shaders/`` (the toolbox first, then the kernel)."""
+    parts = []
+    for name in names:
+        with open(os.path.join(_SHADER_DIR, name), encoding="utf-8") as fh:
+            parts.append(fh.read())
+    return "\n".join(parts)
+
+
+def upload(rgba, width, height):
+    """A ``width × height`` RGBA32F texture holding ``rgba`` (any shape with 4·w·h floats)."""
+    import gpu
+    data = np.ascontiguousarray(rgba, np.float32).reshape(-1)
+    if data.size != 4 * width * height:
+        raise ValueError(f"texture data has {data.size} floats, expected {4 * width * height}")
+    buf = gpu.types.Buffer("FLOAT", data.size, data)
+    return gpu.types.GPUTexture((width, height), format="RGBA32F", data=buf)
+
+
+def empty(width, height):
+    import gpu
+    return gpu.types.GPUTexture((width, height), format="RGBA32F")
+
+
+def download(tex):
+    """(h·w, 4) float32 array, row-major (blender-5.md §7: the Buffer view is Fortran-strided)."""
+    buf = tex.read()
+    arr = np.asarray(buf)
+    h, w = tex.height, tex.width
+    return arr.T.reshape(-1).reshape(h * w, 4).astype(np.float32, copy=True)
+
+
+def pack(columns, n, width):
+    """Stack per-item columns (each (n,) or (n, k)) into (rows·width, 4) RGBA, zero padded."""
+    height = max(1, -(-n // width))
+    out = np.zeros((height * width, 4), np.float32)
+    c = 0
+    for col in columns:
+        col = np.asarray(col, np.float32).reshape(n, -1)
+        out[:n, c:c + col.shape[1]] = col
+        c += col.shape[1]
+    return out, width, height
