@@ -1,7 +1,7 @@
 """Operators, one module per user action."""
-from . import direct_pass
+from . import buffers, direct_pass
 
-MODULES = (direct_pass,)
+MODULES = (direct_pass, buffers)
 
 
 def register():

@@ -49,7 +49,11 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
             from .gpu.raster import rasterize
             settings = frame_settings(scene)
-            settings.backend, why = backend.resolve(settings.backend, settings.precision, settings.model)
+            why = None
+            if settings.indirect == "reference":
+                settings.backend = "numpy"   # the brute-force VPL sum is the core's (numpy) reference
+            else:
+                settings.backend, why = backend.resolve(settings.backend, settings.precision, settings.model)
             self.update_stats("", f"VSGL | rasterizing, generating, shading ({settings.backend})")
             result = run_frame(snapshot, rasterize, settings,
                                should_stop=self.test_break,

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core import lights as core_lights
-from .core import shading, vsgl
+from .core import reference, shading, vsgl
 from .core.numerics import normalize
 
 
@@ -25,6 +25,7 @@ class FrameSettings:
     model: str = shading.DEFAULT_MODEL
     precision: str = "float32"
     backend: str = "numpy"
+    indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     chunk_pairs: int = 32768
 
 
@@ -221,7 +222,8 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         return FrameResult(_passes(zeros, zeros, None, None, w, h), timings, {}, messages)
     if not snapshot.lights:
         messages.append("No spot, point or sun light casts VSGL indirect light: indirect passes are black")
-    glsl = settings.backend == "glsl"
+    reference = settings.indirect == "reference"
+    glsl = settings.backend == "glsl" and not reference
     t0 = time.perf_counter()
     geometry = _geometry(snapshot, origin)
     cam_img = raster_camera(snapshot, raster, origin, geometry)
@@ -231,6 +233,9 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     timings["raster"] = time.perf_counter() - t0
     extent = scene_extent(snapshot)
     rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if not glsl or keep_intermediates else []
+    if reference:
+        return _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop,
+                                keep_intermediates)
     t0 = time.perf_counter()
     if glsl:
         from .gpu import generate as gpu_generate
@@ -259,6 +264,40 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
     return res
+
+
+def _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop, keep):
+    """The brute-force VPL sum over every texel of the same RSMs (core.reference): the VSGLs'
+    approximation error is measured against this."""
+    t0 = time.perf_counter()
+    n = len(gbuf)
+    diffuse, glossy = np.zeros((n, 3)), np.zeros((n, 3))
+    for rsm in rsms:
+        ind = reference.vpl_brute_force(gbuf, rsm, should_stop=should_stop)
+        diffuse += ind.diffuse
+        glossy += ind.glossy
+    timings["reference"] = time.perf_counter() - t0
+    stats = {"vsgls": 0, "vpls": int(sum(int(r.valid.sum()) for r in rsms)), "rsm_faces": len(faces),
+             "pixels": int(gbuf.valid.sum()), "triangles": snapshot.n_triangles, "backend": "reference"}
+    res = FrameResult(_passes(diffuse, glossy, gbuf, snapshot, snapshot.width, snapshot.height, origin),
+                      timings, stats, messages)
+    if keep:
+        res.rsms, res.gbuffer = rsms, gbuf
+    return res
+
+
+def frame_buffers(snapshot, raster, settings):
+    """(origin, camera G-buffer, RSMs) of one frame as core arrays, in the frame's local
+    coordinates — what the VSGL stages consume (export operator, tests)."""
+    lo, hi = snapshot.bounds()
+    origin = 0.5 * (lo + hi)
+    geometry = _geometry(snapshot, origin)
+    gbuf = None
+    if snapshot.camera is not None:
+        gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry))
+    faces = rsm_faces(snapshot, origin, settings.rsm_resolution)
+    rsms = [rsm_from_image(f, raster_face(raster, geometry, f)) for f in faces]
+    return origin, gbuf, rsms
 
 
 def _kernel_inputs(tex):

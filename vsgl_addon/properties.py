@@ -35,6 +35,10 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
         ("GLSL", "GLSL (GPU)", "VSGL generation and shading in compute shaders (float32)"),
         ("NUMPY", "NumPy", "Reference backend on the CPU, always available (float32 or float64)"),
     ], default="AUTO")
+    indirect: EnumProperty(name="Indirect", items=[
+        ("VSGL", "VSGLs", "The VSGL approximation"),
+        ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
+    ], default="VSGL")
     direct_source: EnumProperty(name="Direct Light", items=[
         ("EEVEE", "EEVEE twin scene", "Composite over EEVEE's direct lighting (set up with the operator)"),
         ("NONE", "None", "Output the indirect term only"),
@@ -69,4 +73,4 @@ def frame_settings(scene):
     s = scene.vsgl
     return FrameSettings(rsm_resolution=s.rsm_resolution, clustering=s.clustering, level=s.level,
                          vsgl_count=s.vsgl_count, model=s.model, precision=s.precision,
-                         backend=s.backend)
+                         backend=s.backend, indirect=s.indirect.lower())

@@ -57,6 +57,7 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
         lay.prop(s, "model")
         lay.prop(s, "precision")
         lay.prop(s, "backend")
+        lay.prop(s, "indirect")
         lay.prop(s, "direct_source")
         if s.direct_source == "EEVEE":
             problem = direct.twin_problem(context.scene)
@@ -65,6 +66,9 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
             row.operator("vsgl.remove_direct", icon="X")
             if problem:
                 lay.label(text=problem, icon="ERROR")
+        row = lay.row()
+        row.operator("vsgl.export_buffers", icon="EXPORT")
+        row.operator("vsgl.render_reference", icon="RENDER_STILL")
 
 
 class DATA_PT_vsgl_light(VSGLPanel, bpy.types.Panel):

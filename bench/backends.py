@@ -1,0 +1,146 @@
+"""Speed of the two backends: stage times and (pixel × VSGL) pairs per second.
+
+    python bench/backends.py [--quick] [--numpy-pixels 8192] [--json bench/results/backends.json]
+
+Shading: the synthetic wall + glossy floor G-buffer at 480×270, 960×540 and 1920×1080 with 2, 32,
+128, 512 and 2048 VSGLs (importance clusters of a 128² RSM), receiver model sg2024 (the default)
+plus every model at 1080p/128. GLSL times cover the dispatches and the one read-back (the G-buffer
+is uploaded first, as the raster stage leaves it on the GPU); numpy runs on ``--numpy-pixels``
+pixels of the same frame (a full 1080p × 2048 frame would take about an hour) and its frame time
+is that throughput scaled to the frame — labelled as such. Generation: a 512² RSM into 2 … 8192
+VSGLs on both backends. Each figure is the median of ``--repeats`` runs after one warm-up.
+Prints the machine, the GL renderer and markdown tables; writes JSON.
+"""
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+RESOLUTIONS = ((480, 270), (960, 540), (1920, 1080))
+COUNTS = (2, 32, 128, 512, 2048)
+#: generation cases on a 512² RSM: (label, clustering, arguments)
+GENERATION = (("two (2 VSGLs)", "two", {}), ("tiles level 4 (2048)", "tiles", {"level": 4}),
+              ("tiles level 3 (8192)", "tiles", {"level": 3}), ("importance 128", "importance", {"count": 128}),
+              ("importance 2048", "importance", {"count": 2048}))
+
+
+def median_time(fn, repeats):
+    fn()  # warm-up (shader compilation, caches)
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="480×270 and 960×540, K ≤ 512 (CI smoke)")
+    ap.add_argument("--numpy-pixels", type=int, default=8192)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results", "backends.json"))
+    args = ap.parse_args()
+
+    import bpy  # noqa: F401  (the gpu module needs Blender)
+    from vsgl_addon.core import shading, synthetic, vsgl
+    from vsgl_addon.gpu import generate as ggen
+    from vsgl_addon.gpu import shade as gshade
+    from vsgl_addon.gpu import textures
+    from vsgl_addon.gpu.context import call_with_gpu_context
+
+    resolutions = RESOLUTIONS[:2] if args.quick else RESOLUTIONS
+    counts = COUNTS[:4] if args.quick else COUNTS
+    quads, light, cam = synthetic.wall_and_floor()
+    rsm128 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 128, light[3])
+    rsm512 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 512, light[3])
+    sets = {k: vsgl.generate(rsm128, "importance", count=k) for k in counts}
+
+    def gpu_job():
+        import gpu
+        out = {"renderer": gpu.platform.renderer_get(), "vendor": gpu.platform.vendor_get(),
+               "version": gpu.platform.version_get(), "shade": [], "generate": []}
+        for w, h in resolutions:
+            gb = synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+            x = np.where(gb.valid[:, None], gb.position, 0.0)
+            cols = {"pos": [x, gb.valid], "nor": [gb.normal, np.zeros(len(gb))],
+                    "view": [gb.view, np.zeros(len(gb))], "albedo": [gb.albedo, np.zeros(len(gb))],
+                    "spec": [gb.specular, gb.alpha]}
+            for k in counts:
+                models = shading.MODELS if (w, h, k) == (1920, 1080, 128) or (args.quick and k == 128 and w == 960) \
+                    else ("sg2024",)
+                for model in models:
+                    vs = sets[k]
+                    local = vsgl.VSGLSet(np.zeros(3), vs.mean + vs.origin, vs.variance, vs.axis,
+                                         vs.sharpness, vs.power, vs.component, vs.texels, vs.variance_floor)
+                    gtex = {key: textures.upload(np.concatenate(
+                        [np.asarray(c[0], np.float32).reshape(w * h, -1),
+                         np.asarray(c[1], np.float32).reshape(w * h, 1)], 1), w, h) for key, c in cols.items()}
+                    table = gshade.vsgl_table(local)
+
+                    def run():
+                        d, g = gshade.shade_textures(gtex, w, h, table, len(local),
+                                                     gshade.variance_floor(local), model)
+                        textures.download(d)
+                        textures.download(g)
+                    t = median_time(run, args.repeats)
+                    out["shade"].append({"width": w, "height": h, "vsgls": len(vs), "model": model,
+                                         "seconds": t, "pairs_per_s": w * h * len(vs) / t})
+        for label, clustering, kw in GENERATION:
+            t = median_time(lambda: ggen.generate(rsm512, clustering, **kw), args.repeats)
+            out["generate"].append({"rsm": 512, "clustering": label, "seconds": t})
+        return out
+
+    gpu_res = call_with_gpu_context(gpu_job)
+
+    np_res = {"shade": [], "generate": []}
+    for w, h in resolutions:
+        gb_full = synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+        idx = np.linspace(0, len(gb_full) - 1, min(args.numpy_pixels, len(gb_full))).astype(int)
+        sub = shading.GBuffer(gb_full.position[idx], gb_full.normal[idx], gb_full.view[idx],
+                              gb_full.albedo[idx], gb_full.specular[idx], gb_full.alpha[idx], gb_full.valid[idx])
+        for k in counts:
+            models = shading.MODELS if (w, h, k) == (1920, 1080, 128) or (args.quick and k == 128 and w == 960) \
+                else ("sg2024",)
+            for model in models:
+                t = median_time(lambda: shading.shade(sub, sets[k], model), 1)
+                rate = len(sub) * len(sets[k]) / t
+                np_res["shade"].append({"width": w, "height": h, "vsgls": len(sets[k]), "model": model,
+                                        "seconds": w * h * len(sets[k]) / rate, "pairs_per_s": rate,
+                                        "measured_pixels": len(sub)})
+    for label, clustering, kw in GENERATION:
+        t = median_time(lambda: vsgl.generate(rsm512, clustering, **kw), 1)
+        np_res["generate"].append({"rsm": 512, "clustering": label, "seconds": t})
+
+    machine = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+               "python": platform.python_version(), "numpy": np.__version__,
+               "gl_renderer": gpu_res["renderer"], "gl_vendor": gpu_res["vendor"],
+               "gl_version": gpu_res["version"]}
+    print(f"machine: {machine['cores']} cores {machine['cpu']}; GL renderer: {machine['gl_renderer']}"
+          f" ({machine['gl_vendor']}, {machine['gl_version']})")
+    print(f"numpy frame times are its throughput on {args.numpy_pixels} pixels scaled to the frame\n")
+    print("| resolution | VSGLs | model | GLSL ms | GLSL M pairs/s | numpy ms (scaled) | numpy M pairs/s | GLSL/numpy |")
+    print("|---|---|---|---|---|---|---|---|")
+    for g, n in zip(gpu_res["shade"], np_res["shade"]):
+        print(f"| {g['width']}×{g['height']} | {g['vsgls']} | {g['model']} | {g['seconds'] * 1e3:.1f} | "
+              f"{g['pairs_per_s'] / 1e6:.1f} | {n['seconds'] * 1e3:.0f} | {n['pairs_per_s'] / 1e6:.2f} | "
+              f"{g['pairs_per_s'] / n['pairs_per_s']:.0f}× |")
+    print("\n| generation, 512² RSM | GLSL ms | numpy ms |")
+    print("|---|---|---|")
+    for g, n in zip(gpu_res["generate"], np_res["generate"]):
+        print(f"| {g['clustering']} | {g['seconds'] * 1e3:.1f} | {n['seconds'] * 1e3:.1f} |")
+    os.makedirs(os.path.dirname(args.json), exist_ok=True)
+    with open(args.json, "w") as fh:
+        json.dump({"machine": machine, "glsl": gpu_res, "numpy": np_res}, fh, indent=1)
+    print(f"\nwrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
