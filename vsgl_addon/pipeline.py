@@ -80,11 +80,37 @@ def orthographic(half, near, far):
 
 
 def _geometry(snapshot, origin):
+    """Per-corner float32 vertex arrays for the rasterizer, grouped into draw calls: one for every
+    untextured material, one per material with an Image Texture on Base Color or Roughness."""
     spec = np.concatenate([snapshot.specular, snapshot.roughness[:, None]], 1)
-    return {"pos": (snapshot.positions - origin).astype(np.float32),
-            "nor": snapshot.normals.astype(np.float32),
-            "albedo": snapshot.albedo.astype(np.float32),
-            "spec": spec.astype(np.float32)}
+    n = snapshot.positions.shape[0]
+    uv = snapshot.uv if snapshot.uv is not None else np.zeros((n, 2))
+    rows = snapshot.material_rows if snapshot.material_rows is not None else np.zeros(n, np.int64)
+    params = snapshot.material_params
+    textured = [r for r in range(len(params)) if params[r]["base_tex"] or params[r]["rough_tex"]]
+    group_of_row = np.zeros(max(len(params), 1), np.int64)
+    for g, r in enumerate(textured, start=1):
+        group_of_row[r] = g
+    group = group_of_row[rows[::3]] if n else np.zeros(0, np.int64)
+    order = np.repeat(np.argsort(group, kind="stable") * 3, 3) + np.tile(np.arange(3), group.size)
+    bounds = np.searchsorted(group[np.argsort(group, kind="stable")], np.arange(len(textured) + 2)) * 3
+    groups = []
+    for g in range(len(textured) + 1):
+        start, end = int(bounds[g]), int(bounds[g + 1])
+        if end <= start:
+            continue
+        prm = params[textured[g - 1]] if g else None
+        groups.append({"start": start, "end": end,
+                       "base": prm["base_tex"].key if prm and prm["base_tex"] else None,
+                       "rough": prm["rough_tex"].key if prm and prm["rough_tex"] else None,
+                       "metallic": prm["metallic"] if prm else 0.0,
+                       "f0": prm["f0"] if prm else (0.0, 0.0, 0.0)})
+    return {"pos": (snapshot.positions - origin)[order].astype(np.float32),
+            "nor": snapshot.normals[order].astype(np.float32),
+            "albedo": snapshot.albedo[order].astype(np.float32),
+            "spec": spec[order].astype(np.float32),
+            "uv": uv[order].astype(np.float32),
+            "groups": groups, "images": snapshot.images, "gpu_images": {}}
 
 
 def _rsm_faces(light, lo, hi):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .textures import download
+from .textures import download, upload
 
 _SHADER = None
 
@@ -22,6 +22,7 @@ void main()
   v_nor = nor;
   v_albedo = albedo;
   v_spec = spec;
+  v_uv = uv;
   gl_Position = view_proj * vec4(pos, 1.0);
 }
 """
@@ -35,11 +36,23 @@ void main()
   if (dot(n, to_eye) < 0.0) {
     n = -n;
   }
+  vec3 albedo = v_albedo;
+  vec4 spec = v_spec;
+  /* Image Textures (scene-linear, repeat): Base Color feeds albedo and the metallic specular
+   * colour exactly as materials.principled_parameters does on the CPU */
+  if (use_base > 0.5) {
+    vec3 b = clamp(texture(base_tex, fract(v_uv)).rgb, 0.0, 1.0);
+    albedo = b * (1.0 - metallic);
+    spec.rgb = clamp((1.0 - metallic) * f0 + metallic * b, 0.0, 1.0);
+  }
+  if (use_rough > 0.5) {
+    spec.w = clamp(texture(rough_tex, fract(v_uv)).r, 0.0, 1.0);
+  }
   out_pos = vec4(v_pos, 1.0);
   out_nor = vec4(n, 1.0);
-  out_albedo = vec4(v_albedo, 1.0);
+  out_albedo = vec4(albedo, 1.0);
   /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
-  out_spec = vec4(v_spec.rgb, clamp(v_spec.w * v_spec.w, 4.656612873077393e-10, 1.0));
+  out_spec = vec4(spec.rgb, clamp(spec.w * spec.w, 4.656612873077393e-10, 1.0));
   out_view = vec4(to_eye, 0.0);
 }
 """
@@ -55,15 +68,23 @@ def _shader():
         iface.smooth("VEC3", "v_nor")
         iface.flat("VEC3", "v_albedo")
         iface.flat("VEC4", "v_spec")
+        iface.smooth("VEC2", "v_uv")
         info = gpu.types.GPUShaderCreateInfo()
         info.push_constant("MAT4", "view_proj")
         info.push_constant("VEC3", "eye")
         info.push_constant("VEC3", "eye_axis")
         info.push_constant("FLOAT", "eye_ortho")
+        info.push_constant("FLOAT", "use_base")
+        info.push_constant("FLOAT", "use_rough")
+        info.push_constant("FLOAT", "metallic")
+        info.push_constant("VEC3", "f0")
+        info.sampler(0, "FLOAT_2D", "base_tex")
+        info.sampler(1, "FLOAT_2D", "rough_tex")
         info.vertex_in(0, "VEC3", "pos")
         info.vertex_in(1, "VEC3", "nor")
         info.vertex_in(2, "VEC3", "albedo")
         info.vertex_in(3, "VEC4", "spec")
+        info.vertex_in(4, "VEC2", "uv")
         info.vertex_out(iface)
         info.fragment_out(0, "VEC4", "out_pos")
         info.fragment_out(1, "VEC4", "out_nor")
@@ -74,6 +95,18 @@ def _shader():
         info.fragment_source(_FRAG)
         _SHADER = gpu.shader.create_from_info(info)
     return _SHADER
+
+
+def _image_texture(geometry, key):
+    """The GPU texture of one material image, uploaded once per frame (a 1×1 white when None)."""
+    cache = geometry.setdefault("gpu_images", {})
+    if key not in cache:
+        px = geometry.get("images", {}).get(key) if key is not None else None
+        if px is None:
+            px = np.ones((1, 1, 4), np.float32)
+        h, w = px.shape[:2]
+        cache[key] = upload(px, w, h)
+    return cache[key]
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True):
@@ -96,18 +129,24 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
         if len(geometry["pos"]):
-            batch = batch_for_shader(shader, "TRIS", {
-                "pos": geometry["pos"], "nor": geometry["nor"],
-                "albedo": geometry["albedo"], "spec": geometry["spec"]})
             gpu.state.depth_test_set("LESS")
             gpu.state.depth_mask_set(True)
             gpu.state.face_culling_set("NONE")
-            shader.bind()
-            shader.uniform_float("view_proj", Matrix(np.asarray(view_proj, np.float64).tolist()))
-            shader.uniform_float("eye", tuple(map(float, eye)))
-            shader.uniform_float("eye_axis", tuple(map(float, eye_axis)))
-            shader.uniform_float("eye_ortho", 1.0 if ortho else 0.0)
-            batch.draw(shader)
+            for grp in geometry.get("groups") or [{"start": 0, "end": len(geometry["pos"])}]:
+                sl = slice(grp["start"], grp["end"])
+                batch = batch_for_shader(shader, "TRIS", {
+                    name: geometry[name][sl] for name in ("pos", "nor", "albedo", "spec", "uv")})
+                shader.bind()
+                shader.uniform_float("view_proj", Matrix(np.asarray(view_proj, np.float64).tolist()))
+                shader.uniform_float("eye", tuple(map(float, eye)))
+                shader.uniform_float("eye_axis", tuple(map(float, eye_axis)))
+                shader.uniform_float("eye_ortho", 1.0 if ortho else 0.0)
+                shader.uniform_float("metallic", float(grp.get("metallic", 0.0)))
+                shader.uniform_float("f0", tuple(map(float, grp.get("f0", (0.0, 0.0, 0.0)))))
+                for slot, key in (("base", grp.get("base")), ("rough", grp.get("rough"))):
+                    shader.uniform_float(f"use_{slot}", 0.0 if key is None else 1.0)
+                    shader.uniform_sampler(f"{slot}_tex", _image_texture(geometry, key))
+                batch.draw(shader)
             gpu.state.depth_test_set("NONE")
             gpu.state.depth_mask_set(False)
     out = {"textures": dict(zip(TARGETS, targets))}

@@ -28,6 +28,12 @@ class SceneSnapshot:
     width: int
     height: int
     warnings: list = field(default_factory=list)
+    #: per-corner UVs (T·3, 2) and material rows; per-row parameters (materials.principled_parameters)
+    uv: np.ndarray | None = None
+    material_rows: np.ndarray | None = None
+    material_params: list = field(default_factory=list)
+    #: texture key → (h, w, 4) float32 scene-linear pixels, rows bottom-to-top
+    images: dict = field(default_factory=dict)
 
     @property
     def n_triangles(self):
@@ -58,6 +64,13 @@ def _mesh_arrays(obj, matrix):
         cn = np.empty(len(me.loops) * 3, np.float32)
         me.corner_normals.foreach_get("vector", cn)
         slots = [s.material for s in obj.material_slots]
+        uvs = {}
+        for layer in me.uv_layers:
+            a = np.empty(len(me.loops) * 2, np.float32)
+            layer.uv.foreach_get("vector", a)
+            uvs[layer.name] = a.reshape(-1, 2)[tri_l].astype(np.float64)
+            if layer.active_render:
+                uvs[None] = uvs[layer.name]
     finally:
         obj.to_mesh_clear()
     m = np.array(matrix, dtype=np.float64)
@@ -72,14 +85,14 @@ def _mesh_arrays(obj, matrix):
     n = cn.reshape(-1, 3).astype(np.float64)[tri_l] @ nmat.T
     nl = np.linalg.norm(n, axis=1, keepdims=True)
     n = np.where(nl > 0, n / np.where(nl > 0, nl, 1.0), 0.0)
-    return p, n, np.repeat(mat_i, 3), slots
+    return p, n, np.repeat(mat_i, 3), slots, uvs
 
 
 def export_scene(depsgraph, width, height) -> SceneSnapshot:
     """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph."""
     scene = depsgraph.scene_eval
     warnings = []
-    pos, nor, mats, slots_per_obj, mat_rows = [], [], [], [], []
+    pos, nor, mats, slots_per_obj, mat_rows, uv_per_obj, uv = [], [], [], [], [], [], []
     for inst in depsgraph.object_instances:
         obj = inst.object
         if obj.type not in {"MESH", "CURVE", "SURFACE", "META", "FONT"}:
@@ -87,28 +100,38 @@ def export_scene(depsgraph, width, height) -> SceneSnapshot:
         got = _mesh_arrays(obj, inst.matrix_world)
         if got is None:
             continue
-        p, n, mi, slots = got
+        p, n, mi, slots, uvs = got
+        uv_per_obj.append(uvs)
         pos.append(p)
         nor.append(n)
         mats.append(mi)
         slots_per_obj.append(slots)
     table, index_of, mat_warnings = material_table([s for slots in slots_per_obj for s in slots])
     warnings += mat_warnings
-    for mi, slots in zip(mats, slots_per_obj):
+    for mi, slots, uvs in zip(mats, slots_per_obj, uv_per_obj):
         ids = np.array([index_of(s) for s in slots] or [0], np.int64)
-        mat_rows.append(ids[np.clip(mi, 0, len(ids) - 1)])
+        r = ids[np.clip(mi, 0, len(ids) - 1)]
+        mat_rows.append(r)
+        uv.append(_corner_uvs(r, uvs, table["params"]))
     if pos:
         positions = np.concatenate(pos)
         normals = np.concatenate(nor)
         rows = np.concatenate(mat_rows)
+        uv = np.concatenate(uv)
     else:
         positions = np.zeros((0, 3))
         normals = np.zeros((0, 3))
         rows = np.zeros(0, np.int64)
+        uv = np.zeros((0, 2))
     # NaN / degenerate triangles never reach the rasterizer (hard scenes, issue 6)
     tri_ok = np.all(np.isfinite(positions.reshape(-1, 3, 3)), axis=(1, 2)) if len(positions) else np.zeros(0, bool)
     keep = np.repeat(tri_ok, 3)
-    positions, normals, rows = positions[keep], normals[keep], rows[keep]
+    positions, normals, rows, uv = positions[keep], normals[keep], rows[keep], uv[keep]
+    images = {}
+    for prm in table["params"]:
+        for ref in (prm["base_tex"], prm["rough_tex"]):
+            if ref is not None and ref.key not in images:
+                images[ref.key] = image_pixels(ref, ref is prm["rough_tex"])
     lights, light_warnings = export_lights(depsgraph)
     warnings += light_warnings
     camera = None
@@ -121,4 +144,50 @@ def export_scene(depsgraph, width, height) -> SceneSnapshot:
         camera = {"projection": proj, "world": world, "position": world[:3, 3].copy(),
                   "ortho": cam_obj.data.type == "ORTHO", "forward": -world[:3, 2]}
     return SceneSnapshot(positions, normals, table["albedo"][rows], table["specular"][rows],
-                         table["roughness"][rows], lights, camera, width, height, warnings)
+                         table["roughness"][rows], lights, camera, width, height, warnings,
+                         uv, rows, table["params"], images)
+
+
+def _corner_uvs(rows, uvs, params):
+    """Per-corner UVs: each material's texture UV map if the mesh has it, else the active render map."""
+    out = np.zeros((rows.size, 2))
+    default = uvs.get(None)
+    for r in np.unique(rows):
+        prm = params[r]
+        ref = prm["base_tex"] or prm["rough_tex"]
+        if ref is None:
+            continue
+        src = uvs.get(ref.uv_map, default) if ref.uv_map else default
+        if src is not None:
+            sel = rows == r
+            out[sel] = src[sel]
+    return out
+
+
+def _srgb_to_linear(c):
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def image_pixels(ref, scalar):
+    """Scene-linear RGBA float32 pixels of a texture (rows bottom-to-top, as ``image.pixels``).
+
+    Byte images tagged sRGB are decoded; float images are already linear. For a roughness texture
+    (``scalar``) the value used — Color as Rec. 709 luminance, or Alpha — is put in every channel.
+    """
+    from .materials import LUMINANCE
+    img = ref.image
+    w, h = img.size
+    if w == 0 or h == 0:
+        return np.ones((1, 1, 4), np.float32)
+    px = np.empty(w * h * img.channels, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, img.channels)
+    if img.channels < 4:
+        px = np.concatenate([px, np.ones((h, w, 4 - img.channels), np.float32)], -1)[..., :4]
+    rgb = px[..., :3]
+    if not img.is_float and img.colorspace_settings.name == "sRGB":
+        rgb = _srgb_to_linear(rgb)
+    if scalar:
+        v = px[..., 3] if ref.output == "Alpha" else rgb @ np.asarray(LUMINANCE, np.float32)
+        return np.repeat(v[..., None], 4, -1).astype(np.float32)
+    return np.concatenate([rgb, px[..., 3:4]], -1).astype(np.float32)
