@@ -70,9 +70,9 @@ def main():
         for w, h in resolutions:
             gb = synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
             x = np.where(gb.valid[:, None], gb.position, 0.0)
+            # as the engine runs it: the view direction comes from the camera position
             cols = {"pos": [x, gb.valid], "nor": [gb.normal, np.zeros(len(gb))],
-                    "view": [gb.view, np.zeros(len(gb))], "albedo": [gb.albedo, np.zeros(len(gb))],
-                    "spec": [gb.specular, gb.alpha]}
+                    "albedo": [gb.albedo, np.zeros(len(gb))], "spec": [gb.specular, gb.alpha]}
             for k in counts:
                 models = shading.MODELS if (w, h, k) == (1920, 1080, 128) or (args.quick and k == 128 and w == 960) \
                     else ("sg2024",)
@@ -87,7 +87,8 @@ def main():
 
                     def run():
                         d, g = gshade.shade_textures(gtex, w, h, table, len(local),
-                                                     gshade.variance_floor(local), model)
+                                                     gshade.variance_floor(local), model,
+                                                     eye=(cam[0], cam[1], False))
                         textures.download(d)
                         textures.download(g)
                     t = median_time(run, args.repeats)

@@ -70,6 +70,8 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, nargs=2, metavar=("START", "END"), help="render an animation")
     ap.add_argument("--zip", default=None, help="extension zip (default: newest dist/vsgl-*.zip)")
     ap.add_argument("--no-direct", action="store_true", help="skip the EEVEE direct twin")
+    ap.add_argument("--resolution", type=int, nargs=2, metavar=("W", "H"), help="override the output size")
+    ap.add_argument("--vsgl-count", type=int, help="override the scene's VSGL count")
     ap.add_argument("--backend", choices=("AUTO", "GLSL", "NUMPY"), help="override the scene's VSGL backend")
     args = ap.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_user_"))
@@ -88,6 +90,11 @@ def main(argv=None):
         ap.error("give a .blend or --demo")
     if args.backend:
         scene.vsgl.backend = args.backend
+    if args.resolution:
+        scene.render.resolution_x, scene.render.resolution_y = args.resolution
+        scene.render.resolution_percentage = 100
+    if args.vsgl_count:
+        scene.vsgl.vsgl_count = args.vsgl_count
     if not args.no_direct and scene.vsgl.direct_source == "EEVEE":
         with bpy.context.temp_override(scene=scene):
             bpy.ops.vsgl.setup_direct()

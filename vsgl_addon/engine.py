@@ -86,7 +86,8 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         result = self.begin_result(0, 0, w, h, layer=layer)
         try:
             rl = result.layers[0]
-            for p in rl.passes:
+            # derived passes (pipeline.Passes) first, so the arrays they are formed from still exist
+            for p in sorted(rl.passes, key=lambda q: q.name not in ("Combined", "VSGL Indirect")):
                 arr = passes.get(p.name)
                 if arr is None:
                     arr = np.zeros((w * h, p.channels), np.float32)
@@ -94,7 +95,9 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                         arr[:] = 1e10
                     elif p.name == "Combined":
                         arr[:, 3] = 1.0
-                arr = np.nan_to_num(np.asarray(arr, np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+                arr = np.ascontiguousarray(arr, np.float32)
+                np.nan_to_num(arr, copy=False, nan=0.0, posinf=0.0, neginf=0.0)   # in place: no copy
                 p.rect.foreach_set(arr.reshape(-1))
+                passes.pop(p.name, None)   # release each pass once Blender holds it
         finally:
             self.end_result(result)

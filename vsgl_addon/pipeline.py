@@ -199,10 +199,10 @@ def _camera_view_proj(snapshot, origin):
     return cam["projection"] @ np.linalg.inv(cam["world"]) @ _translate(origin)
 
 
-def raster_camera(snapshot, raster, origin, geometry):
+def raster_camera(snapshot, raster, origin, geometry, read=True):
     cam = snapshot.camera
     return raster(geometry, _camera_view_proj(snapshot, origin), snapshot.width, snapshot.height,
-                  cam["position"] - origin, cam["forward"], cam["ortho"])
+                  cam["position"] - origin, cam["forward"], cam["ortho"], read=read)
 
 
 def gbuffer_from_image(snapshot, origin, img):
@@ -224,10 +224,10 @@ def scene_extent(snapshot):
     return float(np.max(hi - lo)) if np.all(np.isfinite(hi - lo)) else 0.0
 
 
-def generate_all(rsms, settings, extent=None):
-    sets = [vsgl.generate(r, settings.clustering, level=settings.level, count=settings.vsgl_count,
-                          extent=extent) for r in rsms]
-    return vsgl.VSGLSet.concatenate(sets)
+def _check(should_stop):
+    """Cancel point between stages and between RSM faces (``test_break`` in the engine)."""
+    if should_stop is not None and should_stop():
+        raise shading.Cancelled()
 
 
 def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progress=None,
@@ -235,7 +235,8 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`.
 
     ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
-    ``render()``); both take the same raster, clusters and σ² floor.
+    ``render()``); both take the same raster, clusters and σ² floor. ``should_stop`` is polled
+    between stages, RSM faces and shading chunks (raises :class:`shading.Cancelled`).
     """
     w, h = snapshot.width, snapshot.height
     zeros = np.zeros((w * h, 3), np.float32)
@@ -245,48 +246,70 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     messages = list(snapshot.warnings)
     if snapshot.camera is None:
         messages.append("The scene has no camera: VSGL passes are black")
-        return FrameResult(_passes(zeros, zeros, None, None, w, h), timings, {}, messages)
+        return FrameResult(_passes(zeros, zeros, None, w, h), timings, {}, messages)
     if not snapshot.lights:
         messages.append("No spot, point or sun light casts VSGL indirect light: indirect passes are black")
     reference = settings.indirect == "reference"
     glsl = settings.backend == "glsl" and not reference
+    read = not glsl or keep_intermediates
+    _check(should_stop)
     t0 = time.perf_counter()
     geometry = _geometry(snapshot, origin)
-    cam_img = raster_camera(snapshot, raster, origin, geometry)
-    gbuf = gbuffer_from_image(snapshot, origin, cam_img)
+    cam_img = raster_camera(snapshot, raster, origin, geometry, read=read)
+    if read:
+        gbuf = gbuffer_from_image(snapshot, origin, cam_img)
+        surface = _surface_passes(gbuf.position, gbuf.normal, gbuf.valid, snapshot, origin)
+    else:
+        # the GLSL path reads back only what the Depth and Normal passes need, and turns it into
+        # those passes at once (4K: every full-frame array is 130 MB)
+        from .gpu.textures import download
+        pos = download(cam_img["textures"]["position"])
+        valid = pos[:, 3] > 0.5
+        nrm = download(cam_img["textures"]["normal"])
+        surface = _surface_passes(pos[:, :3], nrm[:, :3], valid, snapshot, origin)
+        del pos, nrm
+        gbuf = None
     faces = rsm_faces(snapshot, origin, settings.rsm_resolution)
-    images = [raster_face(raster, geometry, f, read=not glsl or keep_intermediates) for f in faces]
+    images = []
+    for f in faces:
+        _check(should_stop)
+        images.append(raster_face(raster, geometry, f, read=read))
     timings["raster"] = time.perf_counter() - t0
     extent = scene_extent(snapshot)
-    rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if not glsl or keep_intermediates else []
+    rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:
         return _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop,
                                 keep_intermediates)
     t0 = time.perf_counter()
-    if glsl:
-        from .gpu import generate as gpu_generate
-        sets = []
-        for f, img in zip(faces, images):
+    sets = []
+    for i, f in enumerate(faces):
+        _check(should_stop)
+        if glsl:
+            from .gpu import generate as gpu_generate
             vs_f, _ = gpu_generate.generate_textures(
-                _kernel_inputs(img["textures"]), (f["resolution"],) * 2, face_light_uniforms(f), settings.clustering,
-                settings.level, settings.vsgl_count, extent)
-            sets.append(vs_f)
-        vs = vsgl.VSGLSet.concatenate(sets) if sets else vsgl.empty_set()
-    else:
-        vs = generate_all(rsms, settings, extent)
+                _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
+                settings.clustering, settings.level, settings.vsgl_count, extent)
+        else:
+            vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level,
+                                 count=settings.vsgl_count, extent=extent)
+        sets.append(vs_f)
+    vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
+    _check(should_stop)
     t0 = time.perf_counter()
     if glsl:
-        ind = _shade_glsl(cam_img["textures"], w, h, vs, settings, should_stop, progress)
+        images.clear()           # the RSM textures are no longer needed (GPU memory)
+        cam = snapshot.camera
+        eye = (cam["position"] - origin, cam["forward"], cam["ortho"])
+        ind = _shade_glsl(cam_img.pop("textures"), w, h, vs, settings, should_stop, progress, eye)
     else:
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
                             should_stop=should_stop, progress=progress)
     timings["shade"] = time.perf_counter() - t0
-    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": int(gbuf.valid.sum()),
+    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
-    res = FrameResult(_passes(ind.diffuse, ind.glossy, gbuf, snapshot, w, h, origin), timings, stats,
-                      messages)
+    res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
     return res
@@ -305,8 +328,9 @@ def _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, sho
     timings["reference"] = time.perf_counter() - t0
     stats = {"vsgls": 0, "vpls": int(sum(int(r.valid.sum()) for r in rsms)), "rsm_faces": len(faces),
              "pixels": int(gbuf.valid.sum()), "triangles": snapshot.n_triangles, "backend": "reference"}
-    res = FrameResult(_passes(diffuse, glossy, gbuf, snapshot, snapshot.width, snapshot.height, origin),
-                      timings, stats, messages)
+    surface = _surface_passes(gbuf.position, gbuf.normal, gbuf.valid, snapshot, origin)
+    res = FrameResult(_passes(diffuse, glossy, surface, snapshot.width, snapshot.height), timings, stats,
+                      messages)
     if keep:
         res.rsms, res.gbuffer = rsms, gbuf
     return res
@@ -328,11 +352,10 @@ def frame_buffers(snapshot, raster, settings):
 
 def _kernel_inputs(tex):
     """Raster targets under the names the GLSL kernels bind."""
-    return {"pos": tex["position"], "nor": tex["normal"], "view": tex["view"], "albedo": tex["albedo"],
-            "spec": tex["spec"]}
+    return {"pos": tex["position"], "nor": tex["normal"], "albedo": tex["albedo"], "spec": tex["spec"]}
 
 
-def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress):
+def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye):
     """GLSL shading straight from the camera raster textures (VSGL means are frame-local)."""
     from .gpu import shade as gpu_shade
     from .gpu.textures import download
@@ -341,22 +364,57 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress):
     # the raster's frame is the VSGLs' frame: re-express the means about origin 0
     local = vsgl.VSGLSet(np.zeros(3), vs.mean + vs.origin, vs.variance, vs.axis, vs.sharpness,
                          vs.power, vs.component, vs.texels, vs.variance_floor)
-    out_d, out_g = gpu_shade.shade_textures(_kernel_inputs(cam_tex), w, h, gpu_shade.vsgl_table(local), len(local),
+    kernel_in = _kernel_inputs(cam_tex)
+    cam_tex.clear()
+    out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, gpu_shade.vsgl_table(local), len(local),
                                             gpu_shade.variance_floor(local), settings.model,
-                                            should_stop, progress)
-    return shading.Indirect(download(out_d)[:, :3], download(out_g)[:, :3])
+                                            should_stop, progress, eye)
+    kernel_in.clear()            # free the G-buffer textures before the read-back
+    diffuse = np.ascontiguousarray(download(out_d)[:, :3])
+    del out_d
+    glossy = np.ascontiguousarray(download(out_g)[:, :3])
+    return shading.Indirect(diffuse, glossy)
 
 
-def _passes(diffuse, glossy, gbuf, snapshot, w, h, origin=None):
-    """Pass arrays (w·h, channels), float32, rows bottom-to-top."""
-    total = (diffuse + glossy).astype(np.float32)
-    combined = np.concatenate([total, np.ones((w * h, 1), np.float32)], 1)
-    depth = np.full((w * h, 1), 1e10, np.float32)
-    normal = np.zeros((w * h, 3), np.float32)
-    if gbuf is not None:
-        cam = snapshot.camera
-        z = (gbuf.position - (cam["position"] - origin)) @ cam["forward"]
-        depth[gbuf.valid, 0] = z[gbuf.valid]
-        normal[gbuf.valid] = gbuf.normal[gbuf.valid]
-    return {"Combined": combined, "VSGL Indirect": total, "VSGL Diffuse": diffuse.astype(np.float32),
-            "VSGL Glossy": glossy.astype(np.float32), "Depth": depth, "Normal": normal}
+def _surface_passes(pos, nrm, valid, snapshot, origin):
+    """(Depth, Normal, covered pixel count) of the camera raster; positions are frame-local."""
+    n = valid.shape[0]
+    depth = np.full((n, 1), 1e10, np.float32)
+    normal = np.zeros((n, 3), np.float32)
+    cam = snapshot.camera
+    eye = (cam["position"] - origin).astype(np.float32)
+    depth[valid, 0] = (pos[valid] - eye) @ np.asarray(cam["forward"], np.float32)
+    normal[valid] = nrm[valid]
+    return depth, normal, int(valid.sum())
+
+
+class Passes(dict):
+    """Pass arrays by name. ``Combined`` and ``VSGL Indirect`` are formed from the diffuse and
+    glossy passes on access and not stored, so a 4K frame never holds every pass at once."""
+
+    def __missing__(self, key):
+        if key not in ("Combined", "VSGL Indirect") or "VSGL Diffuse" not in self:
+            raise KeyError(key)
+        total = self["VSGL Diffuse"] + self["VSGL Glossy"]
+        if key == "VSGL Indirect":
+            return total
+        combined = np.ones((total.shape[0], 4), np.float32)
+        combined[:, :3] = total
+        return combined
+
+    def get(self, key, default=None):
+        try:
+            return self[key]
+        except KeyError:
+            return default
+
+
+def _passes(diffuse, glossy, surface, w, h):
+    """Pass arrays (w·h, channels), float32, rows bottom-to-top; ``surface`` is
+    :func:`_surface_passes` of the camera raster, or None (no camera)."""
+    if surface is None:
+        depth, normal = np.full((w * h, 1), 1e10, np.float32), np.zeros((w * h, 3), np.float32)
+    else:
+        depth, normal, _ = surface
+    return Passes({"VSGL Diffuse": np.asarray(diffuse, np.float32), "VSGL Glossy": np.asarray(glossy, np.float32),
+                   "Depth": depth, "Normal": normal})

@@ -7,10 +7,10 @@ from bpy.props import BoolProperty, EnumProperty, IntProperty, PointerProperty
 from .core.shading import DEFAULT_MODEL
 
 MODEL_ITEMS = [
-    ("sg2024", "NDF filtering (2024)", "Tokuyoshi et al. 2024 NDF-filtered SG lighting with Smith masking"),
     ("pg2015", "ASG × SG (paper)", "PG2015: anisotropic reflection lobe at the first bounce, SG light"),
+    ("sg2024", "NDF filtering (2024)", "Tokuyoshi et al. 2024 NDF-filtered SG lighting with Smith masking"),
     ("sg", "SG × SG", "Isotropic reflection SG: cheapest, wrong at grazing angles"),
-    ("asg-asg", "ASG × ASG", "Two ASGs: expensive, float64 recommended"),
+    ("asg-asg", "ASG × ASG", "Two ASGs: the most expensive"),
 ]
 CLUSTER_ITEMS = [
     ("importance", "Importance", "Power-balanced clusters (deterministic, MFIS-style)"),

@@ -26,7 +26,6 @@ W, H = 48, 32
 
 def principled(name, color):
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
     bsdf = mat.node_tree.nodes["Principled BSDF"]
     bsdf.inputs["Base Color"].default_value = (*color, 1.0)
     bsdf.inputs["Roughness"].default_value = 1.0
@@ -50,7 +49,6 @@ def unoccluded_scene():
     scene.render.resolution_x, scene.render.resolution_y = W, H
     scene.render.resolution_percentage = 100
     world = bpy.data.worlds.new("black")
-    world.use_nodes = True
     world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
     scene.world = world
     plane("Floor", 4.0, (0, 0, 0), (0, 0, 0), principled("white", (0.8, 0.8, 0.8)), scene)

@@ -102,3 +102,28 @@ def integrate(func, axis, width=None, n_theta=256, n_phi=256, splits=()):
     """``∫_{S²} func(ω) dω`` with :func:`sphere_quadrature` about ``axis``."""
     omega, weight = sphere_quadrature(axis, width, n_theta, n_phi, splits)
     return float(np.sum(func(omega) * weight))
+
+
+# --- the peer: a few clamped VPLs (RSM + VPL, Dachsbacher & Stamminger 2005) -----------------------
+def representative_vpls(rsm: RSM, count) -> RSM:
+    """``count`` VPLs standing for the whole RSM, at the VSGLs' cluster budget (equal count).
+
+    The RSM is split into power-balanced rectangles (:func:`vsgl.importance_rectangles` on the
+    total reflected power); each rectangle is represented by its most powerful texel, which carries
+    the rectangle's whole incident flux — the classic importance-sampled VPL set. Evaluate it with
+    :func:`vpl_brute_force` and a ``min_distance`` clamp (the peer's usual 1/d² bound).
+    """
+    from .vsgl import importance_rectangles
+    weight = np.where(rsm.valid, ((rsm.albedo + rsm.specular) * rsm.flux).sum(-1), 0.0)
+    h, w = rsm.shape
+    keep = np.zeros(rsm.n_texels, bool)
+    flux = np.zeros_like(rsm.flux)
+    for y0, y1, x0, x1 in importance_rectangles(rsm.shape, weight, count):
+        idx = (np.arange(y0, y1)[:, None] * w + np.arange(x0, x1)[None, :]).reshape(-1)
+        if weight[idx].sum() <= 0:
+            continue
+        k = idx[np.argmax(weight[idx])]
+        keep[k] = True
+        flux[k] = np.where(rsm.valid[idx, None], rsm.flux[idx], 0.0).sum(0)
+    return RSM(rsm.position, rsm.normal, rsm.albedo, rsm.specular, rsm.alpha, flux, rsm.to_light,
+               rsm.shape, keep, rsm.ndf)

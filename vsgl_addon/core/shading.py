@@ -42,7 +42,11 @@ from .sg import (sg_clamped_cosine_integral, sg_eval, sg_integral, sg_product,
 from .vsgl import DIFFUSE, VSGLSet
 
 MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
-DEFAULT_MODEL = "sg2024"
+#: Chosen by ``bench/run.py``: on all four bench scenes ``pg2015`` has the lowest relMSE against
+#: the brute-force VPL sum and against Cycles at 128 VSGLs, and is the fastest — mainly because
+#: Eq. 3 keeps diffuse VSGLs from lighting their own coplanar surface, where SG × clamped cosine
+#: of the product lobe leaks (README, "Speed against error").
+DEFAULT_MODEL = "pg2015"
 
 
 @dataclass

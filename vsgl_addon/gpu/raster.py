@@ -2,7 +2,7 @@
 
 One shader serves the camera G-buffer and every RSM face: it writes position (w = 1 where
 covered), the shading normal turned towards the eye (surfaces are two-sided), diffuse albedo,
-specular colour + GGX alpha, and the unit direction to the eye to five RGBA32F targets (a float32
+and specular colour + GGX alpha to four RGBA32F targets (a float32
 target holds positions exactly enough once they are relative to a local origin, vsgl-math.md H8).
 The GLSL backend reads these textures where they are; the numpy backend reads them back.
 Rows are bottom-to-top, as Blender's passes store them.
@@ -30,7 +30,12 @@ void main()
 _FRAG = """
 void main()
 {
-  vec3 to_eye = eye_ortho > 0.5 ? -eye_axis : normalize(eye - v_pos);
+  /* push constants packed to stay within the 128-byte minimum: eye.w = orthographic,
+   * eye_axis.w = metallic, f0.w = 1 (base colour texture) + 2 (roughness texture) */
+  vec3 to_eye = eye.w > 0.5 ? -eye_axis.xyz : normalize(eye.xyz - v_pos);
+  float metallic = eye_axis.w;
+  float use_base = mod(f0.w, 2.0);
+  float use_rough = floor(f0.w / 2.0);
   float n2 = dot(v_nor, v_nor);
   vec3 n = n2 > 0.0 ? v_nor * inversesqrt(n2) : to_eye;
   if (dot(n, to_eye) < 0.0) {
@@ -43,7 +48,7 @@ void main()
   if (use_base > 0.5) {
     vec3 b = clamp(texture(base_tex, fract(v_uv)).rgb, 0.0, 1.0);
     albedo = b * (1.0 - metallic);
-    spec.rgb = clamp((1.0 - metallic) * f0 + metallic * b, 0.0, 1.0);
+    spec.rgb = clamp((1.0 - metallic) * f0.rgb + metallic * b, 0.0, 1.0);
   }
   if (use_rough > 0.5) {
     spec.w = clamp(texture(rough_tex, fract(v_uv)).r, 0.0, 1.0);
@@ -53,10 +58,9 @@ void main()
   out_albedo = vec4(albedo, 1.0);
   /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
   out_spec = vec4(spec.rgb, clamp(spec.w * spec.w, 4.656612873077393e-10, 1.0));
-  out_view = vec4(to_eye, 0.0);
 }
 """
-TARGETS = ("position", "normal", "albedo", "spec", "view")
+TARGETS = ("position", "normal", "albedo", "spec")
 
 
 def _shader():
@@ -71,13 +75,9 @@ def _shader():
         iface.smooth("VEC2", "v_uv")
         info = gpu.types.GPUShaderCreateInfo()
         info.push_constant("MAT4", "view_proj")
-        info.push_constant("VEC3", "eye")
-        info.push_constant("VEC3", "eye_axis")
-        info.push_constant("FLOAT", "eye_ortho")
-        info.push_constant("FLOAT", "use_base")
-        info.push_constant("FLOAT", "use_rough")
-        info.push_constant("FLOAT", "metallic")
-        info.push_constant("VEC3", "f0")
+        info.push_constant("VEC4", "eye")
+        info.push_constant("VEC4", "eye_axis")
+        info.push_constant("VEC4", "f0")
         info.sampler(0, "FLOAT_2D", "base_tex")
         info.sampler(1, "FLOAT_2D", "rough_tex")
         info.vertex_in(0, "VEC3", "pos")
@@ -90,7 +90,6 @@ def _shader():
         info.fragment_out(1, "VEC4", "out_nor")
         info.fragment_out(2, "VEC4", "out_albedo")
         info.fragment_out(3, "VEC4", "out_spec")
-        info.fragment_out(4, "VEC4", "out_view")
         info.vertex_source(_VERT)
         info.fragment_source(_FRAG)
         _SHADER = gpu.shader.create_from_info(info)
@@ -138,13 +137,11 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                     name: geometry[name][sl] for name in ("pos", "nor", "albedo", "spec", "uv")})
                 shader.bind()
                 shader.uniform_float("view_proj", Matrix(np.asarray(view_proj, np.float64).tolist()))
-                shader.uniform_float("eye", tuple(map(float, eye)))
-                shader.uniform_float("eye_axis", tuple(map(float, eye_axis)))
-                shader.uniform_float("eye_ortho", 1.0 if ortho else 0.0)
-                shader.uniform_float("metallic", float(grp.get("metallic", 0.0)))
-                shader.uniform_float("f0", tuple(map(float, grp.get("f0", (0.0, 0.0, 0.0)))))
+                shader.uniform_float("eye", (*map(float, eye), 1.0 if ortho else 0.0))
+                shader.uniform_float("eye_axis", (*map(float, eye_axis), float(grp.get("metallic", 0.0))))
+                flags = (grp.get("base") is not None) + 2.0 * (grp.get("rough") is not None)
+                shader.uniform_float("f0", (*map(float, grp.get("f0", (0.0, 0.0, 0.0))), float(flags)))
                 for slot, key in (("base", grp.get("base")), ("rough", grp.get("rough"))):
-                    shader.uniform_float(f"use_{slot}", 0.0 if key is None else 1.0)
                     shader.uniform_sampler(f"{slot}_tex", _image_texture(geometry, key))
                 batch.draw(shader)
             gpu.state.depth_test_set("NONE")

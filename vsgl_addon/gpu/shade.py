@@ -21,11 +21,13 @@ BAND_PAIRS = 1 << 24
 LOCAL = 8
 
 
-def _shader(model):
-    if model not in _SHADERS:
+def _shader(model, view_from_eye=True):
+    key = (model, bool(view_from_eye))
+    if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
-        for slot, name in enumerate(("g_pos", "g_nor", "g_view", "g_albedo", "g_spec", "vsgl_tab")):
+        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "vsgl_tab"] + ([] if view_from_eye else ["g_view"])
+        for slot, name in enumerate(names):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "out_diffuse", qualifiers={"WRITE"})
         info.image(1, "RGBA32F", "FLOAT_2D", "out_glossy", qualifiers={"WRITE"})
@@ -33,11 +35,15 @@ def _shader(model):
         info.push_constant("INT", "row0")
         info.push_constant("IVEC2", "size")
         info.push_constant("FLOAT", "var_floor")
+        if view_from_eye:
+            info.push_constant("VEC4", "eye")        # xyz: camera position, w: 1 = orthographic
+            info.push_constant("VEC4", "eye_axis")   # xyz: viewing direction
         info.define("MODEL", str(MODEL_IDS[model]))
+        info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
         info.compute_source(textures.shader_source("sg_lib.glsl", "shade.glsl"))
-        _SHADERS[model] = gpu.shader.create_from_info(info)
-    return _SHADERS[model]
+        _SHADERS[key] = gpu.shader.create_from_info(info)
+    return _SHADERS[key]
 
 
 def vsgl_table(vsgls):
@@ -59,16 +65,20 @@ def variance_floor(vsgls):
     return float(max(vsgls.variance_floor, float(np.finfo(np.float32).tiny) * 1e8))
 
 
-def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None):
+def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
+                   eye=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
-    ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``view``, ``albedo``, ``spec`` (rgb, w = GGX α)
-    to textures of ``width × height``. Returns the (diffuse, glossy) output textures.
+    ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``, ``spec`` (rgb, w = GGX α) and
+    optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
+    ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
+    raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
     """
     import gpu
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
-    shader = _shader(model)
+    from_eye = "view" not in gtex
+    shader = _shader(model, from_eye)
     out_d = textures.empty(width, height)
     out_g = textures.empty(width, height)
     band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
@@ -78,9 +88,12 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
             raise Cancelled()
         rows = min(band, height - row0)
         shader.bind()
-        for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_view", "view"),
-                          ("g_albedo", "albedo"), ("g_spec", "spec")):
+        for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec")) \
+                + (() if from_eye else (("g_view", "view"),)):
             shader.uniform_sampler(name, gtex[key])
+        if from_eye:
+            shader.uniform_float("eye", (*map(float, eye[0]), 1.0 if eye[2] else 0.0))
+            shader.uniform_float("eye_axis", (*map(float, eye[1]), 0.0))
         shader.uniform_sampler("vsgl_tab", table)
         shader.image("out_diffuse", out_d)
         shader.image("out_glossy", out_g)

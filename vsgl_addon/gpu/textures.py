@@ -39,9 +39,11 @@ def empty(width, height):
 def download(tex):
     """(h·w, 4) float32 array, row-major (blender-5.md §7: the Buffer view is Fortran-strided)."""
     buf = tex.read()
-    arr = np.asarray(buf)
     h, w = tex.height, tex.width
-    return arr.T.reshape(-1).reshape(h * w, 4).astype(np.float32, copy=True)
+    # .T.reshape copies once into row-major order; that copy is the result (no second one)
+    out = np.asarray(buf).T.reshape(-1).reshape(h * w, 4)
+    del buf
+    return out.astype(np.float32, copy=False)
 
 
 def pack(columns, n, width):

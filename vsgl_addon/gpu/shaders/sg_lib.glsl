@@ -340,6 +340,11 @@ void jacobi_eigen3(inout mat3 a, out mat3 v)
 {
   v = mat3(1.0);
   for (int sweep = 0; sweep < 8; sweep++) {
+    /* quadratic convergence: 3–4 sweeps reach float precision */
+    float off = abs(a[1][0]) + abs(a[2][0]) + abs(a[2][1]);
+    if (off <= 1e-8 * (abs(a[0][0]) + abs(a[1][1]) + abs(a[2][2])) + FLT_MIN) {
+      break;
+    }
     for (int k = 0; k < 3; k++) {
       int p = k == 2 ? 1 : 0;
       int q = k == 0 ? 1 : 2;

@@ -105,7 +105,11 @@ void main()
   if (p4.w > 0.5) {
     vec3 x = p4.xyz;
     vec3 n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+#if VIEW_FROM_EYE
+    vec3 v = eye.w > 0.5 ? -eye_axis.xyz : safe_normalize(eye.xyz - x, vec3(0.0, 0.0, 1.0));
+#else
     vec3 v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+#endif
     float alpha = clamp(spec.w, ALPHA_MIN, 1.0);
     bool front = dot(n, v) > 0.0;
 #if MODEL == 3

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# GLSL backend on a Linux machine with an NVIDIA GPU, through the bpy module (never needed by CI):
+# builds the extension, runs the GLSL-vs-numpy parity tests and the backend benchmark, and prints
+# the GL renderer so the figures can be attributed.
+#
+#   bench/gpu_check.sh [--wheels DIR]
+# Offline machine: DIR holds `pip download bpy==5.0.1 openexr==3.5.3 pytest -d DIR`, and the
+# checkout's wheels/ already holds the extension's OpenEXR wheels (run tools/build_extension.py
+# once where there is a network; it skips wheels that are present).
+# Writes bench/results/backends_gpu.json. Takes 2–4 minutes once the wheels are installed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PIP_ARGS=()
+if [[ "${1:-}" == "--wheels" ]]; then PIP_ARGS=(--no-index --find-links "$2"); fi
+VENV=${VSGL_GPU_VENV:-.venv-gpu}
+[[ -x "$VENV/bin/python" ]] || python3.11 -m venv "$VENV"
+"$VENV/bin/pip" install -q "${PIP_ARGS[@]}" bpy==5.0.1 openexr==3.5.3 pytest
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider tests/blender/test_gpu_backend.py
+"$VENV/bin/python" bench/backends.py --numpy-pixels 2048 --repeats 5 --json bench/results/backends_gpu.json

@@ -1,0 +1,96 @@
+"""The benchmark scenes (procedural and deterministic; evaluation.md §2.3 asks for scenes chosen
+for what the method can and cannot model).
+
+* ``open_room``      spot-lit corner: glossy floor, red diffuse wall, glossy gold wall; little
+                     indirect occlusion — where the method should shine.
+* ``glossy_glossy``  near-mirror floor (roughness 0.05) facing a glossy copper wall, plus an
+                     off-screen bounce source behind the camera (a white panel under its own spot).
+* ``occluded``       the open room with a large box between the lit wall and half of the floor —
+                     the honest failure case (VSGLs have no indirect visibility).
+* ``grazing``        grazing views over a Phong-1000-like metal floor (GGX α = 0.0447, the Phong
+                     exponent ↔ α map of core.brdf) towards a lit wall 8 m away.
+World strength 0 everywhere: the indirect term is all one-bounce light from the spots.
+"""
+import math
+
+import bpy
+from mathutils import Vector
+
+from vsgl_addon.demo import _box, _material, _plane
+
+SCENES = ("open_room", "glossy_glossy", "occluded", "grazing")
+
+
+def _aim(obj, target):
+    d = Vector(target) - obj.location
+    obj.rotation_euler = d.to_track_quat("-Z", "Y").to_euler()
+
+
+def _spot(col, name, location, target, energy, size_deg, blend=0.1):
+    light = bpy.data.lights.new(name, "SPOT")
+    light.energy = energy
+    light.spot_size = math.radians(size_deg)
+    light.spot_blend = blend
+    light.shadow_soft_size = 0.0
+    light.use_soft_falloff = False
+    ob = bpy.data.objects.new(name, light)
+    ob.location = location
+    col.objects.link(ob)
+    _aim(ob, target)
+    return ob
+
+
+def _camera(scene, location, target, lens=24.0):
+    cam = bpy.data.cameras.new("Camera")
+    cam.lens = lens
+    ob = bpy.data.objects.new("Camera", cam)
+    ob.location = location
+    scene.collection.objects.link(ob)
+    _aim(ob, target)
+    scene.camera = ob
+
+
+def _glossy(name, base, roughness, metallic=0.0, level=1.0):
+    m = _material(name, base, metallic=metallic, roughness=roughness)
+    m.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = level
+    return m
+
+
+def build(name, width, height):
+    """Create scene ``name`` at ``width × height`` and return it (the benchmark drives the
+    pipeline directly, so the extension need not be installed)."""
+    scene = bpy.data.scenes.new(f"bench {name}")
+    col = scene.collection
+    world = bpy.data.worlds.new("Black")
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.world = world
+    if name in ("open_room", "occluded"):
+        _plane("Floor", 6.0, (0, 0, 0), (0, 0, 0), _glossy("Floor", (0.3, 0.3, 0.32), 0.15), col)
+        _plane("Red Wall", 6.0, (3.0, 0, 3.0), (0, -math.pi / 2, 0), _material("Red", (0.8, 0.12, 0.08), roughness=0.9), col)
+        _plane("Gold Wall", 6.0, (0, 3.0, 3.0), (math.pi / 2, 0, 0),
+               _glossy("Gold", (1.0, 0.78, 0.34), 0.3, metallic=1.0), col)
+        _spot(col, "Spot", (-0.5, -1.0, 2.6), (3.0, 0.3, 1.3), 2500.0, 55.0)
+        if name == "occluded":
+            _box("Blocker", 1.6, (1.6, -0.6, 0.8), _material("Grey", (0.5, 0.5, 0.5), roughness=0.8), col)
+        _camera(scene, (-2.6, -2.8, 1.9), (1.6, 1.2, 0.6))
+    elif name == "glossy_glossy":
+        _plane("Mirror Floor", 8.0, (0, 0, 0), (0, 0, 0), _glossy("Silver", (0.9, 0.9, 0.92), 0.05, metallic=1.0), col)
+        _plane("Copper Wall", 6.0, (2.5, 0, 3.0), (0, -math.pi / 2, 0),
+               _glossy("Copper", (0.95, 0.64, 0.54), 0.2, metallic=1.0), col)
+        _plane("Panel", 3.0, (-3.2, 0, 1.5), (0, math.pi / 2, 0), _material("White", (0.85, 0.85, 0.85), roughness=1.0), col)
+        _spot(col, "Spot", (0.0, -1.5, 2.8), (2.5, 0.0, 1.2), 2500.0, 50.0)
+        _spot(col, "Panel Spot", (-1.2, 0.0, 2.9), (-3.2, 0.0, 1.5), 1500.0, 60.0)   # lights the panel behind the camera
+        _camera(scene, (-1.6, -0.4, 1.1), (2.5, 0.3, 0.8), lens=28.0)
+    elif name == "grazing":
+        _plane("Floor", 24.0, (0, 4.0, 0), (0, 0, 0), _glossy("Phong 1000 Metal", (0.9, 0.9, 0.9), 0.2114, metallic=1.0), col)
+        _plane("Lit Wall", 6.0, (0, 10.0, 3.0), (math.pi / 2, 0, 0), _material("White", (0.85, 0.85, 0.85), roughness=1.0), col)
+        _spot(col, "Spot", (0.0, 6.0, 3.5), (0.0, 10.0, 2.0), 6000.0, 60.0)
+        _camera(scene, (0.0, -2.0, 0.35), (0.0, 8.0, 0.0), lens=35.0)
+    else:
+        raise ValueError(f"unknown bench scene {name!r}; expected one of {SCENES}")
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.eevee.taa_render_samples = 1
+    scene.eevee.use_raytracing = False
+    scene.frame_start = scene.frame_end = 1
+    return scene
