@@ -10,7 +10,7 @@ Per scene (bench/scenes.py), at 160×90 (``--full``: 480×270, more samples, RSM
 * peers: EEVEE's own ray-traced indirect (screen-space tracing + fast GI, no probes: the scenes
   have none; its indirect is EEVEE with ray tracing minus EEVEE without) and clamped VPLs at the
   VSGL count (core.reference.representative_vpls, 1/d² clamped at 5 % of the scene size);
-* sweeps: VSGL count 2 … 2048 (GLSL, sg2024), receiver model (GLSL, 128 VSGLs), RSM size,
+* sweeps: VSGL count 2 … 2048 (GLSL, default model), receiver model (GLSL, 128 VSGLs), RSM size,
   backend (numpy vs GLSL) and precision (numpy float32 vs float64);
 * metrics on the indirect buffer — against the brute force (approximation error) and against
   Cycles (end to end) — and on the final image (EEVEE direct + indirect vs Cycles): relMSE
@@ -18,7 +18,8 @@ Per scene (bench/scenes.py), at 160×90 (``--full``: 480×270, more samples, RSM
 * time: median over ``--frames`` frames after one warm-up of raster + generate + shade.
 
 Writes ``<out>/<scene>.json``, ``<out>/results.md``, ``<out>/<scene>_pareto.png`` and
-``<out>/<scene>_images.png`` (Cycles, brute force, best VSGL, EEVEE; FLIP map).
+``<out>/<scene>_images.png`` (Cycles indirect, brute force, the best VSGL count of the default
+model, EEVEE ray-traced indirect; FLIP map of that VSGL image against Cycles).
 """
 import argparse
 import json
@@ -182,22 +183,24 @@ def run_scene(name, args, tmp):
         out["references"][f"brute_force_rsm{n}"] = {
             "rsm": n, "seconds": secs, "vs_cycles": metrics_for(brute[n], cyc_ind, (h, w), frange)}
 
+    from vsgl_addon.core.shading import DEFAULT_MODEL, MODELS
     configs = []
     for k in (2, 8, 32, 128, 512, 2048):
         configs.append(("count", dict(vsgl_count=k, backend="glsl")))
-    for m in ("pg2015", "sg", "asg-asg"):
-        configs.append(("model", dict(vsgl_count=128, backend="glsl", model=m)))
+    for m in MODELS:
+        if m != DEFAULT_MODEL:
+            configs.append(("model", dict(vsgl_count=128, backend="glsl", model=m)))
     for n in rsm_sizes:
         if n != 128:
             configs.append(("rsm", dict(vsgl_count=128, backend="glsl", rsm_resolution=n)))
     for k in (32, 128):
         configs.append(("backend", dict(vsgl_count=k, backend="numpy")))
-    for m in ("sg2024", "pg2015"):
+    for m in (DEFAULT_MODEL, "sg2024"):
         configs.append(("precision", dict(vsgl_count=128, backend="numpy", precision="float64", model=m)))
     images = {}
     for sweep, kw in configs:
         settings = FrameSettings(rsm_resolution=kw.get("rsm_resolution", 128), clustering="importance",
-                                 vsgl_count=kw["vsgl_count"], model=kw.get("model", "sg2024"),
+                                 vsgl_count=kw["vsgl_count"], model=kw.get("model", DEFAULT_MODEL),
                                  precision=kw.get("precision", "float32"), backend=kw["backend"])
         ind, timing = run(settings, args.frames)
         ind = to_image_rows(ind, w, h)
@@ -292,9 +295,10 @@ def pictures(name, out_dir, res, shape, cyc_ind, brute, images, eevee_ind, frang
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, f"{name}_pareto.png"), dpi=110)
     plt.close(fig)
-    best = min((r for r in res["configs"] if r["backend"] == "glsl" and r["model"] == "sg2024"
+    from vsgl_addon.core.shading import DEFAULT_MODEL
+    best = min((r for r in res["configs"] if r["backend"] == "glsl" and r["model"] == DEFAULT_MODEL
                 and r["rsm_resolution"] == 128), key=lambda r: r["vs_cycles"]["relmse"])
-    vs = images[(best["vsgl_count"], "sg2024", "glsl", 128, "float32")]
+    vs = images[(best["vsgl_count"], DEFAULT_MODEL, "glsl", 128, "float32")]
     exposure = frange[0] + 2.0
     pics = [tonemap(x.reshape(h, w, 3), exposure) for x in (cyc_ind, brute, vs, eevee_ind)]
     _, fmap = hdr_flip(cyc_ind.reshape(h, w, 3), vs.reshape(h, w, 3), *frange)

@@ -25,8 +25,23 @@ class FrameSettings:
     model: str = shading.DEFAULT_MODEL
     precision: str = "float32"
     backend: str = "numpy"
+    fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     chunk_pairs: int = 32768
+
+
+#: Quality presets: (RSM resolution, VSGL count per light), importance clustering.
+QUALITY_PRESETS = {"DRAFT": (64, 16), "STANDARD": (128, 64), "HIGH": (256, 256)}
+
+
+def budget_vsgl_count(pixels, budget_ms, throughput_mpairs, lights=1):
+    """VSGL count per light whose shading fits ``budget_ms`` at ``throughput_mpairs`` million
+    (pixel × VSGL) pairs per second: K = budget·throughput/(pixels·lights), clamped to [2, 4096]
+    and rounded down to a power of two. A fixed function of the settings, never of a timing, so
+    a static scene never flickers and every farm node picks the same K."""
+    k = budget_ms * 1e-3 * throughput_mpairs * 1e6 / max(1, pixels * max(1, lights))
+    k = int(min(max(k, 2.0), 4096.0))
+    return 1 << (k.bit_length() - 1)
 
 
 @dataclass
@@ -137,20 +152,58 @@ def _rsm_faces(light, lo, hi):
     return out
 
 
-def rsm_faces(snapshot, origin, resolution):
+def fit_window(view_proj, positions, ortho, resolution):
+    """Square sub-window of a face's image plane that holds every triangle it sees, or None if it
+    sees none (the face is culled). ``(matrix, window)``: the clip-space map onto the window and its
+    side as a fraction of the full side.
+
+    Conservative: the window holds the bounds of the projected vertices (the convex hull of a
+    projected triangle lies inside them while every vertex is in front of the light); if any vertex
+    is behind the light the full window is kept. It never leaves the face (a cube face must not
+    overlap its neighbours) and is at least 8 texels wide.
+    """
+    hom = positions @ view_proj[:, :3].T + view_proj[:, 3]
+    w = hom[:, 3]
+    if not ortho and not np.any(w > 0):
+        return None
+    if not ortho and np.any(w <= 0):
+        return np.eye(4), 1.0
+    ndc = hom[:, :2] / w[:, None]
+    lo = np.clip(ndc.min(0), -1.0, 1.0)
+    hi = np.clip(ndc.max(0), -1.0, 1.0)
+    if np.any(ndc.max(0) < -1.0) or np.any(ndc.min(0) > 1.0):
+        return None
+    side = min(2.0, max(float(np.max(hi - lo)), 16.0 / resolution))
+    centre = np.clip(0.5 * (lo + hi), -1.0 + 0.5 * side, 1.0 - 0.5 * side)
+    m = np.eye(4)
+    m[0, 0] = m[1, 1] = 2.0 / side
+    m[0, 3], m[1, 3] = -2.0 * centre / side
+    return m, side / 2.0
+
+
+def rsm_faces(snapshot, origin, resolution, fit=True):
     """Every RSM face of every VSGL-casting light, in the frame's local coordinates.
 
     Each face is a dict: ``view_proj`` (including the translation to the local frame), ``eye``,
-    ``axis``, ``ortho`` and the light data its texel flux needs (core.lights units).
+    ``axis``, ``ortho``, ``window`` and the light data its texel flux needs (core.lights units).
+    With ``fit``, faces that see no geometry are dropped and the others fitted to what they see
+    (:func:`fit_window`), so all N² texels land on lit geometry.
     """
     lo, hi = snapshot.bounds()
     faces = []
     for light in snapshot.lights:
         for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi):
+            window, ortho = 1.0, kind == "ortho"
+            if fit and snapshot.positions.shape[0]:
+                fitted = fit_window(vp, snapshot.positions, ortho, resolution)
+                if fitted is None:
+                    continue
+                vp = fitted[0] @ vp
+                window = fitted[1]
             face = {"view_proj": vp @ _translate(origin), "axis": np.asarray(axis, float),
-                    "ortho": kind == "ortho", "light": light, "fov": fov, "radius": radius,
-                    "resolution": resolution}
-            face["eye"] = (np.zeros(3) if kind == "ortho" else light["position"] - origin)
+                    "ortho": ortho, "light": light, "fov": fov, "radius": radius,
+                    "resolution": resolution, "window": window}
+            face["eye"] = (np.zeros(3) if ortho else light["position"] - origin)
             faces.append(face)
     return faces
 
@@ -160,9 +213,9 @@ def face_light_uniforms(face):
     from .gpu.generate import light_uniforms
     light, n = face["light"], face["resolution"]
     if face["ortho"]:
-        texel = 2.0 * face["radius"] / n
+        texel = 2.0 * face["radius"] * face["window"] / n
         return light_uniforms("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * texel ** 2)
-    plane = 2.0 * np.tan(0.5 * face["fov"]) / n
+    plane = 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / n
     spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
     return light_uniforms("spot" if spot else "point", face["eye"], face["axis"], light["intensity"],
                           plane, spot)
@@ -172,11 +225,11 @@ def face_flux(face, pos):
     """Incident flux and direction to the light of the texels of one face (core.lights)."""
     light, n = face["light"], face["resolution"]
     if face["ortho"]:
-        return core_lights.sun_texel_flux(pos.shape[0], 2.0 * face["radius"] / n, light["irradiance"],
-                                          light["axis"])
+        return core_lights.sun_texel_flux(pos.shape[0], 2.0 * face["radius"] * face["window"] / n,
+                                          light["irradiance"], light["axis"])
     spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
     return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], n,
-                                              light["intensity"], spot)
+                                              light["intensity"], spot, face["window"])
 
 
 def raster_face(raster, geometry, face, read=True):
@@ -269,7 +322,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         surface = _surface_passes(pos[:, :3], nrm[:, :3], valid, snapshot, origin)
         del pos, nrm
         gbuf = None
-    faces = rsm_faces(snapshot, origin, settings.rsm_resolution)
+    faces = rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm)
     images = []
     for f in faces:
         _check(should_stop)
@@ -345,7 +398,7 @@ def frame_buffers(snapshot, raster, settings):
     gbuf = None
     if snapshot.camera is not None:
         gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry))
-    faces = rsm_faces(snapshot, origin, settings.rsm_resolution)
+    faces = rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm)
     rsms = [rsm_from_image(f, raster_face(raster, geometry, f)) for f in faces]
     return origin, gbuf, rsms
 

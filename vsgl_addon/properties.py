@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 from .core.shading import DEFAULT_MODEL
 
@@ -20,6 +20,18 @@ CLUSTER_ITEMS = [
 
 
 class VSGLSceneSettings(bpy.types.PropertyGroup):
+    quality: EnumProperty(name="Quality", items=[
+        ("CUSTOM", "Custom", "RSM resolution, clustering and VSGL count as set below"),
+        ("DRAFT", "Draft", "RSM 64², 16 importance VSGLs per light"),
+        ("STANDARD", "Standard", "RSM 128², 64 importance VSGLs per light"),
+        ("HIGH", "High", "RSM 256², 256 importance VSGLs per light"),
+        ("BUDGET", "Time Budget", "As many VSGLs as the shading time budget allows at the stated throughput"),
+    ], default="CUSTOM")
+    time_budget_ms: FloatProperty(name="Budget (ms)", default=100.0, min=1.0,
+                                  description="Shading time budget per frame")
+    throughput: FloatProperty(name="Throughput (M pairs/s)", default=100.0, min=0.1,
+                              description="Pixel × VSGL pairs per second of this machine's backend "
+                                          "(bench/backends.py measures it); fixed, so K never flickers")
     rsm_resolution: IntProperty(name="RSM Resolution", default=128, min=8, max=2048,
                                 description="Texels per side of each light's reflective shadow map")
     clustering: EnumProperty(name="Clustering", items=CLUSTER_ITEMS, default="importance")
@@ -35,6 +47,8 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
         ("GLSL", "GLSL (GPU)", "VSGL generation and shading in compute shaders (float32)"),
         ("NUMPY", "NumPy", "Reference backend on the CPU, always available (float32 or float64)"),
     ], default="AUTO")
+    fit_rsm: BoolProperty(name="Fit RSM to Lit Geometry", default=True,
+                          description="Fit each RSM face to the geometry it sees and skip faces that see none")
     indirect: EnumProperty(name="Indirect", items=[
         ("VSGL", "VSGLs", "The VSGL approximation"),
         ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
@@ -68,9 +82,17 @@ def unregister():
 
 
 def frame_settings(scene):
-    """Scene properties → :class:`pipeline.FrameSettings`."""
-    from .pipeline import FrameSettings
+    """Scene properties → :class:`pipeline.FrameSettings` (quality presets resolved here)."""
+    from .pipeline import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
     s = scene.vsgl
-    return FrameSettings(rsm_resolution=s.rsm_resolution, clustering=s.clustering, level=s.level,
-                         vsgl_count=s.vsgl_count, model=s.model, precision=s.precision,
-                         backend=s.backend, indirect=s.indirect.lower())
+    rsm, clustering, count = s.rsm_resolution, s.clustering, s.vsgl_count
+    if s.quality in QUALITY_PRESETS:
+        (rsm, count), clustering = QUALITY_PRESETS[s.quality], "importance"
+    elif s.quality == "BUDGET":
+        r = scene.render
+        pixels = int(r.resolution_x * r.resolution_y * (r.resolution_percentage / 100.0) ** 2)
+        lights = sum(1 for ob in scene.objects if ob.type == "LIGHT" and ob.data.vsgl.cast_indirect)
+        count, clustering = budget_vsgl_count(pixels, s.time_budget_ms, s.throughput, lights), "importance"
+    return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level,
+                         vsgl_count=count, model=s.model, precision=s.precision,
+                         backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm)

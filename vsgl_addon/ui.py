@@ -48,12 +48,18 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
         s = context.scene.vsgl
         lay = self.layout
         lay.use_property_split = True
-        lay.prop(s, "rsm_resolution")
-        lay.prop(s, "clustering")
-        if s.clustering == "importance":
-            lay.prop(s, "vsgl_count")
-        elif s.clustering == "tiles":
-            lay.prop(s, "level")
+        lay.prop(s, "quality")
+        if s.quality == "BUDGET":
+            lay.prop(s, "time_budget_ms")
+            lay.prop(s, "throughput")
+        if s.quality == "CUSTOM":
+            lay.prop(s, "rsm_resolution")
+            lay.prop(s, "clustering")
+            if s.clustering == "importance":
+                lay.prop(s, "vsgl_count")
+            elif s.clustering == "tiles":
+                lay.prop(s, "level")
+        lay.prop(s, "fit_rsm")
         lay.prop(s, "model")
         lay.prop(s, "precision")
         lay.prop(s, "backend")

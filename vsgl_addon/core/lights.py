@@ -27,26 +27,30 @@ def spot_cone_falloff(cos_to_axis, spot_size, spot_blend):
     return x * x * (3.0 - 2.0 * x)
 
 
-def perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution):
-    """``Δω = (2 tan(φ/2)/N)²·c³`` per texel, c = cosine between the texel's ray and the face axis.
+def perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution, window=1.0):
+    """``Δω = (2 tan(φ/2)·w/N)²·c³`` per texel, c = cosine between the texel's ray and the face axis.
 
+    ``window`` (w ≤ 1) is the side of a square sub-window of the face's image plane, as a fraction
+    of the full side, that the RSM was fitted to (off-centre is fine: the formula is the image-plane
+    area of a texel at unit distance along the axis times the c³ Jacobian).
     Returns ``(solid_angle, cos_to_axis)``; texels behind the light get 0.
     """
     p = asf(positions)
     ray = normalize(p - np.asarray(light_position, dtype=np.float64))
     c = dot(ray, np.asarray(face_axis, dtype=np.float64))
-    plane = 2.0 * np.tan(0.5 * fov) / resolution
+    plane = 2.0 * np.tan(0.5 * fov) * window / resolution
     return np.where(c > 0, plane * plane * c ** 3, 0.0), c
 
 
 def local_light_texel_flux(positions, light_position, face_axis, fov, resolution, intensity_rgb,
-                           spot=None):
+                           spot=None, window=1.0):
     """Incident flux (RGB) of the texels of one perspective RSM face of a point or spot light.
 
-    ``intensity_rgb`` is in W/sr; ``spot = (spot_size, spot_blend)`` applies the cone mask.
+    ``intensity_rgb`` is in W/sr; ``spot = (spot_size, spot_blend)`` applies the cone mask;
+    ``window`` as in :func:`perspective_texel_solid_angle`.
     Also returns the unit direction from each texel towards the light.
     """
-    omega, c = perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution)
+    omega, c = perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution, window)
     if spot is not None:
         omega = omega * spot_cone_falloff(c, *spot)
     flux = omega[..., None] * np.asarray(intensity_rgb, dtype=np.float64)

@@ -1,0 +1,77 @@
+"""Price of each saving (issue 6): time saved and error added, on the bench scenes.
+
+    python bench/savings.py [--scenes open_room grazing]
+
+* RSM fitting (``fit_rsm``): each face's window fitted to the geometry it sees and empty faces
+  culled, against the full frustum, at equal RSM resolution (64²) — and, for a point light in the
+  open room, the cube faces culled;
+* quality presets (Draft / Standard / High).
+Error is relMSE of the indirect buffer against Cycles one bounce (the fitted and full RSMs are
+different discretisations, so their common reference is Cycles), 160×90, GLSL, default model.
+Prints a markdown table and writes bench/results/savings.json.
+"""
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, HERE)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenes", nargs="*", default=None)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "bench", "results"))
+    args = ap.parse_args()
+    import bpy
+    import scenes
+    from run import cycles_reference, frame_runner, to_image_rows
+    from vsgl_addon.core.metrics import relmse
+    from vsgl_addon.pipeline import QUALITY_PRESETS, FrameSettings, rsm_faces
+    from vsgl_addon.scene.export import export_scene
+
+    w, h = 160, 90
+    rows = []
+    names = list(args.scenes or scenes.SCENES) + ["open_room_point"]
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            scene = scenes.build(name.replace("_point", ""), w, h)
+            if name.endswith("_point"):
+                spot = next(ob for ob in scene.objects if ob.type == "LIGHT")
+                spot.data.type = "POINT"
+                spot.data.energy = 800.0
+            with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+                snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h)
+            run, _ = frame_runner(snap)
+            cyc, _, noise, _ = cycles_reference(scene, tmp, 128)
+
+            def measure(label, **kw):
+                s = FrameSettings(backend="glsl", **kw)
+                ind, t = run(s, args.frames)
+                lo, hi = snap.bounds()
+                faces = len(rsm_faces(snap, 0.5 * (lo + hi), s.rsm_resolution, s.fit_rsm))
+                row = {"scene": name, "setting": label, "ms": 1e3 * sum(t.values()),
+                       "relmse_vs_cycles": relmse(to_image_rows(ind, w, h), cyc), "rsm_faces": faces,
+                       "cycles_noise": noise}
+                rows.append(row)
+                print(f"| {name} | {label} | {row['ms']:.1f} | {row['relmse_vs_cycles']:.4f} | {faces} |",
+                      flush=True)
+            for fit in (False, True):
+                measure(f"RSM 64², fit {'on' if fit else 'off'}", rsm_resolution=64, vsgl_count=64, fit_rsm=fit)
+            if not name.endswith("_point"):
+                for q, (rsm, k) in QUALITY_PRESETS.items():
+                    measure(f"quality {q.lower()}", rsm_resolution=rsm, vsgl_count=k)
+            bpy.data.scenes.remove(scene)
+    with open(os.path.join(args.out, "savings.json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+
+
+if __name__ == "__main__":
+    print("| scene | setting | ms | relMSE vs Cycles | RSM faces |\n|---|---|---|---|---|")
+    main()
