@@ -2,11 +2,12 @@
 
     python bench/run.py [--full] [--scenes open_room grazing] [--out bench/results]
 
-Per scene (bench/scenes.py), at 160×90 (``--full``: 480×270, more samples, RSM up to 256²):
+Per scene (bench/scenes.py), at 160×90 (``--full``: 480×270, more samples, RSM up to 512²):
 
 * references: Cycles one bounce (``max_bounces = 1``, clamps 0, filter glossy 0, no denoising;
   indirect = DiffInd·DiffCol + GlossInd·GlossCol; two seeds, whose disagreement gives its noise)
-  and the brute-force VPL sum over every texel of the same RSM (core.reference);
+  and the brute-force VPL sum over every texel of the same RSM (core.reference; up to 128², 256²
+  with ``--full``: it costs pixels × N² pairs in numpy);
 * peers: EEVEE's own ray-traced indirect (screen-space tracing + fast GI, no probes: the scenes
   have none; its indirect is EEVEE with ray tracing minus EEVEE without) and clamped VPLs at the
   VSGL count (core.reference.representative_vpls, 1/d² clamped at 5 % of the scene size);
@@ -169,12 +170,13 @@ def run_scene(name, args, tmp):
     cyc_ind, cyc_final, cyc_noise, cyc_secs = cycles_reference(scene, tmp, 512 if args.full else 128)
     eevee_direct, eevee_ind, eevee_secs = eevee_images(scene, tmp)
     frange = flip_range(cyc_final)
-    rsm_sizes = (64, 128, 256) if args.full else (64, 128)
+    brute_sizes = (64, 128, 256) if args.full else (64, 128)      # numpy brute force: pixels × N² pairs
+    rsm_sizes = (64, 128, 256, 512) if args.full else (64, 128, 256)
     out = {"scene": name, "resolution": [w, h], "cycles": {"seconds": cyc_secs, "noise_relmse": cyc_noise},
            "flip_exposures": frange, "references": {}, "configs": [], "peers": []}
 
     brute = {}
-    for n in rsm_sizes:
+    for n in brute_sizes:
         _, gbuf, rsms = buffers(FrameSettings(rsm_resolution=n))
         t = time.perf_counter()
         b = sum(reference.vpl_brute_force(gbuf, r).total for r in rsms)
@@ -208,16 +210,17 @@ def run_scene(name, args, tmp):
         row = {"sweep": sweep, **{k: getattr(settings, k) for k in
                                   ("rsm_resolution", "vsgl_count", "model", "precision", "backend")},
                "ms": 1e3 * sum(timing.values()), "stage_ms": {k: 1e3 * v for k, v in timing.items()},
-               "vs_brute_force": metrics_for(ind, brute[settings.rsm_resolution], (h, w), frange),
+               "vs_brute_force": (metrics_for(ind, brute[settings.rsm_resolution], (h, w), frange)
+                                  if settings.rsm_resolution in brute else None),
                "vs_cycles": metrics_for(ind, cyc_ind, (h, w), frange),
                "final_vs_cycles": metrics_for(final, cyc_final, (h, w), frange)}
         out["configs"].append(row)
         images[(settings.vsgl_count, settings.model, settings.backend, settings.rsm_resolution,
                 settings.precision)] = ind
+        vb = row["vs_brute_force"]["relmse"] if row["vs_brute_force"] else float("nan")
         print(f"  {name} {sweep:9s} K={settings.vsgl_count:5d} {settings.model:7s} {settings.backend:5s} "
               f"rsm {settings.rsm_resolution} {settings.precision}: {row['ms']:8.1f} ms  relMSE vs "
-              f"brute {row['vs_brute_force']['relmse']:.4f}, vs Cycles {row['vs_cycles']['relmse']:.4f}",
-              flush=True)
+              f"brute {vb:.4f}, vs Cycles {row['vs_cycles']['relmse']:.4f}", flush=True)
 
     # peers
     out["peers"].append({"peer": "EEVEE ray tracing", "ms": 1e3 * eevee_secs,
@@ -262,7 +265,8 @@ def pictures(name, out_dir, res, shape, cyc_ind, brute, images, eevee_ind, frang
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, key, title in ((axes[0], "vs_cycles", "end to end: indirect vs Cycles one bounce"),
                            (axes[1], "vs_brute_force", "approximation: indirect vs brute-force VPLs")):
-        rows = [r for r in res["configs"] if r["backend"] == "glsl" and r["precision"] == "float32"]
+        rows = [r for r in res["configs"] if r["backend"] == "glsl" and r["precision"] == "float32"
+                and r[key] is not None]
         pts = [(r["ms"], r[key]["relmse"]) for r in rows]
         for r, (x, y) in zip(rows, pts):
             ax.scatter(x, y, c={"sg2024": "C0", "pg2015": "C1", "sg": "C2", "asg-asg": "C3"}[r["model"]], s=22)
@@ -270,7 +274,7 @@ def pictures(name, out_dir, res, shape, cyc_ind, brute, images, eevee_ind, frang
                         (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
         front = pareto(pts)
         ax.plot([pts[i][0] for i in front], [pts[i][1] for i in front], "k--", lw=0.8, label="Pareto front (GLSL)")
-        nrows = [r for r in res["configs"] if r["backend"] == "numpy"]
+        nrows = [r for r in res["configs"] if r["backend"] == "numpy" and r[key] is not None]
         ax.scatter([r["ms"] for r in nrows], [r[key]["relmse"] for r in nrows], marker="s", facecolors="none",
                    edgecolors="grey", label="numpy backend")
         for p in res["peers"]:
@@ -315,7 +319,8 @@ def markdown(results, machine, command):
         for r in res["configs"]:
             label = (f"VSGL {r['vsgl_count']} {r['model']} {r['backend']} RSM {r['rsm_resolution']}² "
                      f"{r['precision']}")
-            lines.append(f"| {label} | {r['ms']:.1f} | {r['vs_brute_force']['relmse']:.4f} | "
+            vb = f"{r['vs_brute_force']['relmse']:.4f}" if r["vs_brute_force"] else "–"
+            lines.append(f"| {label} | {r['ms']:.1f} | {vb} | "
                          f"{r['vs_cycles']['relmse']:.4f} | {r['vs_cycles']['flip']:.4f} | "
                          f"{r['final_vs_cycles']['relmse']:.4f} | {r['final_vs_cycles']['flip']:.4f} |")
         for name, ref in res["references"].items():
@@ -333,7 +338,7 @@ def markdown(results, machine, command):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--full", action="store_true", help="480×270, Cycles 2×512 samples, RSM up to 256²")
+    ap.add_argument("--full", action="store_true", help="480×270, Cycles 2×512 samples, RSM up to 512²")
     ap.add_argument("--scenes", nargs="*", default=None)
     ap.add_argument("--frames", type=int, default=3, help="timed frames per configuration (after a warm-up)")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))

@@ -16,7 +16,7 @@ import math
 import bpy
 from mathutils import Vector
 
-from vsgl_addon.demo import _box, _material, _plane
+from vsgl_addon.demo import _box, _material, _plane, still_settings
 
 SCENES = ("open_room", "glossy_glossy", "occluded", "grazing")
 
@@ -88,9 +88,5 @@ def build(name, width, height):
         _camera(scene, (0.0, -2.0, 0.35), (0.0, 8.0, 0.0), lens=35.0)
     else:
         raise ValueError(f"unknown bench scene {name!r}; expected one of {SCENES}")
-    scene.render.resolution_x, scene.render.resolution_y = width, height
-    scene.render.resolution_percentage = 100
-    scene.eevee.taa_render_samples = 1
-    scene.eevee.use_raytracing = False
-    scene.frame_start = scene.frame_end = 1
+    still_settings(scene, width, height)
     return scene

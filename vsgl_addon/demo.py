@@ -100,9 +100,14 @@ def build_demo_scene(name="VSGL Demo", width=480, height=270):
         bg.inputs["Color"].default_value = (0.02, 0.02, 0.025, 1.0)
         bg.inputs["Strength"].default_value = 1.0
     scene.render.engine = "VSGL"
+    still_settings(scene, width, height)
+    return scene
+
+
+def still_settings(scene, width, height):
+    """Output size, one frame, and EEVEE at 1 sample without ray tracing (the direct twin's cost)."""
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     scene.eevee.taa_render_samples = 1
     scene.eevee.use_raytracing = False
     scene.frame_start = scene.frame_end = 1
-    return scene

@@ -129,14 +129,16 @@ def _geometry(snapshot, origin):
 
 
 def _rsm_faces(light, lo, hi):
-    """(view_proj, fov, face_axis, kind) for each RSM face of one light, fitted to the bounds."""
+    """(view_proj, fov, face_axis, kind, ortho radius, near) of each RSM face of one light, with
+    its depth range fitted to the scene's bounds."""
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     if light["type"] == "SUN":
         centre = 0.5 * (lo + hi)
         radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
         eye = centre - light["axis"] * 2.0 * radius
         view = look_at(eye, light["axis"], light["up"])
-        return [(orthographic(radius, radius * 1e-3, 4.0 * radius) @ view, None, light["axis"], "ortho", radius)]
+        return [(orthographic(radius, radius * 1e-3, 4.0 * radius) @ view, None, light["axis"], "ortho", radius,
+                 0.0)]
     far = max(float(np.max(np.linalg.norm(corners - light["position"], axis=1))) * 1.01, 1e-6)
     near = far * 1e-4
     if light["type"] == "SPOT":
@@ -148,31 +150,41 @@ def _rsm_faces(light, lo, hi):
     out = []
     for axis, fov in faces:
         view = look_at(light["position"], axis, light["up"] if light["type"] == "SPOT" else (0, 0, 1))
-        out.append((perspective(fov, near, far) @ view, fov, axis, "persp", None))
+        out.append((perspective(fov, near, far) @ view, fov, axis, "persp", None, near))
     return out
 
 
-def fit_window(view_proj, positions, ortho, resolution):
+def fit_window(view_proj, positions, ortho, resolution, near=0.0):
     """Square sub-window of a face's image plane that holds every triangle it sees, or None if it
     sees none (the face is culled). ``(matrix, window)``: the clip-space map onto the window and its
     side as a fraction of the full side.
 
-    Conservative: the window holds the bounds of the projected vertices (the convex hull of a
-    projected triangle lies inside them while every vertex is in front of the light); if any vertex
-    is behind the light the full window is kept. It never leaves the face (a cube face must not
-    overlap its neighbours) and is at least 8 texels wide.
+    Conservative: triangles are clipped at the near plane (w = ``near``) and the window holds the
+    bounds of the projected vertices and clip points — the projection of a clipped triangle lies in
+    the convex hull of those. It never leaves the face (a cube face must not overlap its
+    neighbours) and is at least 16 texels wide.
     """
-    hom = positions @ view_proj[:, :3].T + view_proj[:, 3]
-    w = hom[:, 3]
-    if not ortho and not np.any(w > 0):
-        return None
-    if not ortho and np.any(w <= 0):
-        return np.eye(4), 1.0
-    ndc = hom[:, :2] / w[:, None]
-    lo = np.clip(ndc.min(0), -1.0, 1.0)
-    hi = np.clip(ndc.max(0), -1.0, 1.0)
+    tri = (positions @ view_proj[:, :3].T + view_proj[:, 3]).reshape(-1, 3, 4)
+    if ortho:
+        pts = tri.reshape(-1, 4)
+    else:
+        w = tri[..., 3]
+        front = w > near
+        pts = [tri[front]]
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            cross = front[:, i] != front[:, j]
+            if cross.any():
+                a, b = tri[cross, i], tri[cross, j]
+                t = (near - a[:, 3]) / (b[:, 3] - a[:, 3])
+                pts.append(a + t[:, None] * (b - a))
+        pts = np.concatenate(pts)
+        if pts.shape[0] == 0:
+            return None
+    ndc = pts[:, :2] / np.maximum(pts[:, 3:4], 1e-30)
     if np.any(ndc.max(0) < -1.0) or np.any(ndc.min(0) > 1.0):
         return None
+    lo = np.clip(ndc.min(0), -1.0, 1.0)
+    hi = np.clip(ndc.max(0), -1.0, 1.0)
     side = min(2.0, max(float(np.max(hi - lo)), 16.0 / resolution))
     centre = np.clip(0.5 * (lo + hi), -1.0 + 0.5 * side, 1.0 - 0.5 * side)
     m = np.eye(4)
@@ -192,10 +204,10 @@ def rsm_faces(snapshot, origin, resolution, fit=True):
     lo, hi = snapshot.bounds()
     faces = []
     for light in snapshot.lights:
-        for vp, fov, axis, kind, radius in _rsm_faces(light, lo, hi):
+        for vp, fov, axis, kind, radius, near in _rsm_faces(light, lo, hi):
             window, ortho = 1.0, kind == "ortho"
             if fit and snapshot.positions.shape[0]:
-                fitted = fit_window(vp, snapshot.positions, ortho, resolution)
+                fitted = fit_window(vp, snapshot.positions, ortho, resolution, near)
                 if fitted is None:
                     continue
                 vp = fitted[0] @ vp

@@ -13,21 +13,31 @@ def pipeline():
     return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon.pipeline")
 
 
-def reference_image(scene, path, fit):
-    s = scene.vsgl
-    s.direct_source, s.indirect, s.fit_rsm = "NONE", "REFERENCE", fit
-    render_exr(scene, path)
-    return rgb(read_exr(path), "ViewLayer.VSGL Indirect")
-
-
-def test_fitted_rsm_carries_the_same_light(demo_scene, tmp_path):
-    """Fitting only re-distributes the N² texels over the lit geometry: the brute-force sum over
-    the fitted RSM equals the one over the full frustum to RSM-discretisation error (measured
-    1.6 % relative L2 at RSM 32²), and its total energy to 1 %."""
-    full = reference_image(demo_scene, tmp_path / "full.exr", False)
-    fit = reference_image(demo_scene, tmp_path / "fit.exr", True)
-    assert np.linalg.norm(fit - full) / np.linalg.norm(full) < 0.05
-    assert abs(fit.sum() / full.sum() - 1.0) < 0.01
+def test_fitted_rsm_texels_land_on_lit_geometry(demo_scene):
+    """A 170° spot 6 m above an 8 m floor (nothing else): the floor fills 1/300 of the frustum.
+    The RSM's total incident flux must be I·Ω of the floor, Ω = 4 asin(ab/√((a²+h²)(b²+h²))).
+    Fitted, 128² gives it to 0.7 % (measured) with every texel on the floor; the full frustum puts
+    64 texels on it and is 10.6 % off. Asserted: fitted < 1.5 %, and at least 10× the texels."""
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
+    from bl_ext.user_default.vsgl.vsgl_addon.scene.export import export_scene
+    for name in ("Wall", "Metal Sphere", "Diffuse Box"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    spot = bpy.data.objects["Spot"]
+    spot.data.spot_size, spot.data.spot_blend = np.radians(170.0), 0.0
+    spot.location, spot.rotation_euler = (0.0, 0.0, 6.0), (0.0, 0.0, 0.0)
+    with bpy.context.temp_override(scene=demo_scene):
+        snap = export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
+    exact = snap.lights[0]["intensity"][0] * 4.0 * np.arcsin(16.0 / 52.0)
+    p = pipeline()
+    out = {}
+    for fit in (False, True):
+        _, _, rsms = call_with_gpu_context(
+            lambda: p.frame_buffers(snap, rasterize, p.FrameSettings(rsm_resolution=128, fit_rsm=fit)))
+        out[fit] = (rsms[0].flux[rsms[0].valid, 0].sum(), int(rsms[0].valid.sum()))
+    print({k: (v[0] / exact - 1.0, v[1]) for k, v in out.items()})
+    assert abs(out[True][0] / exact - 1.0) < 0.015
+    assert out[True][1] >= 10 * out[False][1]
 
 
 def test_point_light_faces_that_see_nothing_are_culled(demo_scene):

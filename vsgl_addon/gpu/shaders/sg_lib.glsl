@@ -134,24 +134,32 @@ float vmf_hemispherical_integral(float z, float eta)
 }
 
 /* U(eta) = (1/2π)∫cos⁺G with the axis at the pole and Lw(eta) at the anti-pole (2024 §3.5a).
- * eta <= 0.5: Taylor series in m = -eta (12 terms, truncation < 1e-13), as in core/sg.py. */
+ * eta <= 0.5: Taylor series in m = -eta (12 terms, truncation < 1e-13), as in core/sg.py:
+ * U = Σ m^k/(k+2)!,  Lw = e^-eta Σ (k+1) m^k/(k+2)!. */
+const float U_TAYLOR[12] = float[12](
+  0.5, 0.16666666666666666, 0.041666666666666664,
+  0.008333333333333333, 0.001388888888888889, 0.0001984126984126984,
+  2.48015873015873e-05, 2.7557319223985893e-06, 2.755731922398589e-07,
+  2.505210838544172e-08, 2.08767569878681e-09, 1.6059043836821613e-10);
+const float L_TAYLOR[12] = float[12](
+  0.5, 0.3333333333333333, 0.125,
+  0.03333333333333333, 0.006944444444444444, 0.0011904761904761906,
+  0.00017361111111111112, 2.2045855379188714e-05, 2.48015873015873e-06,
+  2.505210838544172e-07, 2.296443268665491e-08, 1.9270852604185937e-09);
+
+float horner12(float c[12], float x)
+{
+  float s = c[11];
+  for (int k = 10; k >= 0; k--) {
+    s = s * x + c[k];
+  }
+  return s;
+}
+
 float clamped_cosine_pole(float eta)
 {
   if (eta <= 0.5) {
-    float m = -eta;
-  float s = 1.6059043836821613e-10;
-  s = s * m + 2.08767569878681e-09;
-  s = s * m + 2.505210838544172e-08;
-  s = s * m + 2.755731922398589e-07;
-  s = s * m + 2.7557319223985893e-06;
-  s = s * m + 2.48015873015873e-05;
-  s = s * m + 0.0001984126984126984;
-  s = s * m + 0.001388888888888889;
-  s = s * m + 0.008333333333333333;
-  s = s * m + 0.041666666666666664;
-  s = s * m + 0.16666666666666666;
-  s = s * m + 0.5;
-    return s;
+    return horner12(U_TAYLOR, -eta);
   }
   return (eta - 1.0 + exp(-eta)) / (eta * eta);
 }
@@ -159,20 +167,7 @@ float clamped_cosine_pole(float eta)
 float clamped_cosine_antipole(float eta)
 {
   if (eta <= 0.5) {
-    float m = -eta;
-  float s = 1.9270852604185937e-09;
-  s = s * m + 2.296443268665491e-08;
-  s = s * m + 2.505210838544172e-07;
-  s = s * m + 2.48015873015873e-06;
-  s = s * m + 2.2045855379188714e-05;
-  s = s * m + 0.00017361111111111112;
-  s = s * m + 0.0011904761904761906;
-  s = s * m + 0.006944444444444444;
-  s = s * m + 0.03333333333333333;
-  s = s * m + 0.125;
-  s = s * m + 0.3333333333333333;
-  s = s * m + 0.5;
-    return exp(-eta) * s;
+    return exp(-eta) * horner12(L_TAYLOR, -eta);
   }
   float e = exp(-eta);
   return e * (expm1_over_x(-eta) - e) / eta;
