@@ -5,7 +5,9 @@
 * RSM fitting (``fit_rsm``): each face's window fitted to the geometry it sees and empty faces
   culled, against the full frustum, at equal RSM resolution (64²) — and, for a point light in the
   open room, the cube faces culled;
-* quality presets (Draft / Standard / High).
+* quality presets (Draft / Standard / High);
+* the rough-receiver glossy shortcut (``rough_cutoff``): shading time, and the error it adds
+  against the exact glossy path of the same VSGLs.
 Error is relMSE of the indirect buffer against Cycles one bounce (the fitted and full RSMs are
 different discretisations, so their common reference is Cycles), 160×90, GLSL, default model.
 Prints a markdown table and writes bench/results/savings.json.
@@ -51,27 +53,36 @@ def main():
             run, _ = frame_runner(snap)
             cyc, _, noise, _ = cycles_reference(scene, tmp, 128)
 
+            baseline = {}
+
             def measure(label, **kw):
                 s = FrameSettings(backend="glsl", **kw)
                 ind, t = run(s, args.frames)
+                ind = to_image_rows(ind, w, h)
+                if label == "K 128, exact glossy":
+                    baseline["img"] = ind
                 lo, hi = snap.bounds()
                 faces = len(rsm_faces(snap, 0.5 * (lo + hi), s.rsm_resolution, s.fit_rsm))
+                added = relmse(ind, baseline["img"]) if "img" in baseline and "glossy" in label else None
                 row = {"scene": name, "setting": label, "ms": 1e3 * sum(t.values()),
-                       "relmse_vs_cycles": relmse(to_image_rows(ind, w, h), cyc), "rsm_faces": faces,
-                       "cycles_noise": noise}
+                       "shade_ms": 1e3 * t.get("shade", 0.0), "relmse_vs_cycles": relmse(ind, cyc),
+                       "relmse_added": added, "rsm_faces": faces, "cycles_noise": noise}
                 rows.append(row)
-                print(f"| {name} | {label} | {row['ms']:.1f} | {row['relmse_vs_cycles']:.4f} | {faces} |",
-                      flush=True)
+                print(f"| {name} | {label} | {row['ms']:.1f} | {row['shade_ms']:.1f} | {row['relmse_vs_cycles']:.4f} | "
+                      f"{'–' if added is None else f'{added:.2e}'} | {faces} |", flush=True)
             for fit in (False, True):
                 measure(f"RSM 64², fit {'on' if fit else 'off'}", rsm_resolution=64, vsgl_count=64, fit_rsm=fit)
             if not name.endswith("_point"):
                 for q, (rsm, k) in QUALITY_PRESETS.items():
                     measure(f"quality {q.lower()}", rsm_resolution=rsm, vsgl_count=k)
+                measure("K 128, exact glossy", vsgl_count=128)
+                for r in (0.8, 0.6, 0.4):
+                    measure(f"K 128, rough glossy shortcut from roughness {r}", vsgl_count=128, rough_cutoff=r * r)
             bpy.data.scenes.remove(scene)
     with open(os.path.join(args.out, "savings.json"), "w") as fh:
         json.dump(rows, fh, indent=1)
 
 
 if __name__ == "__main__":
-    print("| scene | setting | ms | relMSE vs Cycles | RSM faces |\n|---|---|---|---|---|")
+    print("| scene | setting | ms | shade ms | relMSE vs Cycles | relMSE added | RSM faces |\n|---|---|---|---|---|---|---|")
     main()

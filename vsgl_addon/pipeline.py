@@ -26,6 +26,7 @@ class FrameSettings:
     precision: str = "float32"
     backend: str = "numpy"
     fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
+    rough_cutoff: float | None = None   # GGX α from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     chunk_pairs: int = 32768
 
@@ -370,7 +371,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     else:
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
-                            should_stop=should_stop, progress=progress)
+                            should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff)
     timings["shade"] = time.perf_counter() - t0
     stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
@@ -433,7 +434,7 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye):
     cam_tex.clear()
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, gpu_shade.vsgl_table(local), len(local),
                                             gpu_shade.variance_floor(local), settings.model,
-                                            should_stop, progress, eye)
+                                            should_stop, progress, eye, settings.rough_cutoff)
     kernel_in.clear()            # free the G-buffer textures before the read-back
     diffuse = np.ascontiguousarray(download(out_d)[:, :3])
     del out_d

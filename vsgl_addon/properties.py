@@ -49,6 +49,9 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     ], default="AUTO")
     fit_rsm: BoolProperty(name="Fit RSM to Lit Geometry", default=True,
                           description="Fit each RSM face to the geometry it sees and skip faces that see none")
+    rough_shortcut: FloatProperty(name="Rough Shortcut From Roughness", default=1.0, min=0.0, max=1.0,
+                                  description="Receivers at least this rough take the BRDF at the light "
+                                              "lobe's axis instead of the lobe product (1 = off)")
     indirect: EnumProperty(name="Indirect", items=[
         ("VSGL", "VSGLs", "The VSGL approximation"),
         ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
@@ -95,4 +98,5 @@ def frame_settings(scene):
         count, clustering = budget_vsgl_count(pixels, s.time_budget_ms, s.throughput, lights), "importance"
     return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level,
                          vsgl_count=count, model=s.model, precision=s.precision,
-                         backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm)
+                         backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
+                         rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2)

@@ -60,6 +60,7 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
             elif s.clustering == "tiles":
                 lay.prop(s, "level")
         lay.prop(s, "fit_rsm")
+        lay.prop(s, "rough_shortcut")
         lay.prop(s, "model")
         lay.prop(s, "precision")
         lay.prop(s, "backend")

@@ -69,6 +69,21 @@ def test_shading_parity_every_model(vsgl_pkg):
         assert np.abs(ref.total).max() > 0  # the comparison is not vacuous
 
 
+def test_rough_shortcut_parity(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm, gb = scene_inputs(core)
+    alpha = np.array(gb.alpha)
+    alpha[::2] = 0.7                                       # half the receivers take the shortcut
+    gb.alpha = alpha
+    vs = core.vsgl.generate(rsm, "importance", count=32)
+    for m in MODELS:
+        g = in_gpu(vsgl_pkg, lambda: gshade.shade(gb, vs, m, rough_cutoff=0.64))
+        ref = core.shading.shade(gb, vs, m, dtype=np.float64, rough_cutoff=0.64)
+        l2, mx = rel_errors(g.total, ref.total)
+        assert l2 <= TOL[m][0] and mx <= TOL[m][1], (m, l2, mx)
+
+
 def test_shading_far_from_origin(vsgl_pkg):
     """Hard case: the whole scene 1e4 units away — the image equals the canonical one."""
     core = core_of(vsgl_pkg)

@@ -64,11 +64,15 @@ def test_far_tiny_and_huge_scenes_give_the_canonical_image(demo_scene, tmp_path,
     assert ref.max() > 0 and rel_l2(got, ref) < 1e-3, rel_l2(got, ref)
 
 
+@pytest.mark.parametrize("backend", ["GLSL", "NUMPY"])
 @pytest.mark.parametrize("roughness", [0.0, 1.0])
-def test_roughness_extremes(demo_scene, tmp_path, roughness):
+def test_roughness_extremes(demo_scene, tmp_path, roughness, backend):
+    """Roughness 0 (α = 2^-31) and 1 (α = 1, zero ASG bandwidths): both terms finite and lit."""
     for m in bpy.data.materials:
         m.node_tree.nodes["Principled BSDF"].inputs["Roughness"].default_value = roughness
-    assert indirect(demo_scene, tmp_path / "r.exr").max() > 0
+    assert indirect(demo_scene, tmp_path / "r.exr", backend=backend).max() > 0
+    glossy = rgb(read_exr(tmp_path / "r.exr"), "ViewLayer.VSGL Glossy")
+    assert glossy.max() > 0
 
 
 def test_grazing_camera(demo_scene, tmp_path):

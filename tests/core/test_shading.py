@@ -274,3 +274,34 @@ def test_near_mirror_receivers_reach_the_mirror_limit(model):
         for alpha in (1e-7, 2.0 ** -31) if nv < 1e-3 else (1e-5, 1e-7, 2.0 ** -31):
             got = shading.shade(pixel(n, v, alpha, albedo=0.0), vs, model, dtype=F64).glossy[0, 0]
             assert got == pytest.approx(li, rel=0.01), (nv, alpha, got / li)
+
+
+def test_rough_receiver_shortcut_against_quadrature():
+    """The shortcut f(v, ξ_m)·cos·a·I(κ) on rough receivers (roughness 0.8–1): within 6 % of the
+    quadrature of the VSGL's incident lobe for σ/d ≤ 0.15 (measured worst 4.5 %; 15 % at roughness
+    0.6, where the ASG path itself is 8 % off), and used only at or above the cutoff. The exact ASG
+    path at roughness 1 (α = 1: zero bandwidths) is checked too."""
+    n = np.array([0, 0, 1.0])
+    worst = 0.0
+    for tv in (0.2, 0.6, 1.0):
+        v = np.array([np.sin(tv), 0, np.cos(tv)])
+        for rough in (0.8, 1.0):
+            for sigma in (0.05, 0.3):
+                for off in (0.0, 0.2, 0.5):
+                    ang = np.arctan2(-v[0], v[2]) + off
+                    wc = normalize(np.array([np.sin(ang), 0.0, np.cos(ang)]))
+                    vs = single_vsgl(2.0 * wc, sigma ** 2, -wc)
+                    gb = pixel(n, v, brdf.ggx_alpha(rough), albedo=0.0)
+                    got = shading.shade(gb, vs, "pg2015", dtype=F64, rough_cutoff=0.6).glossy[0, 0]
+                    want = _exact_glossy(vs, gb)
+                    worst = max(worst, abs(got / want - 1.0))
+                    if rough == 1.0 and off == 0.0:
+                        exact = shading.shade(gb, vs, "pg2015", dtype=F64).glossy[0, 0]
+                        assert exact == pytest.approx(want, rel=0.05)
+    assert worst < 0.06, worst
+    # below the cutoff nothing changes
+    gb = pixel(n, np.array([0.3, 0, 0.95]), brdf.ggx_alpha(0.3), albedo=0.0)
+    vs = single_vsgl(normalize(np.array([-0.3, 0, 0.95])) * 2.0, 0.01, -normalize(np.array([-0.3, 0, 0.95])))
+    a = shading.shade(gb, vs, "pg2015", dtype=F64).glossy
+    b = shading.shade(gb, vs, "pg2015", dtype=F64, rough_cutoff=0.6).glossy
+    assert np.array_equal(a, b)

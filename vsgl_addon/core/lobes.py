@@ -105,11 +105,14 @@ def reflection_cap_ratio(lam_x, lam_y, normal, view, alpha, ndf="ggx"):
     v = normalize(asf(view))
     a = np.maximum(asf(alpha), ALPHA_MIN)
     eta_h = 2.0 / (a * a) - 2.0 if ndf == "ggx" else phong_exponent(a)
-    lam_h = np.maximum(0.5 * eta_h, FLT_MIN)
+    lam_h = np.maximum(0.5 * eta_h, 0.0)
     nv = np.maximum(dot(n, v), 1e-7)
     true_x = lam_h / (4.0 * nv * nv)
     true_y = lam_h / 4.0
-    return np.sqrt(np.minimum(asf(lam_x) / true_x, 1.0)) * np.sqrt(np.minimum(asf(lam_y) / true_y, 1.0))
+    # unclamped bandwidths (true ≤ clamped, e.g. 0 at α = 1) leave the lobe as it is: ratio 1
+    rx = np.where(true_x > asf(lam_x), asf(lam_x) / np.where(true_x > 0, true_x, 1.0), 1.0)
+    ry = np.where(true_y > asf(lam_y), asf(lam_y) / np.where(true_y > 0, true_y, 1.0), 1.0)
+    return np.sqrt(rx) * np.sqrt(ry)
 
 
 def reflection_sg(normal, view, alpha, ndf="ggx"):

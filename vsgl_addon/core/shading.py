@@ -179,8 +179,48 @@ def _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a):
     return (np.exp(log_a) * vis * p * sg_integral(kappa) * g_ratio).astype(dt, copy=False)
 
 
-def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse):
-    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo."""
+def _rough_glossy(ndf, n, v, alpha, xi_m, kappa, a):
+    """Rough-receiver shortcut: the BRDF taken at the light lobe's axis,
+    ``f(v, ξ_m)·max(0, n·ξ_m)·a·I(κ)`` — exact when ``f·cos`` is constant over the light lobe, so
+    it holds for wide BRDF lobes (large α). The price of each cutoff is measured by
+    ``bench/savings.py``; off by default."""
+    nn = n[:, None, :]
+    f = brdf.specular_brdf(nn, v[:, None, :], xi_m, alpha[:, None], ndf)
+    return f * np.maximum(dot(nn, xi_m), 0.0) * a * sg_integral(kappa)
+
+
+def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
+    """Glossy pair weights (C, K) of one receiver model (before × 1/σ², × J, × specular)."""
+    if model == "sg2024":
+        return _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a)
+    nn = n[:, None, :]
+    (ax, ay, az), (lx, ly) = reflection_asg(n, v, alpha, ndf)
+    u_r = (2.0 * np.sqrt(lx * ly))[:, None, None] * az[:, None, :]
+    w_dom = normalize(u_r + kappa[..., None] * xi_m)
+    coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf) \
+        * reflection_cap_ratio(lx, ly, n, v, alpha, ndf)[:, None]
+    if model == "pg2015":
+        integral = asg_sg_product_integral(ax[:, None], ay[:, None], az[:, None], lx[:, None],
+                                           ly[:, None], xi_m, kappa)
+    elif model == "sg":
+        _, k2, la2 = sg_product(az[:, None, :], (2.0 * np.sqrt(lx * ly))[:, None], xi_m, kappa)
+        integral = np.exp(la2) * sg_integral(k2)
+    else:
+        tl, bl = onb_duff(xi_m)
+        half = 0.5 * kappa
+        k = xi_m.shape[1]
+        integral = asg_asg_product_integral(
+            (np.repeat(ax[:, None], k, 1), np.repeat(ay[:, None], k, 1), np.repeat(az[:, None], k, 1)),
+            (np.repeat(lx[:, None], k, 1), np.repeat(ly[:, None], k, 1)),
+            (tl, bl, xi_m), (half, half))
+    return coef * a * integral
+
+
+def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
+                  rough_cutoff=None):
+    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo.
+
+    Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
     dt = x.dtype
     ell = mu[None, :, :] - x[:, None, :]                        # (C, K, 3)
     d2 = dot(ell, ell)
@@ -205,38 +245,26 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
 
     nv = dot(n, v)
     front = (nv > 0)[:, None]
-    if model == "sg2024":
-        gl = _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a)
+    rough = alpha >= rough_cutoff if rough_cutoff is not None else np.zeros(alpha.shape, bool)
+    if not rough.any():
+        gl = _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a)
+    elif rough.all():
+        gl = _rough_glossy(ndf, n, v, alpha, xi_m, kappa, a)
     else:
-        (ax, ay, az), (lx, ly) = reflection_asg(n, v, alpha, ndf)
-        u_r = (2.0 * np.sqrt(lx * ly))[:, None, None] * az[:, None, :]
-        w_dom = normalize(u_r + kappa[..., None] * xi_m)
-        coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf) \
-            * reflection_cap_ratio(lx, ly, n, v, alpha, ndf)[:, None]
-        if model == "pg2015":
-            integral = asg_sg_product_integral(ax[:, None], ay[:, None], az[:, None], lx[:, None],
-                                               ly[:, None], xi_m, kappa)
-        elif model == "sg":
-            _, k2, la2 = sg_product(az[:, None, :], (2.0 * np.sqrt(lx * ly))[:, None], xi_m, kappa)
-            integral = np.exp(la2) * sg_integral(k2)
-        else:
-            tl, bl = onb_duff(xi_m)
-            half = 0.5 * kappa
-            k = xi_m.shape[1]
-            integral = asg_asg_product_integral(
-                (np.repeat(ax[:, None], k, 1), np.repeat(ay[:, None], k, 1), np.repeat(az[:, None], k, 1)),
-                (np.repeat(lx[:, None], k, 1), np.repeat(ly[:, None], k, 1)),
-                (tl, bl, xi_m), (half, half))
-        gl = coef * a * integral
+        gl = np.empty_like(kappa)
+        s, r = ~rough, rough
+        gl[s] = _glossy(model, ndf, n[s], v[s], alpha[s], xi_m[s], kappa[s], log_a[s], a[s])
+        gl[r] = _rough_glossy(ndf, n[r], v[r], alpha[r], xi_m[r], kappa[r], a[r])
     gl = np.where(front, gl, 0.0)
     return (finite_or_zero(diff * inv_var).astype(dt, copy=False),
             finite_or_zero(gl * inv_var).astype(dt, copy=False))
 
 
 def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
-          chunk_pairs=32768, should_stop=None, progress=None) -> Indirect:
+          chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None) -> Indirect:
     """Indirect outgoing radiance ``L = Σ_l E_l ⊙ (ρ_d D_l + ρ_s S_l)`` (§1.1 step 8, §4.4).
 
+    ``rough_cutoff``: receivers with GGX α at or above it take the rough-receiver shortcut.
     ``dtype`` is float32 (the product path) or float64 (the oracle). ``should_stop()`` is polled
     between chunks (raises :class:`Cancelled`); ``progress(fraction)`` is called after each.
     Never returns NaN or Inf.
@@ -270,7 +298,8 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         n = asf(normalize(gbuffer.normal[sel]), dtype)
         v = asf(normalize(gbuffer.view[sel]), dtype)
         al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
-        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu, var, floor, axis_s, eta, comp_diffuse)
+        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu, var, floor, axis_s, eta, comp_diffuse,
+                               rough_cutoff)
         out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j)
         out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j)
         if progress is not None:

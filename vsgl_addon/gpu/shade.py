@@ -35,6 +35,7 @@ def _shader(model, view_from_eye=True):
         info.push_constant("INT", "row0")
         info.push_constant("IVEC2", "size")
         info.push_constant("FLOAT", "var_floor")
+        info.push_constant("FLOAT", "rough_cutoff")   # GGX α from which the shortcut is taken; 2 = never
         if view_from_eye:
             info.push_constant("VEC4", "eye")        # xyz: camera position, w: 1 = orthographic
             info.push_constant("VEC4", "eye_axis")   # xyz: viewing direction
@@ -66,7 +67,7 @@ def variance_floor(vsgls):
 
 
 def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
-                   eye=None):
+                   eye=None, rough_cutoff=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
     ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``, ``spec`` (rgb, w = GGX α) and
@@ -101,13 +102,14 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
         shader.uniform_int("row0", int(row0))
         shader.uniform_int("size", (int(width), int(height)))
         shader.uniform_float("var_floor", float(floor))
+        shader.uniform_float("rough_cutoff", 2.0 if rough_cutoff is None else float(rough_cutoff))
         gpu.compute.dispatch(shader, groups_x, -(-rows // LOCAL), 1)
         if progress is not None:
             progress(min(1.0, (row0 + rows) / height))
     return out_d, out_g
 
 
-def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024):
+def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024, rough_cutoff=None):
     """GLSL counterpart of :func:`core.shading.shade` for G-buffer arrays (float32, GGX).
 
     Positions are uploaded relative to ``vsgls.origin`` like the numpy path (H8).
@@ -134,7 +136,7 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
         z = np.zeros((n, 3), np.float32)
         return Indirect(z, z.copy())
     out_d, out_g = shade_textures(gtex, w, h, vsgl_table(vsgls), k, variance_floor(vsgls), model,
-                                  should_stop, progress)
+                                  should_stop, progress, rough_cutoff=rough_cutoff)
     d = textures.download(out_d)[:n, :3]
     g = textures.download(out_g)[:n, :3]
     return Indirect(finite_or_zero(d), finite_or_zero(g))

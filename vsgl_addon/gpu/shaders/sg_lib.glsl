@@ -247,6 +247,21 @@ float brdf_cos_over_ndf(vec3 n, vec3 v, vec3 l, float alpha)
   return min(masking_over_4(zi, zo, a) * zo / (M_PI_F * a * a), FLT_MAX);
 }
 
+/* The GGX specular BRDF D·G2/(4 z_i z_o), F = 1 (brdf.specular_brdf); 0 below either horizon. */
+float ggx_brdf(vec3 n, vec3 v, vec3 l, float alpha)
+{
+  float zi = dot(n, v);
+  float zo = dot(n, l);
+  if (!(zi > 0.0 && zo > 0.0)) {
+    return 0.0;
+  }
+  float a = max(alpha, ALPHA_MIN);
+  float a2 = a * a;
+  float c = dot(n, safe_normalize(v + l, n));
+  float den = c * c * (a2 - 1.0) + 1.0;
+  return min(a2 / (M_PI_F * max(den * den, FLT_MIN)) * masking_over_4(zi, zo, a), FLT_MAX);
+}
+
 /* Centre of the spherical-cap GGX VNDF (Dupuy & Benyoub 2023), tangent space (H14). */
 vec3 dominant_visible_normal(vec3 w, float alpha)
 {
@@ -297,11 +312,14 @@ void reflection_asg(vec3 n, vec3 v, float alpha, out vec3 x, out vec3 y, out vec
 float reflection_cap_ratio(float lx, float ly, vec3 n, vec3 v, float alpha)
 {
   float a = max(alpha, ALPHA_MIN);
-  float lam_h = max(0.5 * (2.0 / (a * a) - 2.0), FLT_MIN);
+  float lam_h = max(0.5 * (2.0 / (a * a) - 2.0), 0.0);
   float nv = max(dot(n, v), 1e-7);
   float true_x = lam_h / (4.0 * nv * nv);
   float true_y = lam_h / 4.0;
-  return sqrt(min(lx / true_x, 1.0)) * sqrt(min(ly / true_y, 1.0));
+  /* unclamped bandwidths (true ≤ clamped, e.g. 0 at α = 1) leave the lobe as it is */
+  float rx = true_x > lx ? lx / true_x : 1.0;
+  float ry = true_y > ly ? ly / true_y : 1.0;
+  return sqrt(rx) * sqrt(ry);
 }
 
 /* ---- ASG products ---------------------------------------------------------------------------- */

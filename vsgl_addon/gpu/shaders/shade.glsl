@@ -148,7 +148,11 @@ void main()
       wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
 #endif
       float wg = 0.0;
-      if (front) {
+      if (front && alpha >= rough_cutoff) {
+        /* rough-receiver shortcut (core.shading._rough_glossy): the BRDF at the light lobe axis */
+        wg = ggx_brdf(n, v, xi, alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
+      }
+      else if (front) {
 #if MODEL == 3
         wg = glossy_2024(P, n, alpha, xi, kappa, log_a);
 #else
