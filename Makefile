@@ -12,16 +12,19 @@ demo: zip
 test:
 	$(PY) -m pytest -q -p no:cacheprovider tests
 
-# speed against error on the four bench scenes (≈ 10 min on 2 cores); needs matplotlib and
-# flip-evaluator in the venv: $(PY) -m pip install matplotlib flip-evaluator
+# speed against error on the four bench scenes, Figure 1, the savings and a quick backend run
+# (≈ 17 min on 2 cores); needs matplotlib and flip-evaluator in the venv:
+# $(PY) -m pip install matplotlib flip-evaluator
 bench:
 	$(PY) bench/run.py
 	$(PY) bench/figure1.py
+	$(PY) bench/savings.py
 	$(PY) bench/backends.py --quick
 
 bench-full:
 	$(PY) bench/run.py --full
 	$(PY) bench/figure1.py --full
+	$(PY) bench/savings.py
 	$(PY) bench/backends.py
 
 figure1:

@@ -1,14 +1,16 @@
-"""Operators, one module per user action."""
+"""Operators, one module per user action; each module lists its classes in ``CLASSES``."""
+import bpy
+
 from . import buffers, direct_pass
 
-MODULES = (direct_pass, buffers)
+CLASSES = direct_pass.CLASSES + buffers.CLASSES
 
 
 def register():
-    for m in MODULES:
-        m.register()
+    for c in CLASSES:
+        bpy.utils.register_class(c)
 
 
 def unregister():
-    for m in reversed(MODULES):
-        m.unregister()
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)

@@ -60,12 +60,3 @@ class VSGL_OT_render_reference(bpy.types.Operator):
 
 CLASSES = (VSGL_OT_export_buffers, VSGL_OT_render_reference)
 
-
-def register():
-    for c in CLASSES:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(CLASSES):
-        bpy.utils.unregister_class(c)

@@ -29,12 +29,3 @@ class VSGL_OT_remove_direct(bpy.types.Operator):
 
 CLASSES = (VSGL_OT_setup_direct, VSGL_OT_remove_direct)
 
-
-def register():
-    for c in CLASSES:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(CLASSES):
-        bpy.utils.unregister_class(c)

@@ -9,7 +9,7 @@ the texel solid angles and the Lambert VPLs together — and the VSGL render is 
 Measured (48×32 px, Cycles 2 × 128 samples, RSM 64²; relMSE ε = 1e-2, top 0.01 % dropped, pixels
 below 2 % of the 99th-percentile Cycles value excluded): brute force 0.0056 — the level of Cycles'
 own noise, 0.0058 (a quarter of the relMSE between its two 128-sample halves) — and VSGL
-(importance, 64) 0.0149. Asserted: brute force < 0.02, VSGL < 0.04; a wrong unit (e.g. a 4π or a
+(importance, 64) 0.0148. Asserted: brute force < 0.02, VSGL < 0.04; a wrong unit (e.g. a 4π or a
 missing cos³ texel factor) gives relMSE ≫ 1.
 """
 import math

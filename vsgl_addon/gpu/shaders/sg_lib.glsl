@@ -235,31 +235,29 @@ float masking_over_4(float zi, float zo, float alpha)
   return 0.5 / max(den, FLT_MIN);
 }
 
-/* f·cos/(D/D_peak) = D_peak G2/(4 z_i) · z_o (brdf.brdf_cos_over_ndf, §4.6 Ccoef). */
-float brdf_cos_over_ndf(vec3 n, vec3 v, vec3 l, float alpha)
+/* G2/(4 z_i z_o) where both z_i = n·v and z_o = n·l are positive, else 0. */
+float masking_if_lit(vec3 n, vec3 v, vec3 l, float a)
 {
   float zi = dot(n, v);
   float zo = dot(n, l);
-  if (!(zi > 0.0 && zo > 0.0)) {
-    return 0.0;
-  }
+  return (zi > 0.0 && zo > 0.0) ? masking_over_4(zi, zo, a) : 0.0;
+}
+
+/* f·cos/(D/D_peak) = D_peak G2/(4 z_i) · z_o (brdf.brdf_cos_over_ndf, §4.6 Ccoef). */
+float brdf_cos_over_ndf(vec3 n, vec3 v, vec3 l, float alpha)
+{
   float a = max(alpha, ALPHA_MIN);
-  return min(masking_over_4(zi, zo, a) * zo / (M_PI_F * a * a), FLT_MAX);
+  return min(masking_if_lit(n, v, l, a) * max(dot(n, l), 0.0) / (M_PI_F * a * a), FLT_MAX);
 }
 
 /* The GGX specular BRDF D·G2/(4 z_i z_o), F = 1 (brdf.specular_brdf); 0 below either horizon. */
 float ggx_brdf(vec3 n, vec3 v, vec3 l, float alpha)
 {
-  float zi = dot(n, v);
-  float zo = dot(n, l);
-  if (!(zi > 0.0 && zo > 0.0)) {
-    return 0.0;
-  }
   float a = max(alpha, ALPHA_MIN);
   float a2 = a * a;
   float c = dot(n, safe_normalize(v + l, n));
   float den = c * c * (a2 - 1.0) + 1.0;
-  return min(a2 / (M_PI_F * max(den * den, FLT_MIN)) * masking_over_4(zi, zo, a), FLT_MAX);
+  return min(a2 / (M_PI_F * max(den * den, FLT_MIN)) * masking_if_lit(n, v, l, a), FLT_MAX);
 }
 
 /* Centre of the spherical-cap GGX VNDF (Dupuy & Benyoub 2023), tangent space (H14). */
