@@ -155,7 +155,7 @@ def run_scene(name, args, tmp):
     import bpy
     import scenes
     from vsgl_addon.core import reference
-    from vsgl_addon.pipeline import FrameSettings, frame_buffers
+    from vsgl_addon.pipeline import FrameSettings
     from vsgl_addon.scene.export import export_scene
 
     w, h = (480, 270) if args.full else (160, 90)

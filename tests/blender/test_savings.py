@@ -5,8 +5,6 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from test_engine import read_exr, render_exr, rgb  # noqa: E402
-
 
 def pipeline():
     import importlib

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from vsgl_addon.core import asg, brdf, lobes, sg
-from vsgl_addon.core.numerics import dot, normalize, onb_duff
+from vsgl_addon.core.numerics import normalize, onb_duff
 from vsgl_addon.core.reference import integrate
 
 RNG = np.random.default_rng(3)
