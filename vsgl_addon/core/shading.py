@@ -28,6 +28,9 @@ at most ``chunk_pairs`` pairs, so memory is O(chunk) at any resolution.
 """
 from __future__ import annotations
 
+import os
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +45,8 @@ from .sg import (sg_clamped_cosine_integral, sg_eval, sg_integral, sg_product,
 from .vsgl import DIFFUSE, VSGLSet
 
 MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
+#: worker threads of the numpy shading loop
+DEFAULT_THREADS = min(4, os.cpu_count() or 1)
 #: Chosen by ``bench/run.py``: on all four bench scenes ``pg2015`` has the lowest relMSE against
 #: the brute-force VPL sum and against Cycles at 128 VSGLs, and is the fastest — mainly because
 #: Eq. 3 keeps diffuse VSGLs from lighting their own coplanar surface, where SG × clamped cosine
@@ -261,12 +266,14 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
 
 
 def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
-          chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None) -> Indirect:
+          chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None,
+          threads=DEFAULT_THREADS) -> Indirect:
     """Indirect outgoing radiance ``L = Σ_l E_l ⊙ (ρ_d D_l + ρ_s S_l)`` (§1.1 step 8, §4.4).
 
     ``rough_cutoff``: receivers with GGX α at or above it take the rough-receiver shortcut.
     ``dtype`` is float32 (the product path) or float64 (the oracle). ``should_stop()`` is polled
     between chunks (raises :class:`Cancelled`); ``progress(fraction)`` is called after each.
+    ``threads`` worker threads shade chunks in parallel (the result does not depend on it).
     Never returns NaN or Inf.
     """
     if model not in MODELS:
@@ -290,9 +297,8 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     comp_diffuse = vsgls.component == DIFFUSE
     floor = dtype.type(max(vsgls.variance_floor, float(np.finfo(dtype).tiny) * 1e8))
     chunk = max(16, int(chunk_pairs) // k)
-    for start in range(0, idx.size, chunk):
-        if should_stop is not None and should_stop():
-            raise Cancelled()
+
+    def run(start):
         sel = idx[start:start + chunk]
         x = asf(gbuffer.position[sel] - origin, dtype)          # local origin: float32 holds (H8)
         n = asf(normalize(gbuffer.normal[sel]), dtype)
@@ -300,8 +306,28 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
         wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu, var, floor, axis_s, eta, comp_diffuse,
                                rough_cutoff)
-        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j)
+        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j)   # chunks write disjoint rows
         out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j)
-        if progress is not None:
-            progress(min(1.0, (start + sel.size) / idx.size))
+        return sel.size
+
+    starts = list(range(0, idx.size, chunk))
+    done = 0
+    # numpy releases the GIL inside its kernels, so chunks run in parallel threads (evaluation.md
+    # §4.3: 1.4× on 2 cores); at most 2 chunks per thread are in flight, so memory stays O(chunk)
+    with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
+        pending = deque()
+        for start in starts:
+            if should_stop is not None and should_stop():
+                for f in pending:
+                    f.cancel()
+                raise Cancelled()
+            pending.append(pool.submit(run, start))
+            while len(pending) >= 2 * max(1, int(threads)):
+                done += pending.popleft().result()
+                if progress is not None:
+                    progress(min(1.0, done / idx.size))
+        while pending:
+            done += pending.popleft().result()
+            if progress is not None:
+                progress(min(1.0, done / idx.size))
     return Indirect(finite_or_zero(out_d), finite_or_zero(out_g))

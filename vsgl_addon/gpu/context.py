@@ -1,9 +1,10 @@
 """Run a callable inside a GPU context from the main thread (tests, benchmarks, operators).
 
-Headless Blender gives the ``gpu`` module a context only inside ``render()`` of an engine with
-``bl_use_gpu_context = True`` (blender-5.md §2.8). :func:`call_with_gpu_context` registers a tiny
-private engine, renders a 4×4 frame of a throw-away scene with it and runs ``fn`` there. It uses
-``bpy.ops`` and writes ``bpy.data``: main thread only, never from ``render()``.
+In the UI the main thread already has the window's GPU context, so ``fn`` simply runs. Headless
+Blender gives the ``gpu`` module a context only inside ``render()`` of an engine with
+``bl_use_gpu_context = True`` (blender-5.md §2.8): there :func:`call_with_gpu_context` registers a
+tiny private engine, renders a 4×4 frame of a throw-away scene with it and runs ``fn`` there. That
+uses ``bpy.ops`` and writes ``bpy.data`` (removed again): main thread only, never from ``render()``.
 """
 from __future__ import annotations
 
@@ -29,6 +30,8 @@ class _GPUCallEngine(bpy.types.RenderEngine):
 
 def call_with_gpu_context(fn):
     """Return ``fn()`` evaluated with a GPU context; exceptions propagate."""
+    if not bpy.app.background:
+        return fn()
     registered = hasattr(bpy.types, _GPUCallEngine.__name__)
     if not registered:
         bpy.utils.register_class(_GPUCallEngine)
