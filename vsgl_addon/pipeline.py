@@ -221,27 +221,33 @@ def rsm_faces(snapshot, origin, resolution, fit=True):
     return faces
 
 
+def _face_terms(face):
+    """(sun texel side or None, spot (size, blend) or None) of one RSM face."""
+    light = face["light"]
+    texel = 2.0 * face["radius"] * face["window"] / face["resolution"] if face["ortho"] else None
+    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+    return texel, spot
+
+
 def face_light_uniforms(face):
     """The GLSL VPL kernel's light constants for one face (same units as :func:`face_flux`)."""
     from .gpu.generate import light_uniforms
-    light, n = face["light"], face["resolution"]
-    if face["ortho"]:
-        texel = 2.0 * face["radius"] * face["window"] / n
+    light = face["light"]
+    texel, spot = _face_terms(face)
+    if texel is not None:
         return light_uniforms("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * texel ** 2)
-    plane = 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / n
-    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+    plane = 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / face["resolution"]
     return light_uniforms("spot" if spot else "point", face["eye"], face["axis"], light["intensity"],
                           plane, spot)
 
 
 def face_flux(face, pos):
     """Incident flux and direction to the light of the texels of one face (core.lights)."""
-    light, n = face["light"], face["resolution"]
-    if face["ortho"]:
-        return core_lights.sun_texel_flux(pos.shape[0], 2.0 * face["radius"] * face["window"] / n,
-                                          light["irradiance"], light["axis"])
-    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
-    return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], n,
+    light = face["light"]
+    texel, spot = _face_terms(face)
+    if texel is not None:
+        return core_lights.sun_texel_flux(pos.shape[0], texel, light["irradiance"], light["axis"])
+    return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], face["resolution"],
                                               light["intensity"], spot, face["window"])
 
 

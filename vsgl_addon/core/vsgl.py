@@ -275,6 +275,19 @@ def variance_floor(extent):
     return (1e-7 * extent) ** 2 if extent > 0 else 1e-30
 
 
+def local_frame(rsm: RSM, origin=None, extent=None):
+    """``(origin, positions relative to it, extent)`` of an RSM's valid texels (H8): the origin
+    defaults to their mean and the extent, which sets the σ² floor, to their largest side."""
+    valid = rsm.valid
+    if origin is None:
+        origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
+    origin = np.asarray(origin, dtype=np.float64)
+    rel = np.where(valid[:, None], rsm.position - origin, 0.0)
+    if extent is None:
+        extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    return origin, rel, extent
+
+
 def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
              mean_length_map="banerjee", extent=None) -> VSGLSet:
     """Build the VSGLs of one RSM (vsgl-math.md §2.6–§2.9).
@@ -290,12 +303,7 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
         raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
     to_eta, to_len = MEAN_LENGTH_MAPS[mean_length_map]
     valid = rsm.valid
-    if origin is None:
-        origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
-    origin = np.asarray(origin, dtype=np.float64)
-    rel = np.where(valid[:, None], rsm.position - origin, 0.0)
-    if extent is None:
-        extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    origin, rel, extent = local_frame(rsm, origin, extent)
     comps = vpl_components(rsm)
     present = [c for c in (DIFFUSE, GLOSSY) if comps[c][1].sum() > 0]
     parts = []

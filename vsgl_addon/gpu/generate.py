@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.numerics import normalize
-from ..core.vsgl import DIFFUSE, GLOSSY, VSGLSet, cluster_rectangles, empty_set, variance_floor
+from ..core.vsgl import (DIFFUSE, GLOSSY, VSGLSet, cluster_rectangles, empty_set, local_frame,
+                         variance_floor)
 from . import textures
 
 _SHADERS = {}
@@ -142,12 +143,7 @@ def _table_to_set(tab, rects, extent):
 def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=None):
     """GLSL counterpart of :func:`core.vsgl.generate` for an RSM given as arrays (GGX, Banerjee)."""
     valid = rsm.valid
-    if origin is None:
-        origin = rsm.position[valid].mean(0) if valid.any() else np.zeros(3)
-    origin = np.asarray(origin, np.float64)
-    rel = np.where(valid[:, None], rsm.position - origin, 0.0)
-    if extent is None:
-        extent = float(np.ptp(rel[valid], axis=0).max()) if valid.any() else 0.0
+    origin, rel, extent = local_frame(rsm, origin, extent)
     h, w = rsm.shape
     n = rsm.n_texels
     z = np.zeros(n)
