@@ -33,7 +33,8 @@ def main():
     import scenes
     from run import cycles_reference, frame_runner, to_image_rows
     from vsgl_addon.core.metrics import relmse
-    from vsgl_addon.pipeline import QUALITY_PRESETS, FrameSettings, rsm_faces
+    from vsgl_addon.light_views import rsm_faces
+    from vsgl_addon.pipeline import QUALITY_PRESETS, FrameSettings
     from vsgl_addon.scene.export import export_scene
 
     w, h = 160, 90

@@ -46,9 +46,9 @@ def test_point_light_faces_that_see_nothing_are_culled(demo_scene):
     with bpy.context.temp_override(scene=demo_scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
     lo, hi = snap.bounds()
-    p = pipeline()
-    assert len(p.rsm_faces(snap, 0.5 * (lo + hi), 32, fit=False)) == 6
-    fitted = p.rsm_faces(snap, 0.5 * (lo + hi), 32, fit=True)
+    from bl_ext.user_default.vsgl.vsgl_addon.light_views import rsm_faces
+    assert len(rsm_faces(snap, 0.5 * (lo + hi), 32, fit=False)) == 6
+    fitted = rsm_faces(snap, 0.5 * (lo + hi), 32, fit=True)
     assert len(fitted) < 6                                 # nothing above the light: +Z culled
     assert all(0.0 < f["window"] <= 1.0 for f in fitted)
 

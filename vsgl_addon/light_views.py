@@ -1,0 +1,173 @@
+"""The views that see the scene: projection matrices and the RSM faces of every VSGL-casting light.
+
+A spot light has one face (a square frustum enclosing its cone), a point light six 90° faces, a
+sun one orthographic face over the scene. Each face can be fitted to the geometry it sees
+(:func:`fit_window`); its texel flux follows core.lights in the same units for both backends.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .core import lights as core_lights
+from .core.numerics import normalize
+
+
+def translate(origin):
+    t = np.eye(4)
+    t[:3, 3] = origin
+    return t
+
+
+def look_at(eye, axis, up):
+    """World → view matrix of a camera at ``eye`` looking along ``axis`` (OpenGL: view −Z)."""
+    f = normalize(np.asarray(axis, float))
+    up = np.asarray(up, float)
+    if abs(float(np.dot(f, up))) > 0.999:
+        up = np.array([0.0, 1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    s = normalize(np.cross(f, up))
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ np.asarray(eye, float)
+    return m
+
+
+def perspective(fov, near, far):
+    """OpenGL perspective projection, square aspect, full angle ``fov``."""
+    f = 1.0 / np.tan(0.5 * fov)
+    p = np.zeros((4, 4))
+    p[0, 0] = p[1, 1] = f
+    p[2, 2] = (far + near) / (near - far)
+    p[2, 3] = 2.0 * far * near / (near - far)
+    p[3, 2] = -1.0
+    return p
+
+
+def orthographic(half, near, far):
+    p = np.eye(4)
+    p[0, 0] = p[1, 1] = 1.0 / half
+    p[2, 2] = -2.0 / (far - near)
+    p[2, 3] = -(far + near) / (far - near)
+    return p
+
+
+def _rsm_faces(light, lo, hi):
+    """(view_proj, fov, face_axis, kind, ortho radius, near) of each RSM face of one light, with
+    its depth range fitted to the scene's bounds."""
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    if light["type"] == "SUN":
+        centre = 0.5 * (lo + hi)
+        radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+        eye = centre - light["axis"] * 2.0 * radius
+        view = look_at(eye, light["axis"], light["up"])
+        return [(orthographic(radius, radius * 1e-3, 4.0 * radius) @ view, None, light["axis"], "ortho", radius,
+                 0.0)]
+    far = max(float(np.max(np.linalg.norm(corners - light["position"], axis=1))) * 1.01, 1e-6)
+    near = far * 1e-4
+    if light["type"] == "SPOT":
+        fov = min(light["spot_size"], np.radians(179.0))
+        faces = [(light["axis"], fov)]
+    else:
+        faces = [(np.array(a, float), 0.5 * np.pi) for a in
+                 ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))]
+    out = []
+    for axis, fov in faces:
+        view = look_at(light["position"], axis, light["up"] if light["type"] == "SPOT" else (0, 0, 1))
+        out.append((perspective(fov, near, far) @ view, fov, axis, "persp", None, near))
+    return out
+
+
+def fit_window(view_proj, positions, ortho, resolution, near=0.0):
+    """Square sub-window of a face's image plane that holds every triangle it sees, or None if it
+    sees none (the face is culled). ``(matrix, window)``: the clip-space map onto the window and its
+    side as a fraction of the full side.
+
+    Conservative: triangles are clipped at the near plane (w = ``near``) and the window holds the
+    bounds of the projected vertices and clip points — the projection of a clipped triangle lies in
+    the convex hull of those. It never leaves the face (a cube face must not overlap its
+    neighbours) and is at least 16 texels wide.
+    """
+    tri = (positions @ view_proj[:, :3].T + view_proj[:, 3]).reshape(-1, 3, 4)
+    if ortho:
+        pts = tri.reshape(-1, 4)
+    else:
+        w = tri[..., 3]
+        front = w > near
+        pts = [tri[front]]
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            cross = front[:, i] != front[:, j]
+            if cross.any():
+                a, b = tri[cross, i], tri[cross, j]
+                t = (near - a[:, 3]) / (b[:, 3] - a[:, 3])
+                pts.append(a + t[:, None] * (b - a))
+        pts = np.concatenate(pts)
+        if pts.shape[0] == 0:
+            return None
+    ndc = pts[:, :2] / np.maximum(pts[:, 3:4], 1e-30)
+    if np.any(ndc.max(0) < -1.0) or np.any(ndc.min(0) > 1.0):
+        return None
+    lo = np.clip(ndc.min(0), -1.0, 1.0)
+    hi = np.clip(ndc.max(0), -1.0, 1.0)
+    side = min(2.0, max(float(np.max(hi - lo)), 16.0 / resolution))
+    centre = np.clip(0.5 * (lo + hi), -1.0 + 0.5 * side, 1.0 - 0.5 * side)
+    m = np.eye(4)
+    m[0, 0] = m[1, 1] = 2.0 / side
+    m[0, 3], m[1, 3] = -2.0 * centre / side
+    return m, side / 2.0
+
+
+def rsm_faces(snapshot, origin, resolution, fit=True):
+    """Every RSM face of every VSGL-casting light, in the frame's local coordinates.
+
+    Each face is a dict: ``view_proj`` (including the translation to the local frame), ``eye``,
+    ``axis``, ``ortho``, ``window`` and the light data its texel flux needs (core.lights units).
+    With ``fit``, faces that see no geometry are dropped and the others fitted to what they see
+    (:func:`fit_window`), so all N² texels land on lit geometry.
+    """
+    lo, hi = snapshot.bounds()
+    faces = []
+    for light in snapshot.lights:
+        for vp, fov, axis, kind, radius, near in _rsm_faces(light, lo, hi):
+            window, ortho = 1.0, kind == "ortho"
+            if fit and snapshot.positions.shape[0]:
+                fitted = fit_window(vp, snapshot.positions, ortho, resolution, near)
+                if fitted is None:
+                    continue
+                vp = fitted[0] @ vp
+                window = fitted[1]
+            face = {"view_proj": vp @ translate(origin), "axis": np.asarray(axis, float),
+                    "ortho": ortho, "light": light, "fov": fov, "radius": radius,
+                    "resolution": resolution, "window": window}
+            face["eye"] = (np.zeros(3) if ortho else light["position"] - origin)
+            faces.append(face)
+    return faces
+
+
+def _face_terms(face):
+    """(sun texel side or None, spot (size, blend) or None) of one RSM face."""
+    light = face["light"]
+    texel = 2.0 * face["radius"] * face["window"] / face["resolution"] if face["ortho"] else None
+    spot = (light["spot_size"], light["spot_blend"]) if light["type"] == "SPOT" else None
+    return texel, spot
+
+
+def face_light_uniforms(face):
+    """The GLSL VPL kernel's light constants for one face (same units as :func:`face_flux`)."""
+    from .gpu.generate import light_uniforms
+    light = face["light"]
+    texel, spot = _face_terms(face)
+    if texel is not None:
+        return light_uniforms("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * texel ** 2)
+    plane = 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / face["resolution"]
+    return light_uniforms("spot" if spot else "point", face["eye"], face["axis"], light["intensity"],
+                          plane, spot)
+
+
+def face_flux(face, pos):
+    """Incident flux and direction to the light of the texels of one face (core.lights)."""
+    light = face["light"]
+    texel, spot = _face_terms(face)
+    if texel is not None:
+        return core_lights.sun_texel_flux(pos.shape[0], texel, light["irradiance"], light["axis"])
+    return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], face["resolution"],
+                                              light["intensity"], spot, face["window"])
