@@ -197,3 +197,20 @@ def test_float64_runs_on_numpy_with_a_message(demo_scene, tmp_path, capfd):
     captured = capfd.readouterr()
     assert "Float64 precision runs on the NumPy backend" in captured.out + captured.err
     assert "VSGL timings (numpy)" in captured.out + captured.err
+
+
+def test_tables_wider_than_a_texture(vsgl_pkg):
+    """More clusters and VSGLs than a texture side holds (16 384): texel clusters of a 128² RSM
+    (about 2 × 14 000 texels of each component) — the tables wrap (textures.pack_table)."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import generate as ggen
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm, gb = scene_inputs(core, rsm_res=128, w=10, h=6)
+    ref = core.vsgl.generate(rsm, "texels")
+    assert len(ref) > 16384
+    g, img = in_gpu(vsgl_pkg, lambda: (lambda vs: (vs, gshade.shade(gb, vs, "pg2015")))(
+        ggen.generate(rsm, "texels")))
+    assert len(g) == len(ref)
+    assert rel_errors(g.power, ref.power)[1] <= 1e-5
+    want = core.shading.shade(gb, ref, "pg2015", dtype=np.float64).total
+    assert rel_errors(img.total, want)[0] <= 1e-4

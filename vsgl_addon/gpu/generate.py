@@ -52,6 +52,8 @@ def _moments_shader():
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "vsgl_out", qualifiers={"WRITE"})
         info.push_constant("INT", "cluster0")
+        info.push_constant("INT", "tab_w")
+        info.push_constant("INT", "tab_h")
         info.local_group_size(GROUP, 1)
         info.compute_source(textures.shader_source("sg_lib.glsl", "moments.glsl"))
         _SHADERS["moments"] = gpu.shader.create_from_info(info)
@@ -114,11 +116,10 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
     rects = np.concatenate(rect_sets).astype(np.float32)
     comp = np.concatenate([np.full(len(r), c, np.float32) for r, c in zip(rect_sets, comps)])
     n = rects.shape[0]
-    table = np.zeros((2, n, 4), np.float32)
-    table[0] = rects
-    table[1, :, 0] = comp
-    clusters = textures.upload(table, n, 2)
-    out = textures.empty(n, 4)
+    comp_row = np.zeros((n, 4), np.float32)
+    comp_row[:, 0] = comp
+    clusters, tab_w, tab_h = textures.pack_table([rects, comp_row])
+    out = textures.empty(tab_w, 4 * tab_h)
     shader = _moments_shader()
     for c0 in range(0, n, MAX_GROUPS):
         shader.bind()
@@ -127,8 +128,10 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
             shader.uniform_sampler(name, tex)
         shader.image("vsgl_out", out)
         shader.uniform_int("cluster0", int(c0))
+        shader.uniform_int("tab_w", tab_w)
+        shader.uniform_int("tab_h", tab_h)
         gpu.compute.dispatch(shader, min(MAX_GROUPS, n - c0), 1, 1)
-    return _table_to_set(textures.download(out).reshape(4, n, 4), rects, extent), n
+    return _table_to_set(textures.unpack_table(out, n, 4), rects, extent), n
 
 
 def _table_to_set(tab, rects, extent):

@@ -35,7 +35,9 @@ def _shader(model, view_from_eye=True):
         info.push_constant("INT", "row0")
         info.push_constant("IVEC2", "size")
         info.push_constant("FLOAT", "var_floor")
-        info.push_constant("FLOAT", "rough_cutoff")   # GGX α from which the shortcut is taken; 2 = never
+        info.push_constant("FLOAT", "rough_cutoff")
+        info.push_constant("INT", "tab_w")
+        info.push_constant("INT", "tab_h")   # GGX α from which the shortcut is taken; 2 = never
         if view_from_eye:
             info.push_constant("VEC4", "eye")        # xyz: camera position, w: 1 = orthographic
             info.push_constant("VEC4", "eye_axis")   # xyz: viewing direction
@@ -48,17 +50,18 @@ def _shader(model, view_from_eye=True):
 
 
 def vsgl_table(vsgls):
-    """The (K × 3) RGBA table the kernel reads: (μ, σ²), (−ξ_e, η), (J, component)."""
-    k = len(vsgls)
-    tab = np.zeros((3, max(k, 1), 4), np.float32)
-    if k:
-        tab[0, :k, :3] = vsgls.mean
-        tab[0, :k, 3] = vsgls.variance
-        tab[1, :k, :3] = -vsgls.axis
-        tab[1, :k, 3] = vsgls.sharpness
-        tab[2, :k, :3] = vsgls.intensity
-        tab[2, :k, 3] = vsgls.component
-    return textures.upload(tab, max(k, 1), 3)
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, component) in the
+    :func:`textures.pack_table` layout: ``(texture, width, height)``."""
+    k = max(len(vsgls), 1)
+    tab = np.zeros((3, k, 4), np.float32)
+    if len(vsgls):
+        tab[0, :, :3] = vsgls.mean
+        tab[0, :, 3] = vsgls.variance
+        tab[1, :, :3] = -vsgls.axis
+        tab[1, :, 3] = vsgls.sharpness
+        tab[2, :, :3] = vsgls.intensity
+        tab[2, :, 3] = vsgls.component
+    return textures.pack_table(list(tab))
 
 
 def variance_floor(vsgls):
@@ -70,7 +73,7 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
                    eye=None, rough_cutoff=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
-    ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``, ``spec`` (rgb, w = GGX α) and
+    ``table`` is :func:`vsgl_table`. ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``, ``spec`` (rgb, w = GGX α) and
     optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
@@ -95,7 +98,9 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
         if from_eye:
             shader.uniform_float("eye", (*map(float, eye[0]), 1.0 if eye[2] else 0.0))
             shader.uniform_float("eye_axis", (*map(float, eye[1]), 0.0))
-        shader.uniform_sampler("vsgl_tab", table)
+        shader.uniform_sampler("vsgl_tab", table[0])
+        shader.uniform_int("tab_w", table[1])
+        shader.uniform_int("tab_h", table[2])
         shader.image("out_diffuse", out_d)
         shader.image("out_glossy", out_g)
         shader.uniform_int("k_count", int(k))

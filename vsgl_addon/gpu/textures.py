@@ -56,3 +56,32 @@ def pack(columns, n, width):
         out[:n, c:c + col.shape[1]] = col
         c += col.shape[1]
     return out, width, height
+
+
+#: width of the per-item tables (VSGLs, clusters): a row of items wraps at it, so any count fits
+#: the 16 384-texel limit of a texture side
+TABLE_WIDTH = 4096
+
+
+def table_layout(n):
+    """(width, height) of one row band of a table of ``n`` items."""
+    w = min(max(int(n), 1), TABLE_WIDTH)
+    return w, -(-max(int(n), 1) // w)
+
+
+def pack_table(rows):
+    """Upload a table: ``rows`` is a list of (n, 4) arrays; item i of row r lands at
+    ``(i % w, r·h + i // w)`` (GLSL ``TAB_AT``). Returns ``(texture, w, h)``."""
+    n = rows[0].shape[0]
+    w, h = table_layout(n)
+    data = np.zeros((len(rows) * h * w, 4), np.float32)
+    for r, arr in enumerate(rows):
+        data[r * h * w:r * h * w + n] = arr
+    return upload(data, w, len(rows) * h), w, h
+
+
+def unpack_table(tex, n, nrows):
+    """(nrows, n, 4) float32 array of a table written with the ``TAB_AT`` layout."""
+    w, h = table_layout(n)
+    flat = download(tex)
+    return np.stack([flat[r * h * w:r * h * w + n] for r in range(nrows)])

@@ -29,8 +29,8 @@ void main()
 {
   int cid = int(gl_WorkGroupID.x) + cluster0;
   uint lid = gl_LocalInvocationID.x;
-  vec4 rect = texelFetch(clusters, ivec2(cid, 0), 0);
-  int comp = int(texelFetch(clusters, ivec2(cid, 1), 0).x + 0.5);
+  vec4 rect = texelFetch(clusters, TAB_AT(cid, 0, tab_w, tab_h), 0);
+  int comp = int(texelFetch(clusters, TAB_AT(cid, 1, tab_w, tab_h), 0).x + 0.5);
   int y0 = int(rect.x + 0.5), y1 = int(rect.y + 0.5), x0 = int(rect.z + 0.5), x1 = int(rect.w + 0.5);
   int wdt = max(x1 - x0, 1);
   int count = max(y1 - y0, 0) * max(x1 - x0, 0);
@@ -95,9 +95,9 @@ void main()
     vec3 axis = r > 0.0 ? res / r : vec3(0.0, 0.0, 1.0);
     float eta = min(banerjee_sharpness(clamp(r, 0.0, 1.0)), SHARPNESS_MAX);
     vec3 j = power / (TWO_PI_F * sg_integral(eta));
-    imageStore(vsgl_out, ivec2(cid, 0), vec4(mu, var));
-    imageStore(vsgl_out, ivec2(cid, 1), vec4(-axis, eta));
-    imageStore(vsgl_out, ivec2(cid, 2), vec4(W > 0.0 ? j : vec3(0.0), float(comp)));
-    imageStore(vsgl_out, ivec2(cid, 3), vec4(power, W));
+    imageStore(vsgl_out, TAB_AT(cid, 0, tab_w, tab_h), vec4(mu, var));
+    imageStore(vsgl_out, TAB_AT(cid, 1, tab_w, tab_h), vec4(-axis, eta));
+    imageStore(vsgl_out, TAB_AT(cid, 2, tab_w, tab_h), vec4(W > 0.0 ? j : vec3(0.0), float(comp)));
+    imageStore(vsgl_out, TAB_AT(cid, 3, tab_w, tab_h), vec4(power, W));
   }
 }

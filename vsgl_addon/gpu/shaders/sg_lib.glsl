@@ -11,6 +11,9 @@
 #define FOUR_PI_F 12.5663706143592
 #define SQRT_PI_F 1.77245385090552
 
+/* Item i, row r of a per-item table (textures.pack_table): rows of w × h texels, wrapped at w. */
+#define TAB_AT(i, r, w, h) ivec2((i) % (w), (r) * (h) + (i) / (w))
+
 float clamp_sharp(float e) { return clamp(e, 0.0, SHARPNESS_MAX); }
 
 /* (e^x - 1)/x. |x| < 0.5: Maclaurin series to x^9 (truncation < 3e-11). Elsewhere the direct

@@ -122,9 +122,9 @@ void main()
     float cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
 #endif
     for (int k = 0; k < k_count; k++) {
-      vec4 t0 = texelFetch(vsgl_tab, ivec2(k, 0), 0);
-      vec4 t1 = texelFetch(vsgl_tab, ivec2(k, 1), 0);
-      vec4 t2 = texelFetch(vsgl_tab, ivec2(k, 2), 0);
+      vec4 t0 = texelFetch(vsgl_tab, TAB_AT(k, 0, tab_w, tab_h), 0);
+      vec4 t1 = texelFetch(vsgl_tab, TAB_AT(k, 1, tab_w, tab_h), 0);
+      vec4 t2 = texelFetch(vsgl_tab, TAB_AT(k, 2, tab_w, tab_h), 0);
       vec3 ell = t0.xyz - x;
       float d2 = dot(ell, ell);
       bool near_ = d2 <= var_floor;
