@@ -121,10 +121,16 @@ void main()
     float eta_r = 2.0 * sqrt(rlx * rly);
     float cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
 #endif
+    /* the table position of VSGL k (TAB_AT) advanced incrementally: no integer division per pair */
+    ivec2 tp = ivec2(0, 0);
     for (int k = 0; k < k_count; k++) {
-      vec4 t0 = texelFetch(vsgl_tab, TAB_AT(k, 0, tab_w, tab_h), 0);
-      vec4 t1 = texelFetch(vsgl_tab, TAB_AT(k, 1, tab_w, tab_h), 0);
-      vec4 t2 = texelFetch(vsgl_tab, TAB_AT(k, 2, tab_w, tab_h), 0);
+      vec4 t0 = texelFetch(vsgl_tab, tp, 0);
+      vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
+      vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+      tp.x += 1;
+      if (tp.x == tab_w) {
+        tp = ivec2(0, tp.y + 1);
+      }
       vec3 ell = t0.xyz - x;
       float d2 = dot(ell, ell);
       bool near_ = d2 <= var_floor;
