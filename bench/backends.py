@@ -62,38 +62,37 @@ def main():
     rsm128 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 128, light[3])
     rsm512 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 512, light[3])
     sets = {k: vsgl.generate(rsm128, "importance", count=k) for k in counts}
+    gbuffers = {(w, h): synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h) for w, h in resolutions}
+
+    def models_for(w, h, k):
+        """Every model at 1080p (960×540 with --quick) and 128 VSGLs; sg2024 elsewhere."""
+        every = (w, h, k) == (1920, 1080, 128) or (args.quick and (w, k) == (960, 128))
+        return shading.MODELS if every else ("sg2024",)
 
     def gpu_job():
         import gpu
         out = {"renderer": gpu.platform.renderer_get(), "vendor": gpu.platform.vendor_get(),
                "version": gpu.platform.version_get(), "shade": [], "generate": []}
         for w, h in resolutions:
-            gb = synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+            gb = gbuffers[(w, h)]
             x = np.where(gb.valid[:, None], gb.position, 0.0)
             # as the engine runs it: the view direction comes from the camera position
             cols = {"pos": [x, gb.valid], "nor": [gb.normal, np.zeros(len(gb))],
                     "albedo": [gb.albedo, np.zeros(len(gb))], "spec": [gb.specular, gb.alpha]}
+            gtex = {key: textures.upload(*textures.pack(c, w * h, w)) for key, c in cols.items()}
             for k in counts:
-                models = shading.MODELS if (w, h, k) == (1920, 1080, 128) or (args.quick and k == 128 and w == 960) \
-                    else ("sg2024",)
-                for model in models:
-                    vs = sets[k]
-                    local = vsgl.VSGLSet(np.zeros(3), vs.mean + vs.origin, vs.variance, vs.axis,
-                                         vs.sharpness, vs.power, vs.component, vs.texels, vs.variance_floor)
-                    gtex = {key: textures.upload(np.concatenate(
-                        [np.asarray(c[0], np.float32).reshape(w * h, -1),
-                         np.asarray(c[1], np.float32).reshape(w * h, 1)], 1), w, h) for key, c in cols.items()}
-                    table = gshade.vsgl_table(local)
-
+                local = sets[k].about(np.zeros(3))
+                table = gshade.vsgl_table(local)
+                for model in models_for(w, h, k):
                     def run():
                         d, g = gshade.shade_textures(gtex, w, h, table, len(local),
-                                                     gshade.variance_floor(local), model,
+                                                     shading.variance_floor(local), model,
                                                      eye=(cam[0], cam[1], False))
                         textures.download(d)
                         textures.download(g)
                     t = median_time(run, args.repeats)
-                    out["shade"].append({"width": w, "height": h, "vsgls": len(vs), "model": model,
-                                         "seconds": t, "pairs_per_s": w * h * len(vs) / t})
+                    out["shade"].append({"width": w, "height": h, "vsgls": len(local), "model": model,
+                                         "seconds": t, "pairs_per_s": w * h * len(local) / t})
         for label, clustering, kw in GENERATION:
             t = median_time(lambda: ggen.generate(rsm512, clustering, **kw), args.repeats)
             out["generate"].append({"rsm": 512, "clustering": label, "seconds": t})
@@ -103,14 +102,12 @@ def main():
 
     np_res = {"shade": [], "generate": []}
     for w, h in resolutions:
-        gb_full = synthetic.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+        gb_full = gbuffers[(w, h)]
         idx = np.linspace(0, len(gb_full) - 1, min(args.numpy_pixels, len(gb_full))).astype(int)
         sub = shading.GBuffer(gb_full.position[idx], gb_full.normal[idx], gb_full.view[idx],
                               gb_full.albedo[idx], gb_full.specular[idx], gb_full.alpha[idx], gb_full.valid[idx])
         for k in counts:
-            models = shading.MODELS if (w, h, k) == (1920, 1080, 128) or (args.quick and k == 128 and w == 960) \
-                else ("sg2024",)
-            for model in models:
+            for model in models_for(w, h, k):
                 t = median_time(lambda: shading.shade(sub, sets[k], model), 1)
                 rate = len(sub) * len(sets[k]) / t
                 np_res["shade"].append({"width": w, "height": h, "vsgls": len(sets[k]), "model": model,

@@ -69,8 +69,9 @@ def _geometry(snapshot, origin):
     for g, r in enumerate(textured, start=1):
         group_of_row[r] = g
     group = group_of_row[rows[::3]] if n else np.zeros(0, np.int64)
-    order = np.repeat(np.argsort(group, kind="stable") * 3, 3) + np.tile(np.arange(3), group.size)
-    bounds = np.searchsorted(group[np.argsort(group, kind="stable")], np.arange(len(textured) + 2)) * 3
+    perm = np.argsort(group, kind="stable")                  # triangles grouped by draw call
+    order = np.repeat(perm * 3, 3) + np.tile(np.arange(3), group.size)
+    bounds = np.searchsorted(group[perm], np.arange(len(textured) + 2)) * 3
     groups = []
     for g in range(len(textured) + 1):
         start, end = int(bounds[g]), int(bounds[g + 1])
@@ -197,7 +198,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         _check(should_stop)
         if glsl:
             from .gpu import generate as gpu_generate
-            vs_f, _ = gpu_generate.generate_textures(
+            vs_f = gpu_generate.generate_textures(
                 _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
                 settings.clustering, settings.level, settings.vsgl_count, extent)
         else:
@@ -272,13 +273,11 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye):
     from .gpu.textures import download
     if len(vs) == 0:
         return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32))
-    # the raster's frame is the VSGLs' frame: re-express the means about origin 0
-    local = vsgl.VSGLSet(np.zeros(3), vs.mean + vs.origin, vs.variance, vs.axis, vs.sharpness,
-                         vs.power, vs.component, vs.texels, vs.variance_floor)
+    local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
     kernel_in = _kernel_inputs(cam_tex)
     cam_tex.clear()
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, gpu_shade.vsgl_table(local), len(local),
-                                            gpu_shade.variance_floor(local), settings.model,
+                                            shading.variance_floor(local), settings.model,
                                             should_stop, progress, eye, settings.rough_cutoff)
     kernel_in.clear()            # free the G-buffer textures before the read-back
     diffuse = np.ascontiguousarray(download(out_d)[:, :3])

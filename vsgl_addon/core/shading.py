@@ -265,6 +265,12 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
             finite_or_zero(gl * inv_var).astype(dt, copy=False))
 
 
+def variance_floor(vsgls, dtype=np.float32):
+    """The σ² floor of shading in ``dtype``: the set's scale-aware floor, and never below
+    ``tiny·1e8`` so that ``1/σ²`` stays finite (H6). The GLSL backend uses the float32 one."""
+    return float(max(vsgls.variance_floor, float(np.finfo(dtype).tiny) * 1e8))
+
+
 def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
           chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None,
           threads=DEFAULT_THREADS) -> Indirect:
@@ -295,7 +301,7 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     eta = asf(vsgls.sharpness, dtype)
     j = asf(vsgls.intensity, dtype)
     comp_diffuse = vsgls.component == DIFFUSE
-    floor = dtype.type(max(vsgls.variance_floor, float(np.finfo(dtype).tiny) * 1e8))
+    floor = dtype.type(variance_floor(vsgls, dtype))
     chunk = max(16, int(chunk_pairs) // k)
 
     def run(start):

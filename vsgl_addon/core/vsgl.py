@@ -103,6 +103,13 @@ class VSGLSet:
                        self.power * factor, self.component, self.texels, self.variance_floor,
                        dict(self.stats))
 
+    def about(self, origin):
+        """The same VSGLs with their means re-expressed relative to ``origin``."""
+        origin = np.asarray(origin, dtype=np.float64)
+        return VSGLSet(origin, self.mean + (self.origin - origin), self.variance, self.axis,
+                       self.sharpness, self.power, self.component, self.texels, self.variance_floor,
+                       dict(self.stats))
+
     @staticmethod
     def concatenate(sets):
         """Merge VSGL sets (several lights) into one, re-expressed about the first origin."""
@@ -110,9 +117,10 @@ class VSGLSet:
         if not sets:
             return empty_set()
         o = sets[0].origin
+        sets = [s.about(o) for s in sets]
         return VSGLSet(
             o,
-            np.concatenate([s.mean + (s.origin - o) for s in sets]),
+            np.concatenate([s.mean for s in sets]),
             np.concatenate([s.variance for s in sets]),
             np.concatenate([s.axis for s in sets]),
             np.concatenate([s.sharpness for s in sets]),

@@ -112,7 +112,7 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
     else:
         rect_sets = [cluster_rectangles(shape, clustering, level=level) for _ in comps]
     if not comps:
-        return empty_set(), 0
+        return empty_set()
     rects = np.concatenate(rect_sets).astype(np.float32)
     comp = np.concatenate([np.full(len(r), c, np.float32) for r, c in zip(rect_sets, comps)])
     n = rects.shape[0]
@@ -131,16 +131,15 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
         shader.uniform_int("tab_w", tab_w)
         shader.uniform_int("tab_h", tab_h)
         gpu.compute.dispatch(shader, min(MAX_GROUPS, n - c0), 1, 1)
-    return _table_to_set(textures.unpack_table(out, n, 4), rects, extent), n
+    return _table_to_set(textures.unpack_table(out, n, 4), rects, extent)
 
 
 def _table_to_set(tab, rects, extent):
     keep = tab[3, :, 3] > 0
     t = tab[:, keep].astype(np.float64)
     size = (rects[keep, 1] - rects[keep, 0]) * (rects[keep, 3] - rects[keep, 2])
-    out = VSGLSet(np.zeros(3), t[0, :, :3], t[0, :, 3], -t[1, :, :3], t[1, :, 3], t[3, :, :3],
-                  t[2, :, 3].round().astype(np.int8), size.astype(np.int64), variance_floor(extent))
-    return out
+    return VSGLSet(np.zeros(3), t[0, :, :3], t[0, :, 3], -t[1, :, :3], t[1, :, 3], t[3, :, :3],
+                   t[2, :, 3].round().astype(np.int8), size.astype(np.int64), variance_floor(extent))
 
 
 def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=None):
@@ -154,7 +153,7 @@ def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=
             "spec": [rsm.specular, np.clip(rsm.alpha, 2.0 ** -31, 1.0)],
             "flux": [np.where(valid[:, None], rsm.flux, 0.0), z], "to_light": [rsm.to_light, z]}
     rtex = {k: textures.upload(textures.pack(c, n, w)[0], w, h) for k, c in cols.items()}
-    vs, _ = generate_textures(rtex, rsm.shape, None, clustering, level, count, extent)
+    vs = generate_textures(rtex, rsm.shape, None, clustering, level, count, extent)
     vs.origin = origin
     vs.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(vs), "backend": "glsl"}
     return vs

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.numerics import finite_or_zero, normalize
-from ..core.shading import MODELS, Cancelled, Indirect
+from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
 from . import textures
 
 MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
@@ -35,9 +35,9 @@ def _shader(model, view_from_eye=True):
         info.push_constant("INT", "row0")
         info.push_constant("IVEC2", "size")
         info.push_constant("FLOAT", "var_floor")
-        info.push_constant("FLOAT", "rough_cutoff")
-        info.push_constant("INT", "tab_w")
-        info.push_constant("INT", "tab_h")   # GGX α from which the shortcut is taken; 2 = never
+        info.push_constant("FLOAT", "rough_cutoff")   # GGX α from which the shortcut is taken; 2 = never
+        info.push_constant("INT", "tab_w")           # VSGL table layout (textures.pack_table)
+        info.push_constant("INT", "tab_h")
         if view_from_eye:
             info.push_constant("VEC4", "eye")        # xyz: camera position, w: 1 = orthographic
             info.push_constant("VEC4", "eye_axis")   # xyz: viewing direction
@@ -64,17 +64,12 @@ def vsgl_table(vsgls):
     return textures.pack_table(list(tab))
 
 
-def variance_floor(vsgls):
-    """The same σ² floor as the float32 numpy path (core.shading.shade)."""
-    return float(max(vsgls.variance_floor, float(np.finfo(np.float32).tiny) * 1e8))
-
-
 def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
                    eye=None, rough_cutoff=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
-    ``table`` is :func:`vsgl_table`. ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``, ``spec`` (rgb, w = GGX α) and
-    optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
+    ``table`` is :func:`vsgl_table`. ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``,
+    ``spec`` (rgb, w = GGX α) and optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
     """
