@@ -127,18 +127,20 @@ def to_image_rows(arr, w, h):
 
 
 def frame_runner(snapshot):
-    """``run(settings, frames) → (indirect, median stage seconds)`` and ``buffers(settings)`` for
-    one exported frame, both inside a GPU context (the pipeline exactly as the engine runs it)."""
+    """``run(settings, frames[, with_stats]) → (indirect, median stage seconds[, stats])`` and
+    ``buffers(settings)`` for one exported frame, both inside a GPU context (the pipeline exactly
+    as the engine runs it)."""
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
     from vsgl_addon.pipeline import frame_buffers, run_frame
 
-    def run(settings, frames):
+    def run(settings, frames, with_stats=False):
         results = call_with_gpu_context(
             lambda: [run_frame(snapshot, rasterize, settings) for _ in range(frames + 1)])
         timed = results[1:]                           # the first frame compiles shaders
         stages = {k: float(np.median([r.timings[k] for r in timed])) for k in timed[0].timings}
-        return results[-1].passes["VSGL Indirect"], stages
+        out = (results[-1].passes["VSGL Indirect"], stages)
+        return out + (results[-1].stats,) if with_stats else out
 
     def buffers(settings):
         return call_with_gpu_context(lambda: frame_buffers(snapshot, rasterize, settings))

@@ -68,7 +68,9 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                               .format(settings.backend, result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
                                       t.get("shade", 0), time.perf_counter() - t_start))
             print(f"VSGL timings ({settings.backend}): " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
-                  + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB")
+                  + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB"
+                  + (f", tile culling kept {100 * result.stats['kept_pairs']:.1f}% of pairs"
+                     if "kept_pairs" in result.stats else ""))
         except Exception as exc:  # the image stays valid (black passes) and the user is told why
             from .core.shading import Cancelled
             if isinstance(exc, Cancelled):

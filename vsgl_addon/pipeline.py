@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .core import reference, shading, vsgl
+from .core import culling, reference, shading, vsgl
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 
@@ -28,6 +28,7 @@ class FrameSettings:
     fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
     rough_cutoff: float | None = None   # GGX α from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
+    cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
     chunk_pairs: int = 32768
 
 
@@ -208,19 +209,32 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
     _check(should_stop)
-    t0 = time.perf_counter()
+    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
+             "triangles": snapshot.n_triangles, "backend": settings.backend}
     if glsl:
         images.clear()           # the RSM textures are no longer needed (GPU memory)
         cam = snapshot.camera
         eye = (cam["position"] - origin, cam["forward"], cam["ortho"])
-        ind = _shade_glsl(cam_img.pop("textures"), w, h, vs, settings, should_stop, progress, eye)
+        ind, tiles = _shade_glsl(cam_img.pop("textures"), w, h, vs, settings, should_stop, progress,
+                                 eye, timings)
     else:
+        tiles = None
+        if settings.cull_tolerance is not None and len(vs):
+            t0 = time.perf_counter()
+            tiles = culling.cull(gbuf, w, h, vs, shading.variance_floor(vs, np.float64), settings.model,
+                                 settings.cull_tolerance, shading.shade, rough_cutoff=settings.rough_cutoff)
+            timings["cull"] = time.perf_counter() - t0
+            _check(should_stop)
+        t0 = time.perf_counter()
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
-                            should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff)
-    timings["shade"] = time.perf_counter() - t0
-    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
-             "triangles": snapshot.n_triangles, "backend": settings.backend}
+                            should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff,
+                            cull=tiles)
+        timings["shade"] = time.perf_counter() - t0
+    if tiles is not None:
+        stats["kept_pairs"] = tiles.kept_fraction
+        stats["cull_error_bound"] = float(tiles.error_bound.max(initial=0.0))
+        stats["cull_reference"] = tiles.reference
     res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
@@ -267,23 +281,37 @@ def _kernel_inputs(tex):
     return {"pos": tex["position"], "nor": tex["normal"], "albedo": tex["albedo"], "spec": tex["spec"]}
 
 
-def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye):
-    """GLSL shading straight from the camera raster textures (VSGL means are frame-local)."""
+def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings):
+    """GLSL shading straight from the camera raster textures (VSGL means are frame-local), with
+    tile culling on the GPU when the settings ask for it: ``(Indirect, TileCulling or None)``."""
+    from .gpu import cull as gpu_cull
     from .gpu import shade as gpu_shade
     from .gpu.textures import download
     if len(vs) == 0:
-        return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32))
+        return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32)), None
     local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
     kernel_in = _kernel_inputs(cam_tex)
     cam_tex.clear()
-    out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, gpu_shade.vsgl_table(local), len(local),
-                                            shading.variance_floor(local), settings.model,
-                                            should_stop, progress, eye, settings.rough_cutoff)
+    table = gpu_shade.vsgl_table(local)
+    floor = shading.variance_floor(local)
+    mask = tiles = None
+    if settings.cull_tolerance is not None:
+        t0 = time.perf_counter()
+        mask, tiles = gpu_cull.cull_textures(kernel_in, w, h, table, len(local),
+                                             (shading.variance_floor(local, np.float64), floor),
+                                             settings.model, settings.cull_tolerance, eye,
+                                             settings.rough_cutoff)
+        timings["cull"] = time.perf_counter() - t0
+        _check(should_stop)
+    t0 = time.perf_counter()
+    out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, settings.model,
+                                            should_stop, progress, eye, settings.rough_cutoff, mask)
     kernel_in.clear()            # free the G-buffer textures before the read-back
     diffuse = np.ascontiguousarray(download(out_d)[:, :3])
     del out_d
     glossy = np.ascontiguousarray(download(out_g)[:, :3])
-    return shading.Indirect(diffuse, glossy)
+    timings["shade"] = time.perf_counter() - t0
+    return shading.Indirect(diffuse, glossy), tiles
 
 
 def _surface_passes(pos, nrm, valid, snapshot, origin):

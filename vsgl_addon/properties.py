@@ -52,6 +52,12 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     rough_shortcut: FloatProperty(name="Rough Shortcut From Roughness", default=1.0, min=0.0, max=1.0,
                                   description="Receivers at least this rough take the BRDF at the light "
                                               "lobe's axis instead of the lobe product (1 = off)")
+    tile_culling: BoolProperty(name="Tile Culling", default=False,
+                               description="Skip, per 16×16 pixel tile, the VSGLs whose bounded "
+                                           "contribution is negligible (error bound below)")
+    cull_tolerance: FloatProperty(name="Cull Tolerance", default=0.01, min=0.0, max=1.0, precision=4,
+                                  description="Largest error tile culling may add at any pixel, as a "
+                                              "fraction of the frame's mean indirect radiance")
     indirect: EnumProperty(name="Indirect", items=[
         ("VSGL", "VSGLs", "The VSGL approximation"),
         ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
@@ -99,4 +105,5 @@ def frame_settings(scene):
     return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level,
                          vsgl_count=count, model=s.model, precision=s.precision,
                          backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
-                         rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2)
+                         rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2,
+                         cull_tolerance=s.cull_tolerance if s.tile_culling else None)

@@ -61,6 +61,9 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
                 lay.prop(s, "level")
         lay.prop(s, "fit_rsm")
         lay.prop(s, "rough_shortcut")
+        lay.prop(s, "tile_culling")
+        if s.tile_culling:
+            lay.prop(s, "cull_tolerance")
         lay.prop(s, "model")
         lay.prop(s, "precision")
         lay.prop(s, "backend")

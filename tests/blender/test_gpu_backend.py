@@ -214,3 +214,89 @@ def test_tables_wider_than_a_texture(vsgl_pkg):
     assert rel_errors(g.power, ref.power)[1] <= 1e-5
     want = core.shading.shade(gb, ref, "pg2015", dtype=np.float64).total
     assert rel_errors(img.total, want)[0] <= 1e-4
+
+
+def gpu_gbuffer_textures(gb, origin, w):
+    """The G-buffer as the kernels' textures (frame-local positions, explicit view)."""
+    from bl_ext.user_default.vsgl.vsgl_addon.core.numerics import normalize
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import textures
+    n = len(gb)
+    x = np.where(gb.valid[:, None], gb.position - origin, 0.0)
+    cols = {"pos": [x, gb.valid.astype(np.float32)], "nor": [normalize(gb.normal), np.zeros(n)],
+            "view": [normalize(gb.view), np.zeros(n)], "albedo": [gb.albedo, np.zeros(n)],
+            "spec": [gb.specular, np.clip(gb.alpha, 2.0 ** -31, 1.0)]}
+    return {k: textures.upload(*textures.pack(c, n, w)) for k, c in cols.items()}
+
+
+def test_tile_stats_parity(vsgl_pkg):
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.core import culling
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import cull as gcull
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import textures
+    w, h = 72, 40
+    rsm, gb = scene_inputs(core, w=w, h=h)
+    vs = core.vsgl.generate(rsm, "importance", count=16)
+    ids, (tx, ty) = culling.tile_ids(w, h)
+    want = culling.tile_stats(gb, vs.origin, ids, tx * ty)
+    rows = in_gpu(vsgl_pkg, lambda: textures.unpack_table(
+        gcull.tile_stats(gpu_gbuffer_textures(gb, vs.origin, w), w, h)[0], tx * ty, gcull.STATS_ROWS))
+    got = {"centre": rows[0, :, :3], "radius": rows[0, :, 3], "axis": rows[1, :, :3], "half": rows[1, :, 3],
+           "z_axis": rows[2, :, :3], "z_half": rows[2, :, 3], "nv_min": rows[3, :, 0],
+           "alpha_min": rows[3, :, 1], "alpha_max": rows[3, :, 2], "count": rows[3, :, 3],
+           "rho_d": rows[4, :, 0], "rho_s": rows[4, :, 1]}
+    assert (want["count"] > 0).sum() >= 6
+    for key, value in got.items():
+        tol = 2e-3 if key in ("half", "z_half") else 1e-5   # float32 acos near 1: ANGLE_SLACK covers it
+        assert np.allclose(value, want[key], rtol=tol, atol=tol), key
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_gpu_culling_matches_numpy_and_keeps_its_bound(vsgl_pkg, model):
+    """Same L_ref (1e-4), the same keep bits but for ≤ 0.5 % of pairs (float32 bounds near a
+    bucket edge), and the culled GLSL image within the GPU's own per-tile bound of the full one."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.core import culling
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import cull as gcull
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import textures
+    w, h = 96, 64
+    rsm, gb = scene_inputs(core, w=w, h=h)
+    vs = core.vsgl.generate(rsm, "importance", count=48)
+    floors = (core.shading.variance_floor(vs, np.float64), core.shading.variance_floor(vs))
+    want = culling.cull(gb, w, h, vs, floors[0], model, 0.1, core.shading.shade)
+
+    def job():
+        gtex = gpu_gbuffer_textures(gb, vs.origin, w)
+        table = gshade.vsgl_table(vs)
+        mask, tc = gcull.cull_textures(gtex, w, h, table, len(vs), floors, model, 0.1)
+        full = gshade.shade_textures(gtex, w, h, table, len(vs), floors[1], model)
+        cut = gshade.shade_textures(gtex, w, h, table, len(vs), floors[1], model, cull=mask)
+        dl = lambda t: textures.download(t[0])[:, :3] + textures.download(t[1])[:, :3]
+        return tc, dl(full), dl(cut)
+    tc, full, cut = in_gpu(vsgl_pkg, job)
+    assert tc.reference == pytest.approx(want.reference, rel=1e-4)
+    assert (tc.keep != want.keep).mean() <= 0.005
+    assert 0.2 < tc.kept_fraction                             # never everything
+    if model == "pg2015":       # the only model whose glossy bound knows the reflection direction
+        assert tc.kept_fraction < 0.9
+    err = np.abs(cut - full).max(-1)
+    assert np.all(err <= tc.error_bound[want.tile_of_pixel()] * 1.001 + 1e-6 * np.abs(full).max())
+    assert tc.error_bound.max() <= 0.1 * tc.reference * 1.001
+
+
+def test_culled_shading_parity(vsgl_pkg):
+    """The GLSL kernel walking a mask equals numpy shading with the same mask (stated TOL)."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.core import culling
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    w, h = 96, 64
+    rsm, gb = scene_inputs(core, w=w, h=h)
+    vs = core.vsgl.generate(rsm, "importance", count=80)     # two mask texels per tile
+    tc = culling.cull(gb, w, h, vs, core.shading.variance_floor(vs, np.float64), "pg2015", 0.2,
+                      core.shading.shade)
+    assert tc.kept_fraction < 0.9
+    for model in MODELS:                                      # any mask: here pg2015's
+        g = in_gpu(vsgl_pkg, lambda: gshade.shade(gb, vs, model, width=w, cull=tc))
+        ref = core.shading.shade(gb, vs, model, dtype=np.float64, cull=tc)
+        l2, mx = rel_errors(g.total, ref.total)
+        assert l2 <= TOL[model][0] and mx <= TOL[model][1], (model, l2, mx)

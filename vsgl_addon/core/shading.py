@@ -265,6 +265,21 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
             finite_or_zero(gl * inv_var).astype(dt, copy=False))
 
 
+def _tile_ranges(tiles, kept, chunk_pairs):
+    """Chunks of the tile-sorted pixel list: each within one tile, at most ``chunk_pairs`` of
+    that tile's kept pairs; tiles that keep nothing get none (their pixels stay 0)."""
+    ranges = []
+    if tiles.size == 0:
+        return ranges
+    bounds = np.flatnonzero(np.r_[True, tiles[1:] != tiles[:-1], True])
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        c = int(kept[tiles[a]])
+        if c:
+            step = max(16, chunk_pairs // c)
+            ranges.extend((s, min(s + step, b)) for s in range(a, b, step))
+    return ranges
+
+
 def variance_floor(vsgls, dtype=np.float32):
     """The σ² floor of shading in ``dtype``: the set's scale-aware floor, and never below
     ``tiny·1e8`` so that ``1/σ²`` stays finite (H6). The GLSL backend uses the float32 one."""
@@ -273,13 +288,15 @@ def variance_floor(vsgls, dtype=np.float32):
 
 def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
           chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None,
-          threads=DEFAULT_THREADS) -> Indirect:
+          threads=DEFAULT_THREADS, cull=None) -> Indirect:
     """Indirect outgoing radiance ``L = Σ_l E_l ⊙ (ρ_d D_l + ρ_s S_l)`` (§1.1 step 8, §4.4).
 
     ``rough_cutoff``: receivers with GGX α at or above it take the rough-receiver shortcut.
     ``dtype`` is float32 (the product path) or float64 (the oracle). ``should_stop()`` is polled
     between chunks (raises :class:`Cancelled`); ``progress(fraction)`` is called after each.
     ``threads`` worker threads shade chunks in parallel (the result does not depend on it).
+    ``cull`` (:class:`culling.TileCulling`) restricts each tile's pixels to the VSGLs it keeps:
+    pixels are taken tile by tile, each chunk within one tile and over that tile's VSGLs only.
     Never returns NaN or Inf.
     """
     if model not in MODELS:
@@ -303,31 +320,42 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     comp_diffuse = vsgls.component == DIFFUSE
     floor = dtype.type(variance_floor(vsgls, dtype))
     chunk = max(16, int(chunk_pairs) // k)
+    if cull is None:
+        ranges = [(a, min(a + chunk, idx.size)) for a in range(0, idx.size, chunk)]
+    else:
+        if ndf != "ggx":
+            raise ValueError("tile culling bounds the GGX receivers only")
+        tile_of = cull.tile_of_pixel()
+        idx = idx[np.argsort(tile_of[idx], kind="stable")]      # tile by tile
+        ranges = _tile_ranges(tile_of[idx], cull.keep.sum(1), int(chunk_pairs))
 
-    def run(start):
-        sel = idx[start:start + chunk]
+    def run(span):
+        sel = idx[span[0]:span[1]]
+        cols = slice(None)
+        if cull is not None:
+            t = tile_of[sel[0]]                                  # one tile per range
+            cols = np.flatnonzero(cull.keep[t])
         x = asf(gbuffer.position[sel] - origin, dtype)          # local origin: float32 holds (H8)
         n = asf(normalize(gbuffer.normal[sel]), dtype)
         v = asf(normalize(gbuffer.view[sel]), dtype)
         al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
-        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu, var, floor, axis_s, eta, comp_diffuse,
-                               rough_cutoff)
-        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j)   # chunks write disjoint rows
-        out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j)
+        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
+                               eta[cols], comp_diffuse[cols], rough_cutoff)
+        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j[cols])   # chunks write disjoint rows
+        out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j[cols])
         return sel.size
 
-    starts = list(range(0, idx.size, chunk))
     done = 0
     # numpy releases the GIL inside its kernels, so chunks run in parallel threads (evaluation.md
     # §4.3: 1.4× on 2 cores); at most 2 chunks per thread are in flight, so memory stays O(chunk)
     with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
         pending = deque()
-        for start in starts:
+        for span in ranges:
             if should_stop is not None and should_stop():
                 for f in pending:
                     f.cancel()
                 raise Cancelled()
-            pending.append(pool.submit(run, start))
+            pending.append(pool.submit(run, span))
             while len(pending) >= 2 * max(1, int(threads)):
                 done += pending.popleft().result()
                 if progress is not None:

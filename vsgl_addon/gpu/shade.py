@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
 from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
+from . import cull as gpu_cull
 from . import textures
 
 MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
@@ -21,12 +23,13 @@ BAND_PAIRS = 1 << 24
 LOCAL = 8
 
 
-def _shader(model, view_from_eye=True):
-    key = (model, bool(view_from_eye))
+def _shader(model, view_from_eye=True, cull=False):
+    key = (model, bool(view_from_eye), bool(cull))
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
-        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "vsgl_tab"] + ([] if view_from_eye else ["g_view"])
+        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "vsgl_tab"] + ([] if view_from_eye else ["g_view"]) \
+            + (["cull_mask"] if cull else [])
         for slot, name in enumerate(names):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "out_diffuse", qualifiers={"WRITE"})
@@ -41,7 +44,12 @@ def _shader(model, view_from_eye=True):
         if view_from_eye:
             info.push_constant("VEC4", "eye")        # xyz: camera position, w: 1 = orthographic
             info.push_constant("VEC4", "eye_axis")   # xyz: viewing direction
+        if cull:
+            for name in ("mask_w", "q_count", "tiles_x"):   # mask layout (cull.py)
+                info.push_constant("INT", name)
         info.define("MODEL", str(MODEL_IDS[model]))
+        info.define("CULL", "1" if cull else "0")
+        info.define("TILE", str(TILE))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
         info.compute_source(textures.shader_source("sg_lib.glsl", "shade.glsl"))
@@ -65,10 +73,11 @@ def vsgl_table(vsgls):
 
 
 def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
-                   eye=None, rough_cutoff=None):
+                   eye=None, rough_cutoff=None, cull=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
-    ``table`` is :func:`vsgl_table`. ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``,
+    ``table`` is :func:`vsgl_table`; ``cull`` (optional) is a :class:`.cull.Mask` (the tiles'
+    keep bits on the GPU). ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``,
     ``spec`` (rgb, w = GGX α) and optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
@@ -77,7 +86,7 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
     from_eye = "view" not in gtex
-    shader = _shader(model, from_eye)
+    shader = _shader(model, from_eye, cull is not None)
     out_d = textures.empty(width, height)
     out_g = textures.empty(width, height)
     band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
@@ -94,11 +103,17 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
             shader.uniform_float("eye", (*map(float, eye[0]), 1.0 if eye[2] else 0.0))
             shader.uniform_float("eye_axis", (*map(float, eye[1]), 0.0))
         shader.uniform_sampler("vsgl_tab", table[0])
+        if cull is not None:
+            shader.uniform_sampler("cull_mask", cull.texture)
+            for name, value in (("mask_w", cull.width), ("q_count", cull.words),
+                                ("tiles_x", cull.tiles_x)):
+                shader.uniform_int(name, int(value))
         shader.uniform_int("tab_w", table[1])
         shader.uniform_int("tab_h", table[2])
         shader.image("out_diffuse", out_d)
         shader.image("out_glossy", out_g)
-        shader.uniform_int("k_count", int(k))
+        if cull is None:
+            shader.uniform_int("k_count", int(k))   # the culled kernel reads counts per tile
         shader.uniform_int("row0", int(row0))
         shader.uniform_int("size", (int(width), int(height)))
         shader.uniform_float("var_floor", float(floor))
@@ -109,10 +124,13 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     return out_d, out_g
 
 
-def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024, rough_cutoff=None):
+def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024, rough_cutoff=None,
+          cull=None):
     """GLSL counterpart of :func:`core.shading.shade` for G-buffer arrays (float32, GGX).
 
-    Positions are uploaded relative to ``vsgls.origin`` like the numpy path (H8).
+    Positions are uploaded relative to ``vsgls.origin`` like the numpy path (H8). With ``cull``
+    (a :class:`core.culling.TileCulling` built for this ``width``) the G-buffer is an image
+    ``width`` pixels wide.
     """
     n = len(gbuffer)
     w = max(1, min(width, n))
@@ -136,7 +154,8 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
         z = np.zeros((n, 3), np.float32)
         return Indirect(z, z.copy())
     out_d, out_g = shade_textures(gtex, w, h, vsgl_table(vsgls), k, variance_floor(vsgls), model,
-                                  should_stop, progress, rough_cutoff=rough_cutoff)
+                                  should_stop, progress, rough_cutoff=rough_cutoff,
+                                  cull=None if cull is None else gpu_cull.mask_texture(cull))
     d = textures.download(out_d)[:n, :3]
     g = textures.download(out_g)[:n, :3]
     return Indirect(finite_or_zero(d), finite_or_zero(g))

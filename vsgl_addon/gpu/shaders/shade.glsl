@@ -1,7 +1,8 @@
 /* One-bounce indirect radiance from a VSGL table at G-buffer pixels: the GLSL twin of
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
- * pixel × VSGL temporary exists anywhere. VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). */
+ * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
+ * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -91,6 +92,77 @@ float glossy_2024(Pixel2024 P, vec3 n, float alpha, vec3 xi, float kappa, float 
 
 float finite_weight(float w) { return (w >= 0.0 && w <= FLT_MAX) ? w : 0.0; }
 
+/* The receiver, set once per pixel in main() and read by shade_pair(). */
+vec3 x, n, v;
+float alpha;
+bool front;
+vec3 acc_d, acc_g;
+#if MODEL == 3
+Pixel2024 P;
+#else
+vec3 rx, ry, rz;
+float rlx, rly, eta_r, cap_ratio;
+#endif
+
+/* Adds the diffuse and glossy weights × J of the VSGL at table position tp. */
+void shade_pair(ivec2 tp)
+{
+  vec4 t0 = texelFetch(vsgl_tab, tp, 0);
+  vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
+  vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+  vec3 ell = t0.xyz - x;
+  float d2 = dot(ell, ell);
+  bool near_ = d2 <= var_floor;
+  vec3 omega_c = near_ ? n : ell * inversesqrt(d2);
+  float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);  /* d²/2^41 */
+  float eta_v = min(d2 / var_t, SHARPNESS_MAX);
+  float inv_var = 1.0 / var_t;
+  vec3 xi;
+  float kappa, log_a;
+  sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
+  float a = exp(log_a);
+  float wd;
+#if MODEL == 0
+  if (t2.w < 0.5) {
+    wd = sg_integral(eta_v) * sg_eval(omega_c, t1.xyz, t1.w) * max(dot(n, omega_c), 0.0) / M_PI_F;
+  }
+  else {
+    wd = a * sg_integral(kappa) * max(dot(n, xi), 0.0) / M_PI_F;
+  }
+#else
+  wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
+#endif
+  float wg = 0.0;
+  if (front && alpha >= rough_cutoff) {
+    /* rough-receiver shortcut (core.shading._rough_glossy): the BRDF at the light lobe axis */
+    wg = ggx_brdf(n, v, xi, alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
+  }
+  else if (front) {
+#if MODEL == 3
+    wg = glossy_2024(P, n, alpha, xi, kappa, log_a);
+#else
+    vec3 w_dom = safe_normalize(eta_r * rz + kappa * xi, vec3(0.0, 0.0, 1.0));
+    float coef = brdf_cos_over_ndf(n, v, w_dom, alpha) * cap_ratio;
+#  if MODEL == 0
+    float integral = asg_sg_product_integral(rx, ry, rz, rlx, rly, xi, kappa);
+#  elif MODEL == 1
+    vec3 xi2;
+    float k2, la2;
+    sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
+    float integral = exp(la2) * sg_integral(k2);
+#  else
+    vec3 tl, bl;
+    onb_duff(xi, tl, bl);
+    float integral = asg_asg_product_integral(rx, ry, rz, rlx, rly, tl, bl, xi,
+                                              0.5 * kappa, 0.5 * kappa);
+#  endif
+    wg = coef * a * integral;
+#endif
+  }
+  acc_d += finite_weight(wd * inv_var) * t2.rgb;
+  acc_g += finite_weight(wg * inv_var) * t2.rgb;
+}
+
 void main()
 {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, row0);
@@ -98,91 +170,53 @@ void main()
     return;
   }
   vec4 p4 = texelFetch(g_pos, px, 0);
-  vec3 acc_d = vec3(0.0);
-  vec3 acc_g = vec3(0.0);
+  acc_d = vec3(0.0);
+  acc_g = vec3(0.0);
   vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
   vec4 spec = texelFetch(g_spec, px, 0);
   if (p4.w > 0.5) {
-    vec3 x = p4.xyz;
-    vec3 n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+    x = p4.xyz;
+    n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
 #if VIEW_FROM_EYE
-    vec3 v = eye.w > 0.5 ? -eye_axis.xyz : safe_normalize(eye.xyz - x, vec3(0.0, 0.0, 1.0));
+    v = eye.w > 0.5 ? -eye_axis.xyz : safe_normalize(eye.xyz - x, vec3(0.0, 0.0, 1.0));
 #else
-    vec3 v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+    v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
 #endif
-    float alpha = clamp(spec.w, ALPHA_MIN, 1.0);
-    bool front = dot(n, v) > 0.0;
+    alpha = clamp(spec.w, ALPHA_MIN, 1.0);
+    front = dot(n, v) > 0.0;
 #if MODEL == 3
-    Pixel2024 P = setup_2024(n, v, alpha);
+    P = setup_2024(n, v, alpha);
 #else
-    vec3 rx, ry, rz;
-    float rlx, rly;
     reflection_asg(n, v, alpha, rx, ry, rz, rlx, rly);
-    float eta_r = 2.0 * sqrt(rlx * rly);
-    float cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
+    eta_r = 2.0 * sqrt(rlx * rly);
+    cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
 #endif
+#if CULL
+    /* the VSGLs this pixel's tile keeps (core/culling.py, gpu/cull.py): 64 per mask texel,
+     * 16 bits per channel (exact in float32), set bits visited with findLSB */
+    int tile = (px.y / TILE) * tiles_x + px.x / TILE;
+    for (int q = 0; q < q_count; q++) {
+      vec4 m = texelFetch(cull_mask, TAB_AT(tile * q_count + q, 0, mask_w, 0), 0);
+      for (int c = 0; c < 4; c++) {
+        uint bits = uint(m[c]);
+        while (bits != 0u) {
+          int kk = 64 * q + 16 * c + findLSB(bits);
+          bits &= bits - 1u;
+          shade_pair(ivec2(kk % tab_w, kk / tab_w));
+        }
+      }
+    }
+#else
     /* the table position of VSGL k (TAB_AT) advanced incrementally: no integer division per pair */
     ivec2 tp = ivec2(0, 0);
     for (int k = 0; k < k_count; k++) {
-      vec4 t0 = texelFetch(vsgl_tab, tp, 0);
-      vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
-      vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+      shade_pair(tp);
       tp.x += 1;
       if (tp.x == tab_w) {
         tp = ivec2(0, tp.y + 1);
       }
-      vec3 ell = t0.xyz - x;
-      float d2 = dot(ell, ell);
-      bool near_ = d2 <= var_floor;
-      vec3 omega_c = near_ ? n : ell * inversesqrt(d2);
-      float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);  /* d²/2^41 */
-      float eta_v = min(d2 / var_t, SHARPNESS_MAX);
-      float inv_var = 1.0 / var_t;
-      vec3 xi;
-      float kappa, log_a;
-      sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
-      float a = exp(log_a);
-      float wd;
-#if MODEL == 0
-      if (t2.w < 0.5) {
-        wd = sg_integral(eta_v) * sg_eval(omega_c, t1.xyz, t1.w) * max(dot(n, omega_c), 0.0) / M_PI_F;
-      }
-      else {
-        wd = a * sg_integral(kappa) * max(dot(n, xi), 0.0) / M_PI_F;
-      }
-#else
-      wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
-#endif
-      float wg = 0.0;
-      if (front && alpha >= rough_cutoff) {
-        /* rough-receiver shortcut (core.shading._rough_glossy): the BRDF at the light lobe axis */
-        wg = ggx_brdf(n, v, xi, alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
-      }
-      else if (front) {
-#if MODEL == 3
-        wg = glossy_2024(P, n, alpha, xi, kappa, log_a);
-#else
-        vec3 w_dom = safe_normalize(eta_r * rz + kappa * xi, vec3(0.0, 0.0, 1.0));
-        float coef = brdf_cos_over_ndf(n, v, w_dom, alpha) * cap_ratio;
-#  if MODEL == 0
-        float integral = asg_sg_product_integral(rx, ry, rz, rlx, rly, xi, kappa);
-#  elif MODEL == 1
-        vec3 xi2;
-        float k2, la2;
-        sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
-        float integral = exp(la2) * sg_integral(k2);
-#  else
-        vec3 tl, bl;
-        onb_duff(xi, tl, bl);
-        float integral = asg_asg_product_integral(rx, ry, rz, rlx, rly, tl, bl, xi,
-                                                  0.5 * kappa, 0.5 * kappa);
-#  endif
-        wg = coef * a * integral;
-#endif
-      }
-      acc_d += finite_weight(wd * inv_var) * t2.rgb;
-      acc_g += finite_weight(wg * inv_var) * t2.rgb;
     }
+#endif
   }
   imageStore(out_diffuse, px, vec4(albedo * acc_d, 1.0));
   imageStore(out_glossy, px, vec4(spec.rgb * acc_g, 1.0));

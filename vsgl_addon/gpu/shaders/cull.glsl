@@ -1,0 +1,182 @@
+/* Per-tile VSGL culling with an error bound: the GLSL twin of core/culling (pair_bounds and
+ * select). One work group per tile: each thread bounds a strided subset of the VSGLs (cached in
+ * shared memory up to CACHE of them, recomputed beyond), one thread picks the threshold bucket
+ * (core/culling.select), and the group writes the keep bits: 64 VSGLs per mask texel, 16 bits
+ * per channel. Also writes the culled sum, the tile's per-pixel error bound. */
+#define GROUP 64
+#define CACHE 4096
+#define ANGLE_SLACK 1e-3
+#define E_F 2.718281828459045
+#define BUCKET_SHIFT 21
+#define BUCKETS 1024
+shared float s_err;
+shared int s_best;
+shared float s_hist[BUCKETS];
+shared float s_bound[CACHE];
+
+/* the tile's statistics (tile_stats.glsl rows) */
+vec3 c, n_axis, z_axis;
+float r, n_half, z_half, nv_min, a_min, a_max, count, rho_d, rho_s;
+
+float angle_of(float cosine) { return acos(clamp(cosine, -1.0, 1.0)); }
+float sq(float a) { return a * a; }
+
+/* core/culling.glossy_coefficient_bound */
+float glossy_coefficient_bound(float alpha, float nv)
+{
+  float a = clamp(alpha, ALPHA_MIN, 1.0);
+  float z = max(nv, 1e-6);
+  float s = sqrt(a * a + (1.0 - a * a) * z * z);
+  return 1.0 / (2.0 * M_PI_F * a * a * min(s, 2.0 * z));
+}
+
+/* core/culling.pair_bounds for VSGL k of this tile (FLT_MAX where float32 cannot hold it) */
+float pair_bound(int k)
+{
+  if (count <= 0.0) {
+    return 0.0;
+  }
+  ivec2 tp = ivec2(k % tab_w, k / tab_w);
+  vec4 t0 = texelFetch(vsgl_tab, tp, 0);
+  vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
+  vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+  vec3 axis = safe_normalize(-t1.xyz, vec3(0.0, 0.0, 1.0));
+  float eta = t1.w;
+  float s2 = max(t0.w, floor_lo);
+  float jmax = max(max(max(t2.r, t2.g), t2.b), 0.0);
+  vec3 ell = c - t0.xyz;
+  float dist = length(ell);
+  vec3 u = dist > 0.0 ? ell / dist : vec3(0.0);
+  float d_min = max(dist - r, 0.0);
+  float dm2 = d_min * d_min;
+  bool inside = dm2 <= floor_hi;
+  float theta_t = dist > r ? asin(clamp(r / dist, 0.0, 1.0)) : M_PI_F;
+  float theta0 = inside ? 0.0 : max(angle_of(dot(u, axis)) - theta_t - ANGLE_SLACK, 0.0);
+  float theta_r = max(angle_of(-dot(u, n_axis)) - theta_t - n_half - ANGLE_SLACK, 0.0);
+  float cos_r = inside ? 1.0 : cos(min(theta_r, M_PI_F));
+  float omc_beta = 2.0 * sq(sin(0.25 * theta0));
+  float inv_s2 = s2 > 0.0 ? 1.0 / s2 : FLT_MAX;
+  float t1b = min(FOUR_PI_F * min(inv_s2, FLT_MAX / FOUR_PI_F), dm2 > 0.0 ? TWO_PI_F / dm2 : FLT_MAX);
+  float tail = min(inv_s2, omc_beta * dm2 > 0.0 ? 1.0 / (E_F * omc_beta * dm2) : FLT_MAX);
+  float omega = min(t1b, t1b * exp(-eta * omc_beta) + sg_integral(eta) * tail);
+  float b_d;
+#if MODEL == 0
+  if (t2.w < 0.5) {
+    b_d = t1b * exp(-2.0 * eta * sq(sin(0.5 * theta0))) * max(cos_r, 0.0) / M_PI_F;
+  }
+  else {
+    b_d = omega / M_PI_F;
+  }
+  float fg = 1.2;
+#else
+  b_d = 1.05 * omega / M_PI_F;
+  float fg = MODEL == 2 ? 1.2 : 1.0;
+#endif
+  float b_g = fg * glossy_coefficient_bound(a_min, nv_min) * omega;
+#if MODEL == 0
+  /* core/culling._pg2015_direction */
+  float var_hi = max(max(t0.w, floor_hi), sq(dist + r) * 4.547473508864641e-13);
+  float eta_v = dm2 / var_hi;
+  float delta = eta_v > eta ? asin(clamp(eta / eta_v, 0.0, 1.0)) : M_PI_F;
+  float gap = angle_of(-dot(u, z_axis)) - theta_t - delta - z_half - ANGLE_SLACK;
+  float mu = clamp(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX) / 4.0;
+  float nu = 0.5 * max(eta_v - eta, 0.0);
+  float mu_c = mu + nu > 0.0 ? mu * (nu / (mu + nu)) : 0.0;
+  float g = clamp(gap, 0.0, 0.5 * M_PI_F);
+  float factor = cos(g) * exp(-min(mu_c, 1e30) * sq(sin(g)));
+  b_g *= a_max >= rough_cutoff ? 1.0 : factor;
+#endif
+  float b = jmax * (rho_d * b_d + rho_s * b_g);
+  return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;
+}
+
+void main()
+{
+  int t = int(gl_WorkGroupID.x) + tile0;
+  int i = int(gl_LocalInvocationIndex);
+  vec4 r0 = texelFetch(stats_tab, TAB_AT(t, 0, st_w, st_h), 0);
+  vec4 r1 = texelFetch(stats_tab, TAB_AT(t, 1, st_w, st_h), 0);
+  vec4 r2 = texelFetch(stats_tab, TAB_AT(t, 2, st_w, st_h), 0);
+  vec4 r3 = texelFetch(stats_tab, TAB_AT(t, 3, st_w, st_h), 0);
+  vec4 r4 = texelFetch(stats_tab, TAB_AT(t, 4, st_w, st_h), 0);
+  c = r0.xyz;
+  r = r0.w;
+  n_axis = r1.xyz;
+  n_half = r1.w;
+  z_axis = r2.xyz;
+  z_half = r2.w;
+  nv_min = r3.x;
+  a_min = r3.y;
+  a_max = r3.z;
+  count = r3.w;
+  rho_d = r4.x;
+  rho_s = r4.y;
+  bool cached = k_count <= CACHE;
+  if (cached) {
+    for (int k = i; k < k_count; k += GROUP) {
+      s_bound[k] = pair_bound(k);
+    }
+  }
+  barrier();
+  /* one thread histograms the bounds by BUCKET_SHIFT-truncated bits (the order of non-negative
+   * floats is that of their bits) and takes the largest bucket whose running sum stays within
+   * the budget: one pass over the bounds, no sort and no barrier per step */
+  for (int j = i; j < BUCKETS; j += GROUP) {
+    s_hist[j] = 0.0;
+  }
+  barrier();
+  if (i == 0) {
+    int lo = BUCKETS - 1, hi = 0;
+    for (int k = 0; k < k_count; k++) {
+      float b;
+      if (cached) {
+        b = s_bound[k];
+      }
+      else {
+        b = pair_bound(k);
+      }
+      int bk = int(floatBitsToUint(b) >> BUCKET_SHIFT);
+      s_hist[bk] += b;
+      lo = min(lo, bk);
+      hi = max(hi, bk);
+    }
+    int best = -1;
+    float run = 0.0, err = 0.0;
+    for (int j = lo; j <= hi; j++) {
+      run += s_hist[j];
+      if (run > budget) {
+        break;
+      }
+      best = j;
+      err = run;
+    }
+    s_best = best;
+    s_err = count > 0.0 ? err : 0.0;
+  }
+  barrier();
+  int best = s_best;
+  for (int q = i; q < q_count; q += GROUP) {
+    vec4 m = vec4(0.0);
+    for (int ch = 0; ch < 4; ch++) {
+      uint bits = 0u;
+      for (int b = 0; b < 16; b++) {
+        int k = 64 * q + 16 * ch + b;
+        if (k < k_count && count > 0.0) {
+          float bk;
+          if (cached) {
+            bk = s_bound[k];
+          }
+          else {
+            bk = pair_bound(k);
+          }
+          bits |= int(floatBitsToUint(bk) >> BUCKET_SHIFT) > best ? 1u << uint(b) : 0u;
+        }
+      }
+      m[ch] = float(bits);
+    }
+    imageStore(mask_out, TAB_AT(t * q_count + q, 0, mask_w, 0), m);
+  }
+  if (i == 0) {
+    imageStore(err_out, TAB_AT(t, 0, err_w, 0), vec4(s_err, float(best), 0.0, 0.0));
+  }
+}
