@@ -120,9 +120,9 @@ def culling_rows(scene, name, frames, out):
                    "relmse_added": relmse(ind, base),
                    "max_error_over_ref": float(np.abs(ind - base).max() / ref) if ref else 0.0}
             out.append(row)
-            print(f"| {name} | {backend} | {'off' if eps is None else eps} | {row['cull_ms']:.1f} | "
-                  f"{row['shade_ms']:.1f} | {row['cull_ms'] + row['shade_ms']:.1f} | {100 * row['kept']:.1f} % | "
-                  f"{row['relmse_added']:.2e} | {row['max_error_over_ref']:.4f} |", flush=True)
+            print(f"| {name} | {backend} | {'off' if eps is None else eps} | {row['cull_ms']:.0f} | "
+                  f"{row['shade_ms']:.0f} | {row['cull_ms'] + row['shade_ms']:.0f} | {100 * row['kept']:.1f} % | "
+                  f"{row['relmse_added']:.1e} | {row['max_error_over_ref']:.4f} |", flush=True)
 
 
 if __name__ == "__main__":

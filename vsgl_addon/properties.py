@@ -52,7 +52,7 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     rough_shortcut: FloatProperty(name="Rough Shortcut From Roughness", default=1.0, min=0.0, max=1.0,
                                   description="Receivers at least this rough take the BRDF at the light "
                                               "lobe's axis instead of the lobe product (1 = off)")
-    tile_culling: BoolProperty(name="Tile Culling", default=False,
+    tile_culling: BoolProperty(name="Tile Culling", default=True,
                                description="Skip, per 16×16 pixel tile, the VSGLs whose bounded "
                                            "contribution is negligible (error bound below)")
     cull_tolerance: FloatProperty(name="Cull Tolerance", default=0.01, min=0.0, max=1.0, precision=4,

@@ -300,3 +300,23 @@ def test_culled_shading_parity(vsgl_pkg):
         ref = core.shading.shade(gb, vs, model, dtype=np.float64, cull=tc)
         l2, mx = rel_errors(g.total, ref.total)
         assert l2 <= TOL[model][0] and mx <= TOL[model][1], (model, l2, mx)
+
+
+def test_gpu_culling_beyond_the_bound_cache(vsgl_pkg):
+    """More VSGLs than cull.glsl caches in shared memory (4096): bounds are recomputed, and the
+    keep bits still match numpy's (texel clusters of a 64² RSM)."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.core import culling
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import cull as gcull
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    w, h = 40, 24
+    rsm, gb = scene_inputs(core, rsm_res=64, w=w, h=h)
+    vs = core.vsgl.generate(rsm, "texels")
+    assert len(vs) > 4096
+    floors = (core.shading.variance_floor(vs, np.float64), core.shading.variance_floor(vs))
+    want = culling.cull(gb, w, h, vs, floors[0], "pg2015", 0.05, core.shading.shade)
+    _, tc = in_gpu(vsgl_pkg, lambda: gcull.cull_textures(gpu_gbuffer_textures(gb, vs.origin, w), w, h,
+                                                         gshade.vsgl_table(vs), len(vs), floors,
+                                                         "pg2015", 0.05))
+    assert (tc.keep != want.keep).mean() <= 0.005
+    assert tc.kept_fraction < 0.95 and tc.error_bound.max() <= 0.05 * tc.reference * 1.001

@@ -41,6 +41,7 @@ def test_vsgl_indirect_equals_core_shading_of_exported_arrays(demo_scene, tmp_pa
     m = core_mods()
     s = demo_scene.vsgl
     s.direct_source, s.backend, s.clustering, s.level = "NONE", backend, "tiles", 3
+    s.tile_culling = False          # exact equality; culling's own bound: test_savings.py
     _, gbuf, rsms = exported(demo_scene, tmp_path)
     sets = [m["core.vsgl"].generate(r, "tiles", level=3, extent=None) for r in rsms]
     # the engine's σ² floor uses the scene extent; it binds only for receivers on a cluster mean

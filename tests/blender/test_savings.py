@@ -73,9 +73,11 @@ def test_quality_presets_resolve_in_frame_settings(demo_scene):
     s.quality = "CUSTOM"
     s.vsgl_count = 7
     assert frame_settings(demo_scene).vsgl_count == 7
-    assert frame_settings(demo_scene).cull_tolerance is None        # tile culling is off by default
-    s.tile_culling, s.cull_tolerance = True, 0.03
+    assert frame_settings(demo_scene).cull_tolerance == pytest.approx(0.01)   # on by default
+    s.cull_tolerance = 0.03
     assert frame_settings(demo_scene).cull_tolerance == pytest.approx(0.03)
+    s.tile_culling = False
+    assert frame_settings(demo_scene).cull_tolerance is None
 
 
 @pytest.mark.parametrize("backend", ["numpy", "glsl"])
