@@ -165,3 +165,20 @@ def test_mask_words_round_trip():
     assert words.shape == (5, 3, 4) and words.max() < 2 ** 16
     bits = ((words.astype(np.uint32)[..., None] >> np.arange(16, dtype=np.uint32)) & 1).reshape(5, -1)
     assert np.array_equal(bits[:, :130].astype(bool), keep) and not bits[:, 130:].any()
+
+
+def test_glossy_coefficient_bound_covers_mirrors_at_grazing_view():
+    """``f·cos/(D/D_peak)`` of the ASG/SG models over light directions, and the sg2024 peak
+    ``1/(4πα² max(n·v, 1e-6))``, never exceed the bound — down to α = 1e-9 at n·v = 1e-9, where
+    ``s(n·v) ≈ α`` lies far below the sg2024 floor (so n·v must not be floored in ``s``)."""
+    from vsgl_addon.core import brdf
+    n = np.array([0.0, 0.0, 1.0])
+    t = np.linspace(0.0, 0.5 * np.pi, 200)
+    lights = np.stack([np.sin(t), np.zeros_like(t), np.cos(t)], -1)
+    for alpha in (1e-9, 1e-4, 0.05, 0.5, 1.0):
+        for nv in (1e-9, 1e-6, 1e-3, 0.3, 1.0):
+            v = np.array([np.sqrt(1.0 - nv * nv), 0.0, nv])
+            coef = brdf.brdf_cos_over_ndf(n, v, lights, alpha).max()
+            peak_2024 = 1.0 / (4.0 * np.pi * alpha * alpha * max(nv, 1e-6))
+            bound = culling.glossy_coefficient_bound(np.array(alpha), np.array(nv))
+            assert coef <= bound * (1 + 1e-12) and peak_2024 <= bound * (1 + 1e-12), (alpha, nv)

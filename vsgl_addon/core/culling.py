@@ -76,7 +76,7 @@ class TileCulling:
     tolerance: float
     width: int
     height: int
-    error_bound: np.ndarray | None = None
+    error_bound: np.ndarray
     tile: int = TILE
 
     @property
@@ -181,12 +181,12 @@ def tile_stats(gbuffer, origin, ids, n_tiles):
 
 
 def glossy_coefficient_bound(alpha, nv):
-    """``max coef = 1/(2πα²·min(s(n·v), 2·n·v))`` over every glossy model (module docstring);
-    n·v is floored at 1e-6 as the sg2024 kernel floors it."""
+    """``max coef = 1/(2πα²·min(s(n·v), 2·max(n·v, 10⁻⁶)))`` over every glossy model (module
+    docstring): the ASG/SG models' ``s`` takes n·v as it is, the sg2024 kernel floors it at 1e-6."""
     a = np.clip(alpha, 2.0 ** -31, 1.0)
-    z = np.maximum(nv, 1e-6)
+    z = np.maximum(nv, 0.0)
     s = np.sqrt(a * a + (1.0 - a * a) * z * z)
-    return 1.0 / (2.0 * np.pi * a * a * np.minimum(s, 2.0 * z))
+    return 1.0 / (2.0 * np.pi * a * a * np.minimum(s, 2.0 * np.maximum(z, 1e-6)))
 
 
 def asg_direction_bound(gap, mu_c):

@@ -76,7 +76,7 @@ def _stats_shader(view_from_eye):
         info.define("TILE", str(culling.TILE))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(8, 8)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "tile_stats.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "tile_stats.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 

@@ -52,7 +52,7 @@ def _shader(model, view_from_eye=True, cull=False):
         info.define("TILE", str(TILE))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "shade.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "shade.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 

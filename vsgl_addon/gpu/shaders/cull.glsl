@@ -25,9 +25,9 @@ float sq(float a) { return a * a; }
 float glossy_coefficient_bound(float alpha, float nv)
 {
   float a = clamp(alpha, ALPHA_MIN, 1.0);
-  float z = max(nv, 1e-6);
+  float z = max(nv, 0.0);
   float s = sqrt(a * a + (1.0 - a * a) * z * z);
-  return 1.0 / (2.0 * M_PI_F * a * a * min(s, 2.0 * z));
+  return 1.0 / (2.0 * M_PI_F * a * a * min(s, 2.0 * max(z, 1e-6)));
 }
 
 /* core/culling.pair_bounds for VSGL k of this tile (FLT_MAX where float32 cannot hold it) */

@@ -169,19 +169,11 @@ void main()
   if (px.x >= size.x || px.y >= size.y) {
     return;
   }
-  vec4 p4 = texelFetch(g_pos, px, 0);
   acc_d = vec3(0.0);
   acc_g = vec3(0.0);
   vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
   vec4 spec = texelFetch(g_spec, px, 0);
-  if (p4.w > 0.5) {
-    x = p4.xyz;
-    n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
-#if VIEW_FROM_EYE
-    v = eye.w > 0.5 ? -eye_axis.xyz : safe_normalize(eye.xyz - x, vec3(0.0, 0.0, 1.0));
-#else
-    v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
-#endif
+  if (load_receiver(px, x, n, v)) {
     alpha = clamp(spec.w, ALPHA_MIN, 1.0);
     front = dot(n, v) > 0.0;
 #if MODEL == 3

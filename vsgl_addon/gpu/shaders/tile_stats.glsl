@@ -14,21 +14,7 @@ bool load(ivec2 px, out vec3 p, out vec3 n, out vec3 v)
   p = vec3(0.0);
   n = vec3(0.0, 0.0, 1.0);
   v = n;
-  if (px.x >= size.x || px.y >= size.y) {
-    return false;
-  }
-  vec4 p4 = texelFetch(g_pos, px, 0);
-  if (p4.w <= 0.5) {
-    return false;
-  }
-  p = p4.xyz;
-  n = safe_normalize(texelFetch(g_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
-#if VIEW_FROM_EYE
-  v = eye.w > 0.5 ? -eye_axis.xyz : safe_normalize(eye.xyz - p, vec3(0.0, 0.0, 1.0));
-#else
-  v = safe_normalize(texelFetch(g_view, px, 0).xyz, vec3(0.0, 0.0, 1.0));
-#endif
-  return true;
+  return px.x < size.x && px.y < size.y && load_receiver(px, p, n, v);
 }
 
 vec3 mirror(vec3 n, vec3 v) { return safe_normalize(2.0 * dot(n, v) * n - v, vec3(0.0, 0.0, 1.0)); }
