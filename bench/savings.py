@@ -1,6 +1,6 @@
 """Price of each saving (issue 6): time saved and error added, on the bench scenes.
 
-    python bench/savings.py [--scenes open_room grazing]
+    python bench/savings.py [--scenes open_room grazing] [--culling-only]
 
 * RSM fitting (``fit_rsm``): each face's window fitted to the geometry it sees and empty faces
   culled, against the full frustum, at equal RSM resolution (64²) — and, for a point light in the
@@ -31,6 +31,7 @@ def main():
     ap.add_argument("--scenes", nargs="*", default=None)
     ap.add_argument("--frames", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "bench", "results"))
+    ap.add_argument("--culling-only", action="store_true", help="only the tile-culling rows")
     args = ap.parse_args()
     import bpy
     import scenes
@@ -42,10 +43,14 @@ def main():
 
     w, h = 160, 90
     rows, cull_rows = [], []
-    names = list(args.scenes or scenes.SCENES) + ["open_room_point"]
+    names = list(args.scenes or scenes.SCENES) + ([] if args.culling_only else ["open_room_point"])
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             scene = scenes.build(name.replace("_point", ""), w, h)
+            if args.culling_only:
+                culling_rows(scene, name, args.frames, cull_rows)
+                bpy.data.scenes.remove(scene)
+                continue
             if name.endswith("_point"):
                 spot = next(ob for ob in scene.objects if ob.type == "LIGHT")
                 spot.data.type = "POINT"
@@ -83,8 +88,9 @@ def main():
             if not name.endswith("_point"):
                 culling_rows(scene, name, args.frames, cull_rows)
             bpy.data.scenes.remove(scene)
-    with open(os.path.join(args.out, "savings.json"), "w") as fh:
-        json.dump(rows, fh, indent=1)
+    if rows:
+        with open(os.path.join(args.out, "savings.json"), "w") as fh:
+            json.dump(rows, fh, indent=1)
     with open(os.path.join(args.out, "culling.json"), "w") as fh:
         json.dump(cull_rows, fh, indent=1)
 

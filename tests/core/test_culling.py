@@ -56,7 +56,8 @@ def test_bounds_hold_against_the_kernel_for_every_model(hard):
                                         rough_cutoff=cutoff)[0]
                 rad = kernel_radiance(g, vs, model, cutoff)
                 assert np.all(rad <= b * (1 + 1e-9) + 1e-300), (model, cutoff, np.max(rad / b))
-                worst[model] = max(worst[model], float(np.max(np.where(b > 0, rad / b, 0.0))))
+                ratio = np.divide(rad, b, out=np.zeros_like(rad), where=b > 0)
+                worst[model] = max(worst[model], float(ratio.max()))
     print(worst)
     if not hard:
         # not vacuous: somewhere each bound is within a factor 3 of what the kernel reaches (with

@@ -28,8 +28,8 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
   height-correlated Smith gives ``coef ≤ 1/(2πα²·min(s(n·v), 2 n·v))``, s(z) = √(α² + (1−α²)z²),
   largest at the tile's smallest α and n·v; so glossy ≤ ``F_G·coef_max·Ω``.
 * pg2015 glossy also × the ASG at the product axis, ``≤ cos γ·e^{−μ_c sin²γ}`` with γ the
-  smallest angle between the tile's mirror-direction cone and ξ_m (:func:`_pg2015_direction`):
-  without it every glossy receiver would keep every VSGL. The other models' glossy bounds have
+  smallest angle between the tile's mirror-direction cone and ξ_m, and no more than the mirror
+  limit E·a (:func:`_pg2015_glossy`): without them every glossy receiver would keep every VSGL. The other models' glossy bounds have
   no direction factor, so they cull far less (measured in ``bench/savings.py``).
 ``F_D``, ``F_G`` (:data:`LOBE_FACTORS`) absorb the closed-form integrals' overshoot of the exact
 ones (the capped ASG × SG form reaches 1.157·I(κ) at κ = 1; the erfc clamped-cosine form stays
@@ -239,24 +239,36 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
     coef = glossy_coefficient_bound(stats["alpha_min"][sel], stats["nv_min"][sel])
     b_g = fg * coef[:, None] * omega
     if model == "pg2015":
-        b_g = b_g * _pg2015_direction(stats, sel, vsgls, u, theta_t, dist, r, d_min, floor, eta,
-                                      rough_cutoff)
+        b_g = _pg2015_glossy(b_g, stats, sel, vsgls, u, theta_t, theta0, dist, r, d_min, floor, eta, s2,
+                             rough_cutoff)
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)
     b = np.where((stats["count"][sel] > 0)[:, None], b, 0.0)
     return np.where(np.isfinite(b), b, np.inf)
 
 
-def _pg2015_direction(stats, sel, vsgls, u, theta_t, dist, r, d_min, floor, eta, rough_cutoff):
-    """Direction factor of the pg2015 glossy bound: the product axis ξ_m lies within
-    δ = asin(η/η_V) of ω_c (the cap is η_V ω_c plus a vector of length η), ω_c within θ_t of −u,
-    and z within the tile's mirror-direction cone, so cos(ξ_m, z) ≤ cos(∠(z̄, −u) − θ_t − δ − θ_z);
-    the ASG's smallest bandwidth is at least μ_c = μν/(μ + ν) with μ = (1/α_max² − 1)/4 and
-    ν = max(η_V − η, 0)/2, both at their smallest over the tile."""
+def _pg2015_glossy(b_g, stats, sel, vsgls, u, theta_t, theta0, dist, r, d_min, floor, eta, s2,
+                   rough_cutoff):
+    """The pg2015 glossy bound: ``dir × min(b_g, a_max·2/((1 − α_max²)σ̂²))``.
+
+    ``dir`` bounds the ASG at the product axis: ξ_m lies within δ = asin(η/η_V) of ω_c (the cap is
+    η_V ω_c plus a vector of length η), ω_c within θ_t of −u, and z within the tile's
+    mirror-direction cone, so the angle γ between them is at least ∠(z̄, −u) − θ_t − δ − θ_z, and
+    the ASG's smallest bandwidth is at least μ_c = μν/(μ + ν), μ = (1/α_max² − 1)/4 and
+    ν = max(η_V − η, 0)/2, both at their smallest over the tile.
+
+    The second term is the mirror limit: Eq. 2's ``π·ASG/√((λ+ν)(μ+ν)) ≤ π·dir/√(λμ)``, and
+    ``coef·π/√(λμ) ≤ 2 n·v/((1 − α²) s(n·v)) ≤ 2/(1 − α²)`` (the cap ratio turns the clamped
+    bandwidths back into the true ``λ_h/(4n·v²)``, ``λ_h/4``), so glossy ≤ E·a — a mirror shows the
+    VSGL's radiance, not more; ``a ≤ exp(−2 sin²(θ₀/2)·ηη_V/(η + η_V))`` from Eq. 1's
+    ``log a = −η η_V|ξ−ω_c|²/(κ + η + η_V)``, largest at the tile's smallest η_V. Neither holds
+    for the rough shortcut, so tiles that take it keep ``b_g``.
+    """
     var_hi = np.maximum(np.maximum(np.asarray(vsgls.variance, np.float64), max(floor, FLT_MIN * 1e8))[None, :],
                         (dist + r[:, None]) ** 2 * 2.0 ** -41)
     eta_v = d_min * d_min / var_hi
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = np.where(eta_v > eta, np.arcsin(np.clip(eta / eta_v, 0.0, 1.0)), np.pi)
+        a_e = np.exp(-2.0 * np.sin(0.5 * theta0) ** 2 * np.where(eta_v > 0, eta * eta_v / (eta + eta_v), 0.0))
     gap = (_angle(-dot(u, stats["z_axis"][sel][:, None, :])) - theta_t - delta
            - stats["z_half"][sel][:, None] - ANGLE_SLACK)
     a_max = stats["alpha_max"][sel]
@@ -264,10 +276,12 @@ def _pg2015_direction(stats, sel, vsgls, u, theta_t, dist, r, d_min, floor, eta,
     nu = 0.5 * np.maximum(eta_v - eta, 0.0)
     with np.errstate(invalid="ignore"):
         mu_c = np.where(mu + nu > 0, mu * nu / np.where(mu + nu > 0, mu + nu, 1.0), 0.0)
-    factor = asg_direction_bound(gap, np.minimum(mu_c, 1e30))
+    with np.errstate(divide="ignore"):
+        mirror = a_e * 2.0 / (np.maximum(1.0 - a_max * a_max, 0.0)[:, None] * s2[None, :])
+    bound = asg_direction_bound(gap, np.minimum(mu_c, 1e30)) * np.minimum(b_g, mirror)
     if rough_cutoff is not None:
-        factor = np.where((a_max >= rough_cutoff)[:, None], 1.0, factor)
-    return factor
+        bound = np.where((a_max >= rough_cutoff)[:, None], b_g, bound)
+    return bound
 
 
 def sample_pixels(width, height, grid=REFERENCE_GRID):

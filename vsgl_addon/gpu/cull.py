@@ -137,7 +137,12 @@ def reference_level(gtex, width, height, table, k, floor, model, eye=None, rough
         shader.uniform_int("size", (int(width), int(height)))
         shader.uniform_int("grid", (gx, gy))
         gpu.compute.dispatch(shader, -(-gx // 8), -(-gy // 8), 1)
-    out_d, out_g = shade_textures(sub, gx, gy, table, k, floor, model, eye=eye, rough_cutoff=rough_cutoff)
+    # through the culled kernel with every bit set: the frame's own kernel, no second compile
+    tiles = (-(-gx // culling.TILE)) * (-(-gy // culling.TILE))
+    keep_all = culling.TileCulling(np.ones((tiles, k), bool), np.zeros(tiles, np.int64), 0.0, 0.0,
+                                   gx, gy, np.zeros(tiles))
+    out_d, out_g = shade_textures(sub, gx, gy, table, k, floor, model, eye=eye, rough_cutoff=rough_cutoff,
+                                  cull=mask_texture(keep_all))
     total = textures.download(out_d)[:, :3] + textures.download(out_g)[:, :3]
     return culling.reference_from_samples(total, textures.download(sub["pos"])[:, 3] > 0.5)
 

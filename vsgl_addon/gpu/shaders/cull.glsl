@@ -74,17 +74,20 @@ float pair_bound(int k)
 #endif
   float b_g = fg * glossy_coefficient_bound(a_min, nv_min) * omega;
 #if MODEL == 0
-  /* core/culling._pg2015_direction */
+  /* core/culling._pg2015_glossy: the ASG direction factor and the mirror limit E·a */
   float var_hi = max(max(t0.w, floor_hi), sq(dist + r) * 4.547473508864641e-13);
   float eta_v = dm2 / var_hi;
   float delta = eta_v > eta ? asin(clamp(eta / eta_v, 0.0, 1.0)) : M_PI_F;
+  float a_e = exp(-2.0 * sq(sin(0.5 * theta0)) * (eta_v > 0.0 ? eta * (eta_v / (eta + eta_v)) : 0.0));
+  float one_m_a2 = max(1.0 - a_max * a_max, 0.0);
+  float mirror = one_m_a2 * s2 > 0.0 ? a_e * 2.0 / (one_m_a2 * s2) : FLT_MAX;
   float gap = angle_of(-dot(u, z_axis)) - theta_t - delta - z_half - ANGLE_SLACK;
   float mu = clamp(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX) / 4.0;
   float nu = 0.5 * max(eta_v - eta, 0.0);
   float mu_c = mu + nu > 0.0 ? mu * (nu / (mu + nu)) : 0.0;
   float g = clamp(gap, 0.0, 0.5 * M_PI_F);
   float factor = cos(g) * exp(-min(mu_c, 1e30) * sq(sin(g)));
-  b_g *= a_max >= rough_cutoff ? 1.0 : factor;
+  b_g = a_max >= rough_cutoff ? b_g : factor * min(b_g, mirror);
 #endif
   float b = jmax * (rho_d * b_d + rho_s * b_g);
   return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;
