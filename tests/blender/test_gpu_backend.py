@@ -277,7 +277,7 @@ def test_gpu_culling_matches_numpy_and_keeps_its_bound(vsgl_pkg, model):
     assert tc.reference == pytest.approx(want.reference, rel=1e-4)
     assert (tc.keep != want.keep).mean() <= 0.005
     assert 0.2 < tc.kept_fraction                             # never everything
-    if model == "pg2015":       # the only model whose glossy bound knows the reflection direction
+    if model in ("pg2015", "sg"):   # glossy bounds that know the reflection direction well
         assert tc.kept_fraction < 0.9
     err = np.abs(cut - full).max(-1)
     assert np.all(err <= tc.error_bound[want.tile_of_pixel()] * 1.001 + 1e-6 * np.abs(full).max())

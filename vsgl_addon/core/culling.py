@@ -27,10 +27,11 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
 * Glossy (GGX): every model is ``coef × (lobe ≤ 1) × ∫G·G_V`` with ``coef ≤ D_peak G₂/(4 n·v)``;
   height-correlated Smith gives ``coef ≤ 1/(2πα²·min(s(n·v), 2 n·v))``, s(z) = √(α² + (1−α²)z²),
   largest at the tile's smallest α and n·v; so glossy ≤ ``F_G·coef_max·Ω``.
-* pg2015 glossy also × the ASG at the product axis, ``≤ cos γ·e^{−μ_c sin²γ}`` with γ the
-  smallest angle between the tile's mirror-direction cone and ξ_m, and no more than the mirror
-  limit E·a (:func:`_pg2015_glossy`): without them every glossy receiver would keep every VSGL. The other models' glossy bounds have
-  no direction factor, so they cull far less (measured in ``bench/savings.py``).
+* Glossy, direction: γ, the smallest angle between the tile's mirror-direction cone and the
+  product axis ξ_m, bounds the receiver lobe there — the ASG (pg2015), the reflection SG (sg),
+  the filtered NDF (sg2024) — and a mirror shows at most the VSGL's radiance E·a
+  (:func:`_directional_glossy`); without these every glossy receiver would keep every VSGL.
+  asg-asg has no direction factor, so it culls far less.
 ``F_D``, ``F_G`` (:data:`LOBE_FACTORS`) absorb the closed-form integrals' overshoot of the exact
 ones (the capped ASG × SG form reaches 1.157·I(κ) at κ = 1; the erfc clamped-cosine form stays
 within 1 + 10⁻⁹ of I(κ)/π); ``tests/core/test_culling.py`` checks every bound against the shading
@@ -238,47 +239,69 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
         b_d = fd * omega / np.pi
     coef = glossy_coefficient_bound(stats["alpha_min"][sel], stats["nv_min"][sel])
     b_g = fg * coef[:, None] * omega
-    if model == "pg2015":
-        b_g = _pg2015_glossy(b_g, stats, sel, vsgls, u, theta_t, theta0, dist, r, d_min, floor, eta, s2,
-                             rough_cutoff)
+    if model != "asg-asg":
+        b_g = _directional_glossy(model, b_g, omega, coef, stats, sel, vsgls, u, theta_t, theta0, dist,
+                                  r, d_min, floor, eta, s2, rough_cutoff)
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)
     b = np.where((stats["count"][sel] > 0)[:, None], b, 0.0)
     return np.where(np.isfinite(b), b, np.inf)
 
 
-def _pg2015_glossy(b_g, stats, sel, vsgls, u, theta_t, theta0, dist, r, d_min, floor, eta, s2,
-                   rough_cutoff):
-    """The pg2015 glossy bound: ``dir × min(b_g, a_max·2/((1 − α_max²)σ̂²))``.
+def _directional_glossy(model, b_g, omega, coef, stats, sel, vsgls, u, theta_t, theta0, dist, r, d_min,
+                        floor, eta, s2, rough_cutoff):
+    """Glossy bounds that know where the receiver's lobe points (all but asg-asg).
 
-    ``dir`` bounds the ASG at the product axis: ξ_m lies within δ = asin(η/η_V) of ω_c (the cap is
-    η_V ω_c plus a vector of length η), ω_c within θ_t of −u, and z within the tile's
-    mirror-direction cone, so the angle γ between them is at least ∠(z̄, −u) − θ_t − δ − θ_z, and
-    the ASG's smallest bandwidth is at least μ_c = μν/(μ + ν), μ = (1/α_max² − 1)/4 and
-    ν = max(η_V − η, 0)/2, both at their smallest over the tile.
+    Common: the product axis ξ_m lies within δ = asin(η/η_V) of ω_c (the cap is η_V ω_c plus a
+    vector of length η), ω_c within θ_t of −u, and the mirror direction z within the tile's cone
+    θ_z, so the angle γ between ξ_m and z is at least ``∠(z̄, −u) − θ_t − δ − θ_z``; η_V, κ ≥ η_V − η
+    and the lobe bandwidths are taken at their smallest over the tile. The mirror limit: Eq. 2's
+    ``π·ASG/√((λ+ν)(μ+ν)) ≤ π/√(λμ)`` and ``coef·π/√(λμ) ≤ 2n·v/((1 − α²)s(n·v)) ≤ 2/(1 − α²)``
+    (the cap ratio turns clamped bandwidths back into the true ``λ_h/(4n·v²)``, ``λ_h/4``), so
+    glossy ≤ E·a·2/(1 − α²) — a mirror shows the VSGL's radiance, no more — with
+    ``a ≤ exp(−2 sin²(θ₀/2)·ηη_V/(η + η_V))`` from Eq. 1's ``log a = −ηη_V|ξ − ω_c|²/(κ + η + η_V)``.
 
-    The second term is the mirror limit: Eq. 2's ``π·ASG/√((λ+ν)(μ+ν)) ≤ π·dir/√(λμ)``, and
-    ``coef·π/√(λμ) ≤ 2 n·v/((1 − α²) s(n·v)) ≤ 2/(1 − α²)`` (the cap ratio turns the clamped
-    bandwidths back into the true ``λ_h/(4n·v²)``, ``λ_h/4``), so glossy ≤ E·a — a mirror shows the
-    VSGL's radiance, not more; ``a ≤ exp(−2 sin²(θ₀/2)·ηη_V/(η + η_V))`` from Eq. 1's
-    ``log a = −η η_V|ξ−ω_c|²/(κ + η + η_V)``, largest at the tile's smallest η_V. Neither holds
-    for the rough shortcut, so tiles that take it keep ``b_g``.
+    * pg2015: × the ASG at ξ_m, ``≤ cos γ·e^{−μ_c sin²γ}`` (its smallest bandwidth
+      μ_c = μν/(μ + ν), μ = λ_h/4, ν = κ/2), and ≤ the mirror limit;
+    * sg: the reflection SG (z, η_r) against the light SG, split at γ/2:
+      ``∫G_r G_m ≤ I(κ)e^{−η_r k} + e^{−κ k}I(η_r)``, k = 2 sin²(γ/4), where ``coef·I(η_r)`` obeys the
+      mirror limit × 2 (η_r = 2√(λμ) may be clamped to 2^41 from up to 2^42);
+    * sg2024: the filtered NDF ``1/(π√det A_f q²)`` with ``q ≥ cos²(γ/2) + sin²(γ/2)/Λ``, since the
+      half vector is at least γ/2 from n and A_f's eigenvalues are at most
+      ``Λ = f(β + 1/(2κ w_z²))``, f(a) = a/(1 + a) (M's eigenvalues are 1/4 and 1/(4w_z²)).
+    None holds for the rough shortcut, so tiles that take it keep ``b_g``.
     """
     var_hi = np.maximum(np.maximum(np.asarray(vsgls.variance, np.float64), max(floor, FLT_MIN * 1e8))[None, :],
                         (dist + r[:, None]) ** 2 * 2.0 ** -41)
     eta_v = d_min * d_min / var_hi
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         delta = np.where(eta_v > eta, np.arcsin(np.clip(eta / eta_v, 0.0, 1.0)), np.pi)
         a_e = np.exp(-2.0 * np.sin(0.5 * theta0) ** 2 * np.where(eta_v > 0, eta * eta_v / (eta + eta_v), 0.0))
-    gap = (_angle(-dot(u, stats["z_axis"][sel][:, None, :])) - theta_t - delta
-           - stats["z_half"][sel][:, None] - ANGLE_SLACK)
+    gamma = np.clip(_angle(-dot(u, stats["z_axis"][sel][:, None, :])) - theta_t - delta
+                    - stats["z_half"][sel][:, None] - ANGLE_SLACK, 0.0, np.pi)
     a_max = stats["alpha_max"][sel]
-    mu = np.clip(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX)[:, None] / 4.0   # the kernel's clamps
-    nu = 0.5 * np.maximum(eta_v - eta, 0.0)
-    with np.errstate(invalid="ignore"):
-        mu_c = np.where(mu + nu > 0, mu * nu / np.where(mu + nu > 0, mu + nu, 1.0), 0.0)
+    lam_h = np.clip(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX)[:, None]   # the kernel's clamps
+    kappa = np.minimum(np.maximum(eta_v - eta, 0.0), SHARPNESS_MAX)
     with np.errstate(divide="ignore"):
         mirror = a_e * 2.0 / (np.maximum(1.0 - a_max * a_max, 0.0)[:, None] * s2[None, :])
-    bound = asg_direction_bound(gap, np.minimum(mu_c, 1e30)) * np.minimum(b_g, mirror)
+    if model == "pg2015":
+        mu, nu = lam_h / 4.0, 0.5 * kappa
+        with np.errstate(invalid="ignore"):
+            mu_c = np.where(mu + nu > 0, mu * nu / np.where(mu + nu > 0, mu + nu, 1.0), 0.0)
+        bound = asg_direction_bound(gamma, np.minimum(mu_c, 1e30)) * np.minimum(b_g, mirror)
+    elif model == "sg":
+        k = 2.0 * np.sin(0.25 * gamma) ** 2
+        eta_r = np.minimum(0.5 * lam_h, SHARPNESS_MAX)
+        split = b_g * np.exp(-eta_r * k) + 2.0 * mirror * np.exp(-kappa * k)
+        bound = np.minimum(np.minimum(b_g, 2.0 * mirror), split)
+    else:
+        a2 = a_max * a_max
+        beta = np.where(a2 < 1.0, a2 / np.maximum(1.0 - a2, FLT_MIN), np.inf)[:, None]
+        wz = np.maximum(stats["nv_min"][sel], 1e-6)[:, None]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            lam = beta + 1.0 / (2.0 * kappa * wz * wz)
+            big = np.where(np.isfinite(lam), lam / (1.0 + lam), 1.0)
+        q = np.cos(0.5 * gamma) ** 2 + np.sin(0.5 * gamma) ** 2 / np.maximum(big, FLT_MIN)
+        bound = b_g / np.maximum(q, 1.0) ** 2
     if rough_cutoff is not None:
         bound = np.where((a_max >= rough_cutoff)[:, None], b_g, bound)
     return bound

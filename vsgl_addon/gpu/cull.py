@@ -198,7 +198,7 @@ def cull_textures(gtex, width, height, table, k, floors, model, tolerance, eye=N
             shader.uniform_int(name, int(value))
         for name, value in (("floor_lo", floors[0]), ("floor_hi", floors[1]), ("budget", budget)):
             shader.uniform_float(name, float(value))
-        if model == "pg2015":    # only its glossy bound has a direction factor to switch off
+        if model != "asg-asg":   # its glossy bound has no direction factor to switch off
             shader.uniform_float("rough_cutoff", 2.0 if rough_cutoff is None else float(rough_cutoff))
         gpu.compute.dispatch(shader, min(MAX_GROUPS, n - tile0), 1, 1)
     pixels = np.rint(textures.unpack_table(stats, n, STATS_ROWS)[3, :, 3]).astype(np.int64)

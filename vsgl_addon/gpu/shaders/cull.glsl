@@ -73,21 +73,41 @@ float pair_bound(int k)
   float fg = MODEL == 2 ? 1.2 : 1.0;
 #endif
   float b_g = fg * glossy_coefficient_bound(a_min, nv_min) * omega;
-#if MODEL == 0
-  /* core/culling._pg2015_glossy: the ASG direction factor and the mirror limit E·a */
+#if MODEL != 2
+  /* core/culling._directional_glossy: the receiver lobe at the angle γ between the mirror cone
+   * and the product axis, and the mirror limit E·a */
   float var_hi = max(max(t0.w, floor_hi), sq(dist + r) * 4.547473508864641e-13);
   float eta_v = dm2 / var_hi;
   float delta = eta_v > eta ? asin(clamp(eta / eta_v, 0.0, 1.0)) : M_PI_F;
   float a_e = exp(-2.0 * sq(sin(0.5 * theta0)) * (eta_v > 0.0 ? eta * (eta_v / (eta + eta_v)) : 0.0));
   float one_m_a2 = max(1.0 - a_max * a_max, 0.0);
   float mirror = one_m_a2 * s2 > 0.0 ? a_e * 2.0 / (one_m_a2 * s2) : FLT_MAX;
-  float gap = angle_of(-dot(u, z_axis)) - theta_t - delta - z_half - ANGLE_SLACK;
-  float mu = clamp(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX) / 4.0;
-  float nu = 0.5 * max(eta_v - eta, 0.0);
+  float gamma = clamp(angle_of(-dot(u, z_axis)) - theta_t - delta - z_half - ANGLE_SLACK, 0.0, M_PI_F);
+  float lam_h = clamp(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX);
+  float kappa = min(max(eta_v - eta, 0.0), SHARPNESS_MAX);
+  float bound;
+#  if MODEL == 0
+  float mu = lam_h / 4.0;
+  float nu = 0.5 * kappa;
   float mu_c = mu + nu > 0.0 ? mu * (nu / (mu + nu)) : 0.0;
-  float g = clamp(gap, 0.0, 0.5 * M_PI_F);
-  float factor = cos(g) * exp(-min(mu_c, 1e30) * sq(sin(g)));
-  b_g = a_max >= rough_cutoff ? b_g : factor * min(b_g, mirror);
+  float g = min(gamma, 0.5 * M_PI_F);
+  bound = cos(g) * exp(-min(mu_c, 1e30) * sq(sin(g))) * min(b_g, mirror);
+#  elif MODEL == 1
+  float k_half = 2.0 * sq(sin(0.25 * gamma));
+  float eta_r = min(0.5 * lam_h, SHARPNESS_MAX);
+  float split = b_g * exp(-eta_r * k_half) + 2.0 * mirror * exp(-kappa * k_half);
+  bound = min(min(b_g, 2.0 * mirror), split);
+#  else
+  float a2 = a_max * a_max;
+  float beta = a2 < 1.0 ? a2 / max(1.0 - a2, FLT_MIN) : FLT_MAX;
+  float wz = max(nv_min, 1e-6);
+  float den = 2.0 * kappa * wz * wz;
+  float lam = den > 0.0 ? min(beta + 1.0 / den, FLT_MAX) : FLT_MAX;
+  float big = lam < FLT_MAX ? lam / (1.0 + lam) : 1.0;
+  float q = sq(cos(0.5 * gamma)) + sq(sin(0.5 * gamma)) / max(big, FLT_MIN);
+  bound = b_g / sq(max(q, 1.0));
+#  endif
+  b_g = a_max >= rough_cutoff ? b_g : bound;
 #endif
   float b = jmax * (rho_d * b_d + rho_s * b_g);
   return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;

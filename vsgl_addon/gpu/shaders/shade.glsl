@@ -185,7 +185,8 @@ void main()
 #endif
 #if CULL
     /* the VSGLs this pixel's tile keeps (core/culling.py, gpu/cull.py): 64 per mask texel,
-     * 16 bits per channel (exact in float32), set bits visited with findLSB */
+     * 16 bits per channel (exact in float32), the set bits visited with findLSB — a loop that
+     * runs once per kept VSGL (a bit test per VSGL costs a CPU rasterizer a masked pair each) */
     int tile = (px.y / TILE) * tiles_x + px.x / TILE;
     for (int q = 0; q < q_count; q++) {
       vec4 m = texelFetch(cull_mask, TAB_AT(tile * q_count + q, 0, mask_w, 0), 0);
@@ -194,7 +195,11 @@ void main()
         while (bits != 0u) {
           int kk = 64 * q + 16 * c + findLSB(bits);
           bits &= bits - 1u;
-          shade_pair(ivec2(kk % tab_w, kk / tab_w));
+          ivec2 tp = ivec2(kk, 0);
+          if (tab_h > 1) {         /* more than one table row (4096+ VSGLs): divide */
+            tp = ivec2(kk % tab_w, kk / tab_w);
+          }
+          shade_pair(tp);
         }
       }
     }
