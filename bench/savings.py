@@ -8,9 +8,10 @@
 * quality presets (Draft / Standard / High);
 * the rough-receiver glossy shortcut (``rough_cutoff``): shading time, and the error it adds
   against the exact glossy path of the same VSGLs;
-* per-tile VSGL culling (``cull_tolerance`` ε) at 480×270, K = 128, on both backends: culling and
-  shading time, the share of pairs shaded, and the error added against the unculled frame
-  (relMSE, and the largest pixel error over L_ref, which the bound keeps ≤ ε).
+* per-tile VSGL culling (``cull_tolerance`` ε) at 480×270, K = 128, on both backends (and the
+  other receiver models at ε = 0.01 on GLSL): culling and shading time, the share of pairs
+  shaded, and the error added against the unculled frame (relMSE, and the largest pixel error
+  over L_ref, which the bound keeps ≤ ε).
 Error is relMSE of the indirect buffer against Cycles one bounce (the fitted and full RSMs are
 different discretisations, so their common reference is Cycles), 160×90, GLSL, default model.
 Prints markdown tables and writes bench/results/savings.json and culling.json.
@@ -100,39 +101,42 @@ CULL_TOLERANCES = (None, 0.01, 0.05, 0.2)
 
 
 def culling_rows(scene, name, frames, out):
-    """Tile culling at each ε against the unculled frame, K = 128, both backends (numpy: one
-    timed frame, it is slow)."""
+    """Tile culling at each ε against the unculled frame, K = 128: the default model on both
+    backends (numpy: one timed frame, it is slow), the other models at the default ε on GLSL."""
     import bpy
     import numpy as np
     from run import frame_runner
     from vsgl_addon.core.metrics import relmse
+    from vsgl_addon.core.shading import DEFAULT_MODEL, MODELS
     from vsgl_addon.pipeline import FrameSettings
     from vsgl_addon.scene.export import export_scene
     w, h = CULL_SIZE
     with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h)
     run, _ = frame_runner(snap)
-    for backend in ("glsl", "numpy"):
+    cases = [("glsl", DEFAULT_MODEL, CULL_TOLERANCES), ("numpy", DEFAULT_MODEL, CULL_TOLERANCES)]
+    cases += [("glsl", m, (None, 0.01)) for m in MODELS if m != DEFAULT_MODEL]
+    for backend, model, tolerances in cases:
         base = None
-        for eps in CULL_TOLERANCES:
-            ind, t, stats = run(FrameSettings(backend=backend, vsgl_count=128, cull_tolerance=eps),
+        for eps in tolerances:
+            ind, t, stats = run(FrameSettings(backend=backend, model=model, vsgl_count=128, cull_tolerance=eps),
                                 frames if backend == "glsl" else 1, with_stats=True)
             ind = np.asarray(ind, np.float64)[:, :3]
             if base is None:
                 base = ind
             ref = stats.get("cull_reference")
-            row = {"scene": name, "backend": backend, "tolerance": eps, "cull_ms": 1e3 * t.get("cull", 0.0),
-                   "shade_ms": 1e3 * t["shade"], "kept": stats.get("kept_pairs", 1.0),
-                   "relmse_added": relmse(ind, base),
+            row = {"scene": name, "backend": backend, "model": model, "tolerance": eps,
+                   "cull_ms": 1e3 * t.get("cull", 0.0), "shade_ms": 1e3 * t["shade"],
+                   "kept": stats.get("kept_pairs", 1.0), "relmse_added": relmse(ind, base),
                    "max_error_over_ref": float(np.abs(ind - base).max() / ref) if ref else 0.0}
             out.append(row)
-            print(f"| {name} | {backend} | {'off' if eps is None else eps} | {row['cull_ms']:.0f} | "
+            print(f"| {name} | {backend} | {model} | {'off' if eps is None else eps} | {row['cull_ms']:.0f} | "
                   f"{row['shade_ms']:.0f} | {row['cull_ms'] + row['shade_ms']:.0f} | {100 * row['kept']:.1f} % | "
                   f"{row['relmse_added']:.1e} | {row['max_error_over_ref']:.4f} |", flush=True)
 
 
 if __name__ == "__main__":
     print("| scene | setting | ms | shade ms | relMSE vs Cycles | relMSE added | RSM faces |\n|---|---|---|---|---|---|---|")
-    print("(tile culling rows: | scene | backend | ε | cull ms | shade ms | total ms | pairs shaded | "
+    print("(tile culling rows: | scene | backend | model | ε | cull ms | shade ms | total ms | pairs shaded | "
           "relMSE added | max error / L_ref |)")
     main()

@@ -50,6 +50,7 @@ def _shader(model, view_from_eye=True, cull=False):
         info.define("MODEL", str(MODEL_IDS[model]))
         info.define("CULL", "1" if cull else "0")
         info.define("TILE", str(TILE))
+        info.define("LOCAL_SIZE", str(LOCAL))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
         info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "shade.glsl"))

@@ -187,7 +187,10 @@ void main()
     /* the VSGLs this pixel's tile keeps (core/culling.py, gpu/cull.py): 64 per mask texel,
      * 16 bits per channel (exact in float32), the set bits visited with findLSB — a loop that
      * runs once per kept VSGL (a bit test per VSGL costs a CPU rasterizer a masked pair each) */
-    int tile = (px.y / TILE) * tiles_x + px.x / TILE;
+    /* from the work group's id, not the pixel's: a work group lies in one tile (LOCAL divides
+     * TILE), and a value the compiler can see is uniform keeps the loops below uniform */
+    ivec2 wg = ivec2(gl_WorkGroupID.xy) * LOCAL_SIZE + ivec2(0, row0);
+    int tile = (wg.y / TILE) * tiles_x + wg.x / TILE;
     for (int q = 0; q < q_count; q++) {
       vec4 m = texelFetch(cull_mask, TAB_AT(tile * q_count + q, 0, mask_w, 0), 0);
       for (int c = 0; c < 4; c++) {
