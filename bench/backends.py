@@ -1,14 +1,16 @@
 """Speed of the two backends: stage times and (pixel × VSGL) pairs per second.
 
-    python bench/backends.py [--quick] [--numpy-pixels 8192] [--json bench/results/backends.json]
+    python bench/backends.py [--quick] [--culling-only] [--numpy-pixels 8192] [--json FILE]
 
 Shading: the synthetic wall + glossy floor G-buffer at 480×270, 960×540 and 1920×1080 with 2, 32,
-128, 512 and 2048 VSGLs (importance clusters of a 128² RSM), receiver model sg2024 (the default)
+128, 512 and 2048 VSGLs (importance clusters of a 128² RSM), receiver model sg2024 for the sweep
 plus every model at 1080p/128. GLSL times cover the dispatches and the one read-back (the G-buffer
 is uploaded first, as the raster stage leaves it on the GPU); numpy runs on ``--numpy-pixels``
 pixels of the same frame (a full 1080p × 2048 frame would take about an hour) and its frame time
 is that throughput scaled to the frame — labelled as such. Generation: a 512² RSM into 2 … 8192
-VSGLs on both backends. Each figure is the median of ``--repeats`` runs after one warm-up.
+VSGLs on both backends. Tile culling: GLSL frames of the largest resolution at 128 and 512
+VSGLs with the default model and ε = 0.01, cull pass included. Each figure is the median of
+``--repeats`` runs after one warm-up.
 Prints the machine, the GL renderer and markdown tables; writes JSON.
 """
 import argparse
@@ -31,6 +33,45 @@ GENERATION = (("two (2 VSGLs)", "two", {}), ("tiles level 4 (2048)", "tiles", {"
               ("importance 2048", "importance", {"count": 2048}))
 
 
+#: VSGL counts of the tile-culled frames (largest resolution, default model, ε = CULL_TOLERANCE)
+CULL_COUNTS = (128, 512)
+CULL_TOLERANCE = 0.01
+
+
+def culled_frame(gtex, w, h, local, table, cam, repeats):
+    """GLSL frame time with tile culling: the cull pass (L_ref, tile statistics, bounds) plus the
+    culled shading and the read-back, against the share of pairs it shades."""
+    from vsgl_addon.core import shading
+    from vsgl_addon.gpu import cull as gcull
+    from vsgl_addon.gpu import shade as gshade
+    from vsgl_addon.gpu import textures
+    eye = (cam[0], cam[1], False)
+    floors = (shading.variance_floor(local, np.float64), shading.variance_floor(local))
+    state = {}
+
+    def cull():
+        state["mask"], state["tc"] = gcull.cull_textures(gtex, w, h, table, len(local), floors,
+                                                         shading.DEFAULT_MODEL, CULL_TOLERANCE, eye)
+
+    def frame():
+        cull()
+        d, g = gshade.shade_textures(gtex, w, h, table, len(local), floors[1], shading.DEFAULT_MODEL,
+                                     eye=eye, cull=state["mask"])
+        textures.download(d)
+        textures.download(g)
+    def full():
+        d, g = gshade.shade_textures(gtex, w, h, table, len(local), floors[1], shading.DEFAULT_MODEL,
+                                     eye=eye)
+        textures.download(d)
+        textures.download(g)
+    t_full = median_time(full, repeats)
+    t_cull = median_time(cull, repeats)
+    t = median_time(frame, repeats)
+    return {"width": w, "height": h, "vsgls": len(local), "model": shading.DEFAULT_MODEL,
+            "tolerance": CULL_TOLERANCE, "seconds": t, "cull_seconds": t_cull,
+            "unculled_seconds": t_full, "kept": state["tc"].kept_fraction}
+
+
 def median_time(fn, repeats):
     fn()  # warm-up (shader compilation, caches)
     ts = []
@@ -46,8 +87,13 @@ def main():
     ap.add_argument("--quick", action="store_true", help="480×270 and 960×540, K ≤ 512 (CI smoke)")
     ap.add_argument("--numpy-pixels", type=int, default=8192)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results", "backends.json"))
+    ap.add_argument("--json", default=None, help="default bench/results/backends[_culling].json")
+    ap.add_argument("--culling-only", action="store_true",
+                    help="only the tile-culled frames (largest resolution); prints that table")
     args = ap.parse_args()
+    if args.json is None:
+        name = "backends_culling.json" if args.culling_only else "backends.json"
+        args.json = os.path.join(ROOT, "bench", "results", name)
 
     import bpy  # noqa: F401  (the gpu module needs Blender)
     from vsgl_addon.core import shading, synthetic, vsgl
@@ -58,6 +104,8 @@ def main():
 
     resolutions = RESOLUTIONS[:2] if args.quick else RESOLUTIONS
     counts = COUNTS[:4] if args.quick else COUNTS
+    if args.culling_only:
+        resolutions, counts = resolutions[-1:], tuple(k for k in counts if k in CULL_COUNTS)
     quads, light, cam = synthetic.wall_and_floor()
     rsm128 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 128, light[3])
     rsm512 = synthetic.spot_rsm(quads, light[0], light[1], light[2], 512, light[3])
@@ -72,7 +120,7 @@ def main():
     def gpu_job():
         import gpu
         out = {"renderer": gpu.platform.renderer_get(), "vendor": gpu.platform.vendor_get(),
-               "version": gpu.platform.version_get(), "shade": [], "generate": []}
+               "version": gpu.platform.version_get(), "shade": [], "generate": [], "culled": []}
         for w, h in resolutions:
             gb = gbuffers[(w, h)]
             x = np.where(gb.valid[:, None], gb.position, 0.0)
@@ -83,7 +131,7 @@ def main():
             for k in counts:
                 local = sets[k].about(np.zeros(3))
                 table = gshade.vsgl_table(local)
-                for model in models_for(w, h, k):
+                for model in () if args.culling_only else models_for(w, h, k):
                     def run():
                         d, g = gshade.shade_textures(gtex, w, h, table, len(local),
                                                      shading.variance_floor(local), model,
@@ -93,7 +141,9 @@ def main():
                     t = median_time(run, args.repeats)
                     out["shade"].append({"width": w, "height": h, "vsgls": len(local), "model": model,
                                          "seconds": t, "pairs_per_s": w * h * len(local) / t})
-        for label, clustering, kw in GENERATION:
+                if (w, h) == resolutions[-1] and k in CULL_COUNTS:
+                    out["culled"].append(culled_frame(gtex, w, h, local, table, cam, args.repeats))
+        for label, clustering, kw in () if args.culling_only else GENERATION:
             t = median_time(lambda: ggen.generate(rsm512, clustering, **kw), args.repeats)
             out["generate"].append({"rsm": 512, "clustering": label, "seconds": t})
         return out
@@ -101,7 +151,7 @@ def main():
     gpu_res = call_with_gpu_context(gpu_job)
 
     np_res = {"shade": [], "generate": []}
-    for w, h in resolutions:
+    for w, h in () if args.culling_only else resolutions:
         gb_full = gbuffers[(w, h)]
         idx = np.linspace(0, len(gb_full) - 1, min(args.numpy_pixels, len(gb_full))).astype(int)
         sub = shading.GBuffer(gb_full.position[idx], gb_full.normal[idx], gb_full.view[idx],
@@ -113,7 +163,7 @@ def main():
                 np_res["shade"].append({"width": w, "height": h, "vsgls": len(sets[k]), "model": model,
                                         "seconds": w * h * len(sets[k]) / rate, "pairs_per_s": rate,
                                         "measured_pixels": len(sub)})
-    for label, clustering, kw in GENERATION:
+    for label, clustering, kw in () if args.culling_only else GENERATION:
         t = median_time(lambda: vsgl.generate(rsm512, clustering, **kw), 1)
         np_res["generate"].append({"rsm": 512, "clustering": label, "seconds": t})
 
@@ -130,6 +180,12 @@ def main():
         print(f"| {g['width']}×{g['height']} | {g['vsgls']} | {g['model']} | {g['seconds'] * 1e3:.1f} | "
               f"{g['pairs_per_s'] / 1e6:.1f} | {n['seconds'] * 1e3:.0f} | {n['pairs_per_s'] / 1e6:.2f} | "
               f"{g['pairs_per_s'] / n['pairs_per_s']:.0f}× |")
+    print(f"\n| resolution | VSGLs | model | GLSL ms unculled | GLSL ms, tile culling ε = {CULL_TOLERANCE} | "
+          "of which culling | pairs shaded |")
+    print("|---|---|---|---|---|---|---|")
+    for c in gpu_res["culled"]:
+        print(f"| {c['width']}×{c['height']} | {c['vsgls']} | {c['model']} | {c['unculled_seconds'] * 1e3:.1f} | "
+              f"{c['seconds'] * 1e3:.1f} | {c['cull_seconds'] * 1e3:.1f} | {100 * c['kept']:.1f} % |")
     print("\n| generation, 512² RSM | GLSL ms | numpy ms |")
     print("|---|---|---|")
     for g, n in zip(gpu_res["generate"], np_res["generate"]):

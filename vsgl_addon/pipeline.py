@@ -225,15 +225,17 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
                                  settings.cull_tolerance, shading.shade, rough_cutoff=settings.rough_cutoff)
             timings["cull"] = time.perf_counter() - t0
             _check(should_stop)
+        used = tiles is not None and culling.worth_it(tiles)
         t0 = time.perf_counter()
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
                             should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff,
-                            cull=tiles)
+                            cull=tiles if used else None)
         timings["shade"] = time.perf_counter() - t0
     if tiles is not None:
-        stats["kept_pairs"] = tiles.kept_fraction
-        stats["cull_error_bound"] = float(tiles.error_bound.max(initial=0.0))
+        used = culling.worth_it(tiles)
+        stats["kept_pairs"] = tiles.kept_fraction if used else 1.0
+        stats["cull_error_bound"] = float(tiles.error_bound.max(initial=0.0)) if used else 0.0
         stats["cull_reference"] = tiles.reference
     res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
     if keep_intermediates:
@@ -304,6 +306,8 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
         timings["cull"] = time.perf_counter() - t0
         _check(should_stop)
     t0 = time.perf_counter()
+    if tiles is not None and not culling.worth_it(tiles):
+        mask = None
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, settings.model,
                                             should_stop, progress, eye, settings.rough_cutoff, mask)
     kernel_in.clear()            # free the G-buffer textures before the read-back

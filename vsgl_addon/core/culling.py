@@ -59,6 +59,9 @@ LOBE_FACTORS = {"pg2015": (1.0, 1.2), "sg": (1.05, 1.0), "asg-asg": (1.05, 1.2),
 BUCKET_SHIFT = 21
 #: radians taken off every angular gap: covers float32 acos near ±1 in the GLSL twin
 ANGLE_SLACK = 1e-3
+#: frames that would shade more than this share of their pairs shade them all: walking the keep
+#: bits costs the GLSL kernel about 15 % per kept pair on llvmpipe (bench/savings.py, README)
+WORTH_IT = 0.85
 #: bound pairs per block (memory stays O(block) at any resolution)
 BLOCK_PAIRS = 1 << 18
 
@@ -98,6 +101,12 @@ class TileCulling:
         """(n_tiles, ⌈K/64⌉, 4) float32: each tile's keep bits, 16 per value (bit b of value c of
         word q is VSGL 64q + 16c + b), exact in float32 — the mask texture the GLSL kernel reads."""
         return mask_words(self.keep)
+
+
+def worth_it(tc):
+    """Whether a frame's culling saves enough to be used (:data:`WORTH_IT`): a fixed function of
+    the frame's data, so both backends and every frame decide alike."""
+    return tc.kept_fraction <= WORTH_IT
 
 
 def mask_words(keep):
