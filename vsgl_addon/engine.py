@@ -69,8 +69,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                                       t.get("shade", 0), time.perf_counter() - t_start))
             print(f"VSGL timings ({settings.backend}): " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
                   + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB"
-                  + (f", tile culling kept {100 * result.stats['kept_pairs']:.1f}% of pairs"
-                     if "kept_pairs" in result.stats else ""))
+                  + _culling_note(result.stats))
         except Exception as exc:  # the image stays valid (black passes) and the user is told why
             from .core.shading import Cancelled
             if isinstance(exc, Cancelled):
@@ -103,3 +102,12 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 passes.pop(p.name, None)   # release each pass once Blender holds it
         finally:
             self.end_result(result)
+
+
+def _culling_note(stats):
+    """The timings line's tile-culling part: the share of pairs shaded, or why all were."""
+    if "kept_pairs" not in stats:
+        return ""
+    if stats["kept_pairs"] < 1.0 or stats["cull_would_keep"] >= 1.0:
+        return f", tile culling shaded {100 * stats['kept_pairs']:.1f}% of pairs"
+    return f", tile culling would shade {100 * stats['cull_would_keep']:.1f}% of pairs: shaded all"

@@ -234,6 +234,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         timings["shade"] = time.perf_counter() - t0
     if tiles is not None:
         used = culling.worth_it(tiles)
+        stats["cull_would_keep"] = tiles.kept_fraction
         stats["kept_pairs"] = tiles.kept_fraction if used else 1.0
         stats["cull_error_bound"] = float(tiles.error_bound.max(initial=0.0)) if used else 0.0
         stats["cull_reference"] = tiles.reference

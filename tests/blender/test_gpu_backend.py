@@ -302,21 +302,32 @@ def test_culled_shading_parity(vsgl_pkg):
         assert l2 <= TOL[model][0] and mx <= TOL[model][1], (model, l2, mx)
 
 
-def test_gpu_culling_beyond_the_bound_cache(vsgl_pkg):
-    """More VSGLs than cull.glsl caches in shared memory (4096): bounds are recomputed, and the
-    keep bits still match numpy's (texel clusters of a 64² RSM)."""
+def test_gpu_culling_with_more_vsgls_than_a_table_row(vsgl_pkg):
+    """More VSGLs than one table row holds (4096; texel clusters of a 64² RSM): the cull kernel
+    and the mask walk of the shading kernel read wrapped tables; the keep bits still match
+    numpy's and the culled image keeps its bound."""
     core = core_of(vsgl_pkg)
     from bl_ext.user_default.vsgl.vsgl_addon.core import culling
     from bl_ext.user_default.vsgl.vsgl_addon.gpu import cull as gcull
     from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import textures
     w, h = 40, 24
     rsm, gb = scene_inputs(core, rsm_res=64, w=w, h=h)
     vs = core.vsgl.generate(rsm, "texels")
     assert len(vs) > 4096
     floors = (core.shading.variance_floor(vs, np.float64), core.shading.variance_floor(vs))
     want = culling.cull(gb, w, h, vs, floors[0], "pg2015", 0.05, core.shading.shade)
-    _, tc = in_gpu(vsgl_pkg, lambda: gcull.cull_textures(gpu_gbuffer_textures(gb, vs.origin, w), w, h,
-                                                         gshade.vsgl_table(vs), len(vs), floors,
-                                                         "pg2015", 0.05))
+
+    def job():
+        gtex = gpu_gbuffer_textures(gb, vs.origin, w)
+        table = gshade.vsgl_table(vs)
+        assert table[2] > 1
+        mask, tc = gcull.cull_textures(gtex, w, h, table, len(vs), floors, "pg2015", 0.05)
+        dl = lambda t: textures.download(t[0])[:, :3] + textures.download(t[1])[:, :3]
+        full = dl(gshade.shade_textures(gtex, w, h, table, len(vs), floors[1], "pg2015"))
+        return tc, full, dl(gshade.shade_textures(gtex, w, h, table, len(vs), floors[1], "pg2015", cull=mask))
+    tc, full, cut = in_gpu(vsgl_pkg, job)
     assert (tc.keep != want.keep).mean() <= 0.005
     assert tc.kept_fraction < 0.95 and tc.error_bound.max() <= 0.05 * tc.reference * 1.001
+    err = np.abs(cut - full).max(-1)
+    assert 0 < err.max() and np.all(err <= tc.error_bound[want.tile_of_pixel()] * 1.001 + 1e-6 * np.abs(full).max())

@@ -5,8 +5,8 @@ Three steps, none reading the G-buffer back:
 1. L_ref — the fixed grid of sample pixels (``gather.glsl``) shaded in full by the shading kernel;
    only that small grid comes back, to form the tolerance's budget ε·L_ref;
 2. ``tile_stats.glsl`` — one invocation per tile reduces its pixels to the bounds' inputs;
-3. ``cull.glsl`` — one work group per tile bounds every VSGL, bisects for τ and writes the keep
-   bits that the shading kernel (``CULL = 1``) walks.
+3. ``cull.glsl`` — one invocation per tile bounds every VSGL, picks the threshold bucket and
+   writes the keep bits that the shading kernel (``CULL = 1``) walks.
 The mask and per-tile error bounds (a few floats per tile) are read back for the render's
 statistics. Must run inside a GPU context.
 """
@@ -91,8 +91,8 @@ def _cull_shader(model):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "mask_out", qualifiers={"WRITE"})
         info.image(1, "RGBA32F", "FLOAT_2D", "err_out", qualifiers={"WRITE"})
-        for name in ("tile0", "k_count", "tab_w", "tab_h", "st_w", "st_h", "q_count", "mask_w",
-                     "err_w"):
+        for name in ("tile0", "n_tiles", "k_count", "tab_w", "tab_h", "st_w", "st_h", "q_count",
+                     "mask_w", "err_w"):
             info.push_constant("INT", name)
         for name in ("floor_lo", "floor_hi", "budget", "rough_cutoff"):
             info.push_constant("FLOAT", name)
@@ -186,13 +186,14 @@ def cull_textures(gtex, width, height, table, k, floors, model, tolerance, eye=N
     mask = textures.empty(mw, mh)
     err = textures.empty(ew, eh)
     shader = _cull_shader(model)
-    for tile0 in range(0, n, MAX_GROUPS):
+    per_dispatch = MAX_GROUPS * GROUP
+    for tile0 in range(0, n, per_dispatch):
         shader.bind()
         shader.uniform_sampler("stats_tab", stats)
         shader.uniform_sampler("vsgl_tab", table[0])
         shader.image("mask_out", mask)
         shader.image("err_out", err)
-        for name, value in (("tile0", tile0), ("k_count", k), ("tab_w", table[1]), ("tab_h", table[2]),
+        for name, value in (("tile0", tile0), ("n_tiles", n), ("k_count", k), ("tab_w", table[1]), ("tab_h", table[2]),
                             ("st_w", st_w), ("st_h", st_h), ("q_count", q), ("mask_w", mw),
                             ("err_w", ew)):
             shader.uniform_int(name, int(value))
@@ -200,7 +201,7 @@ def cull_textures(gtex, width, height, table, k, floors, model, tolerance, eye=N
             shader.uniform_float(name, float(value))
         if model != "asg-asg":   # its glossy bound has no direction factor to switch off
             shader.uniform_float("rough_cutoff", 2.0 if rough_cutoff is None else float(rough_cutoff))
-        gpu.compute.dispatch(shader, min(MAX_GROUPS, n - tile0), 1, 1)
+        gpu.compute.dispatch(shader, -(-min(per_dispatch, n - tile0) // GROUP), 1, 1)
     pixels = np.rint(textures.unpack_table(stats, n, STATS_ROWS)[3, :, 3]).astype(np.int64)
     keep = unpack_mask(textures.download(mask), n, k)
     bound = textures.download(err)[:n, 0].astype(np.float64)

@@ -1,18 +1,14 @@
 /* Per-tile VSGL culling with an error bound: the GLSL twin of core/culling (pair_bounds and
- * select). One work group per tile: each thread bounds a strided subset of the VSGLs (cached in
- * shared memory up to CACHE of them, recomputed beyond), one thread picks the threshold bucket
- * (core/culling.select), and the group writes the keep bits: 64 VSGLs per mask texel, 16 bits
- * per channel. Also writes the culled sum, the tile's per-pixel error bound. */
+ * select). One invocation per tile bounds every VSGL twice — once into a histogram of threshold
+ * buckets, once for the keep bits — rather than caching them: a work group per tile with shared
+ * memory and barriers cost a CPU rasterizer 4× more, and a frame has thousands of tiles to keep a
+ * GPU busy. Writes the keep bits (64 VSGLs per mask texel, 16 bits per channel) and the culled
+ * sum, the tile's per-pixel error bound. */
 #define GROUP 64
-#define CACHE 4096
 #define ANGLE_SLACK 1e-3
 #define E_F 2.718281828459045
 #define BUCKET_SHIFT 21
 #define BUCKETS 1024
-shared float s_err;
-shared int s_best;
-shared float s_hist[BUCKETS];
-shared float s_bound[CACHE];
 
 /* the tile's statistics (tile_stats.glsl rows) */
 vec3 c, n_axis, z_axis;
@@ -115,8 +111,10 @@ float pair_bound(int k)
 
 void main()
 {
-  int t = int(gl_WorkGroupID.x) + tile0;
-  int i = int(gl_LocalInvocationIndex);
+  int t = int(gl_GlobalInvocationID.x) + tile0;
+  if (t >= n_tiles) {
+    return;
+  }
   vec4 r0 = texelFetch(stats_tab, TAB_AT(t, 0, st_w, st_h), 0);
   vec4 r1 = texelFetch(stats_tab, TAB_AT(t, 1, st_w, st_h), 0);
   vec4 r2 = texelFetch(stats_tab, TAB_AT(t, 2, st_w, st_h), 0);
@@ -134,72 +132,44 @@ void main()
   count = r3.w;
   rho_d = r4.x;
   rho_s = r4.y;
-  bool cached = k_count <= CACHE;
-  if (cached) {
-    for (int k = i; k < k_count; k += GROUP) {
-      s_bound[k] = pair_bound(k);
-    }
+  /* histogram of the bounds by BUCKET_SHIFT-truncated bits (the order of non-negative floats is
+   * that of their bits), then the largest bucket whose running sum stays within the budget */
+  float hist[BUCKETS];
+  for (int j = 0; j < BUCKETS; j++) {
+    hist[j] = 0.0;
   }
-  barrier();
-  /* one thread histograms the bounds by BUCKET_SHIFT-truncated bits (the order of non-negative
-   * floats is that of their bits) and takes the largest bucket whose running sum stays within
-   * the budget: one pass over the bounds, no sort and no barrier per step */
-  for (int j = i; j < BUCKETS; j += GROUP) {
-    s_hist[j] = 0.0;
+  int lo = BUCKETS - 1, hi = 0;
+  for (int k = 0; k < k_count; k++) {
+    float b = pair_bound(k);
+    int bk = int(floatBitsToUint(b) >> BUCKET_SHIFT);
+    hist[bk] += b;
+    lo = min(lo, bk);
+    hi = max(hi, bk);
   }
-  barrier();
-  if (i == 0) {
-    int lo = BUCKETS - 1, hi = 0;
-    for (int k = 0; k < k_count; k++) {
-      float b;
-      if (cached) {
-        b = s_bound[k];
-      }
-      else {
-        b = pair_bound(k);
-      }
-      int bk = int(floatBitsToUint(b) >> BUCKET_SHIFT);
-      s_hist[bk] += b;
-      lo = min(lo, bk);
-      hi = max(hi, bk);
+  int best = -1;
+  float run = 0.0, err = 0.0;
+  for (int j = lo; j <= hi; j++) {
+    run += hist[j];
+    if (run > budget) {
+      break;
     }
-    int best = -1;
-    float run = 0.0, err = 0.0;
-    for (int j = lo; j <= hi; j++) {
-      run += s_hist[j];
-      if (run > budget) {
-        break;
-      }
-      best = j;
-      err = run;
-    }
-    s_best = best;
-    s_err = count > 0.0 ? err : 0.0;
+    best = j;
+    err = run;
   }
-  barrier();
-  int best = s_best;
-  for (int q = i; q < q_count; q += GROUP) {
+  /* the keep bits, the bounds recomputed (cheaper than holding K of them) */
+  for (int q = 0; q < q_count; q++) {
     vec4 m = vec4(0.0);
     for (int ch = 0; ch < 4; ch++) {
       uint bits = 0u;
       for (int b = 0; b < 16; b++) {
         int k = 64 * q + 16 * ch + b;
-        if (k < k_count && count > 0.0) {
-          float bk;
-          if (cached) {
-            bk = s_bound[k];
-          }
-          else {
-            bk = pair_bound(k);
-          }
-          bits |= int(floatBitsToUint(bk) >> BUCKET_SHIFT) > best ? 1u << uint(b) : 0u;
+        if (k < k_count && count > 0.0 && int(floatBitsToUint(pair_bound(k)) >> BUCKET_SHIFT) > best) {
+          bits |= 1u << uint(b);
         }
       }
       m[ch] = float(bits);
     }
     imageStore(mask_out, TAB_AT(t * q_count + q, 0, mask_w, 0), m);
   }
-  if (i == 0) {
-    imageStore(err_out, TAB_AT(t, 0, err_w, 0), vec4(s_err, float(best), 0.0, 0.0));
-  }
+  imageStore(err_out, TAB_AT(t, 0, err_w, 0), vec4(count > 0.0 ? err : 0.0, float(best), 0.0, 0.0));
 }
