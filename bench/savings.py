@@ -96,6 +96,14 @@ def main():
         json.dump(cull_rows, fh, indent=1)
 
 
+def shaded(row):
+    """The share of pairs shaded; where culling would keep too many to pay (culling.WORTH_IT) the
+    frame shades all, and the share it would have kept follows in brackets."""
+    if row["kept"] >= 1.0 and row["would_keep"] < 1.0:
+        return f"100 % ({100 * row['would_keep']:.1f} %)"
+    return f"{100 * row['kept']:.1f} %"
+
+
 CULL_SIZE = (480, 270)
 CULL_TOLERANCES = (None, 0.01, 0.05, 0.2)
 
@@ -127,11 +135,12 @@ def culling_rows(scene, name, frames, out):
             ref = stats.get("cull_reference")
             row = {"scene": name, "backend": backend, "model": model, "tolerance": eps,
                    "cull_ms": 1e3 * t.get("cull", 0.0), "shade_ms": 1e3 * t["shade"],
-                   "kept": stats.get("kept_pairs", 1.0), "relmse_added": relmse(ind, base),
+                   "kept": stats.get("kept_pairs", 1.0), "would_keep": stats.get("cull_would_keep", 1.0),
+                   "relmse_added": relmse(ind, base),
                    "max_error_over_ref": float(np.abs(ind - base).max() / ref) if ref else 0.0}
             out.append(row)
             print(f"| {name} | {backend} | {model} | {'off' if eps is None else eps} | {row['cull_ms']:.0f} | "
-                  f"{row['shade_ms']:.0f} | {row['cull_ms'] + row['shade_ms']:.0f} | {100 * row['kept']:.1f} % | "
+                  f"{row['shade_ms']:.0f} | {row['cull_ms'] + row['shade_ms']:.0f} | {shaded(row)} | "
                   f"{row['relmse_added']:.1e} | {row['max_error_over_ref']:.4f} |", flush=True)
 
 

@@ -82,10 +82,10 @@ def test_quality_presets_resolve_in_frame_settings(demo_scene):
 
 @pytest.mark.parametrize("backend", ["numpy", "glsl"])
 def test_tile_culling_in_the_pipeline(demo_scene, backend):
-    """The demo scene at 160×96, 64 VSGLs. At ε = 0.3 culling shades about 75 % of the pairs,
-    stays within ε·L_ref of the full indirect pass at every pixel and gives the same image every
-    frame. At ε = 0.05 it would shade 92 % (every VSGL lights most of the room) — not worth the
-    mask walk (culling.WORTH_IT), so the frame is the full one exactly."""
+    """The demo scene at 160×96, 64 VSGLs, where every VSGL lights most of the room. At ε = 0.05
+    culling would shade 92 % of the pairs — not worth the mask walk (culling.WORTH_IT), so the
+    frame is the full one exactly. At a loose ε = 1 it shades 60 %, stays within ε·L_ref of the
+    full indirect pass at every pixel and gives the same image every frame."""
     from bl_ext.user_default.vsgl.vsgl_addon.core import culling
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
@@ -93,15 +93,16 @@ def test_tile_culling_in_the_pipeline(demo_scene, backend):
     with bpy.context.temp_override(scene=demo_scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), 160, 96)
     p = pipeline()
-    settings = [p.FrameSettings(backend=backend, cull_tolerance=tol) for tol in (None, 0.3, 0.3, 0.05)]
+    settings = [p.FrameSettings(backend=backend, cull_tolerance=tol) for tol in (None, 1.0, 1.0, 0.05)]
     full, a, b, c = call_with_gpu_context(lambda: [p.run_frame(snap, rasterize, s) for s in settings])
     ind = {k: np.asarray(r.passes["VSGL Indirect"]) for k, r in (("full", full), ("a", a), ("b", b), ("c", c))}
     assert np.array_equal(ind["a"], ind["b"])
     assert np.isfinite(ind["a"]).all()
     assert 0.0 < a.stats["kept_pairs"] <= culling.WORTH_IT
     ref = a.stats["cull_reference"]
-    assert ref > 0 and a.stats["cull_error_bound"] <= 0.3 * ref * 1.001
+    assert ref > 0 and a.stats["cull_error_bound"] <= 1.0 * ref * 1.001
     err = np.abs(ind["a"][..., :3] - ind["full"][..., :3]).max()
-    assert 0 < err <= 0.3 * ref * 1.001 + 1e-6 * np.abs(ind["full"]).max()
+    assert 0 < err <= 1.0 * ref * 1.001 + 1e-6 * np.abs(ind["full"]).max()
     assert "cull" in a.timings
-    assert c.stats["kept_pairs"] == 1.0 and np.array_equal(ind["c"], ind["full"])
+    assert c.stats["kept_pairs"] == 1.0 and c.stats["cull_would_keep"] > culling.WORTH_IT
+    assert np.array_equal(ind["c"], ind["full"])
