@@ -54,7 +54,8 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                               "lobe's axis instead of the lobe product (1 = off)")
     tile_culling: BoolProperty(name="Tile Culling", default=True,
                                description="Skip, per 16×16 pixel tile, the VSGLs whose bounded "
-                                           "contribution is negligible (error bound below)")
+                                           "contribution is negligible (error bound below); frames "
+                                           "where it would still shade over 70 % of the pairs shade all")
     cull_tolerance: FloatProperty(name="Cull Tolerance", default=0.01, min=0.0, max=1.0, precision=4,
                                   description="Largest error tile culling may add at any pixel, as a "
                                               "fraction of the frame's mean indirect radiance")
