@@ -233,15 +233,20 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
                             cull=tiles if used else None)
         timings["shade"] = time.perf_counter() - t0
     if tiles is not None:
-        used = culling.worth_it(tiles)
-        stats["cull_would_keep"] = tiles.kept_fraction
-        stats["kept_pairs"] = tiles.kept_fraction if used else 1.0
-        stats["cull_error_bound"] = float(tiles.error_bound.max(initial=0.0)) if used else 0.0
-        stats["cull_reference"] = tiles.reference
+        stats.update(_culling_stats(tiles))
     res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
     return res
+
+
+def _culling_stats(tiles):
+    """A frame's tile culling in its statistics: the share of pairs it would keep, the share
+    shaded (all where culling was not worth it), the per-pixel error bound and L_ref."""
+    used = culling.worth_it(tiles)
+    return {"cull_would_keep": tiles.kept_fraction, "kept_pairs": tiles.kept_fraction if used else 1.0,
+            "cull_error_bound": float(tiles.error_bound.max(initial=0.0)) if used else 0.0,
+            "cull_reference": tiles.reference}
 
 
 def _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop, keep):

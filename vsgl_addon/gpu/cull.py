@@ -137,7 +137,7 @@ def reference_level(gtex, width, height, table, k, floor, model, eye=None, rough
         shader.uniform_int("size", (int(width), int(height)))
         shader.uniform_int("grid", (gx, gy))
         gpu.compute.dispatch(shader, -(-gx // 8), -(-gy // 8), 1)
-    # through the culled kernel with every bit set: the frame's own kernel, no second compile
+    # through the culled kernel with every bit set: the variant a culled frame shades with
     tiles = (-(-gx // culling.TILE)) * (-(-gy // culling.TILE))
     keep_all = culling.TileCulling(np.ones((tiles, k), bool), np.zeros(tiles, np.int64), 0.0, 0.0,
                                    gx, gy, np.zeros(tiles))
