@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # GLSL backend on a Linux machine with an NVIDIA GPU, through the bpy module (never needed by CI):
-# builds the extension, runs the GLSL-vs-numpy parity tests and the backend benchmark, and prints
-# the GL renderer so the figures can be attributed.
+# builds the extension, runs the GLSL-vs-numpy parity tests, the backend benchmark (tile-culled
+# 1080p frames included) and the tile-culling rows of the savings benchmark, and prints the GL
+# renderer so the figures can be attributed.
 #
 #   bench/gpu_check.sh [--wheels DIR]
 # Offline machine: DIR holds `pip download bpy==5.0.1 openexr==3.5.3 pytest -d DIR`, and the
 # checkout's wheels/ already holds the extension's OpenEXR wheels (run tools/build_extension.py
 # once where there is a network; it skips wheels that are present).
-# Writes bench/results/backends_gpu.json. Takes 2–4 minutes once the wheels are installed.
+# Writes bench/results/backends_gpu.json and bench/results/gpu/culling.json. Takes 3–6 minutes
+# once the wheels are installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PIP_ARGS=()
@@ -18,3 +20,4 @@ VENV=${VSGL_GPU_VENV:-.venv-gpu}
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
 "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests/blender/test_gpu_backend.py
 "$VENV/bin/python" bench/backends.py --numpy-pixels 2048 --repeats 5 --json bench/results/backends_gpu.json
+"$VENV/bin/python" bench/savings.py --culling-only --out bench/results/gpu

@@ -34,6 +34,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "bench", "results"))
     ap.add_argument("--culling-only", action="store_true", help="only the tile-culling rows")
     args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
     import bpy
     import scenes
     from run import cycles_reference, frame_runner, to_image_rows
