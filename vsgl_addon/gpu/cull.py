@@ -97,6 +97,10 @@ def _cull_shader(model):
         for name in ("floor_lo", "floor_hi", "budget", "rough_cutoff"):
             info.push_constant("FLOAT", name)
         info.define("MODEL", str(MODEL_IDS[model]))
+        fd, fg = culling.LOBE_FACTORS[model]
+        for name, value in (("ANGLE_SLACK", culling.ANGLE_SLACK), ("FD", fd), ("FG", fg)):
+            info.define(name, repr(float(value)))
+        info.define("BUCKET_SHIFT", str(culling.BUCKET_SHIFT))
         info.local_group_size(GROUP, 1)
         info.compute_source(textures.shader_source("sg_lib.glsl", "cull.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)

@@ -4,11 +4,10 @@
  * memory and barriers cost a CPU rasterizer 4× more, and a frame has thousands of tiles to keep a
  * GPU busy. Writes the keep bits (64 VSGLs per mask texel, 16 bits per channel) and the culled
  * sum, the tile's per-pixel error bound. */
-#define GROUP 64
-#define ANGLE_SLACK 1e-3
+/* ANGLE_SLACK, BUCKET_SHIFT, FD and FG (the model's LOBE_FACTORS) come from core/culling as
+ * defines, so the two backends share one set of constants */
 #define E_F 2.718281828459045
-#define BUCKET_SHIFT 21
-#define BUCKETS 1024
+#define BUCKETS (1 << (31 - BUCKET_SHIFT))
 
 /* the tile's statistics (tile_stats.glsl rows) */
 vec3 c, n_axis, z_axis;
@@ -63,12 +62,10 @@ float pair_bound(int k)
   else {
     b_d = omega / M_PI_F;
   }
-  float fg = 1.2;
 #else
-  b_d = 1.05 * omega / M_PI_F;
-  float fg = MODEL == 2 ? 1.2 : 1.0;
+  b_d = FD * omega / M_PI_F;
 #endif
-  float b_g = fg * glossy_coefficient_bound(a_min, nv_min) * omega;
+  float b_g = FG * glossy_coefficient_bound(a_min, nv_min) * omega;
 #if MODEL != 2
   /* core/culling._directional_glossy: the receiver lobe at the angle γ between the mirror cone
    * and the product axis, and the mirror limit E·a */
