@@ -217,15 +217,8 @@ def test_tables_wider_than_a_texture(vsgl_pkg):
 
 
 def gpu_gbuffer_textures(gb, origin, w):
-    """The G-buffer as the kernels' textures (frame-local positions, explicit view)."""
-    from bl_ext.user_default.vsgl.vsgl_addon.core.numerics import normalize
-    from bl_ext.user_default.vsgl.vsgl_addon.gpu import textures
-    n = len(gb)
-    x = np.where(gb.valid[:, None], gb.position - origin, 0.0)
-    cols = {"pos": [x, gb.valid.astype(np.float32)], "nor": [normalize(gb.normal), np.zeros(n)],
-            "view": [normalize(gb.view), np.zeros(n)], "albedo": [gb.albedo, np.zeros(n)],
-            "spec": [gb.specular, np.clip(gb.alpha, 2.0 ** -31, 1.0)]}
-    return {k: textures.upload(*textures.pack(c, n, w)) for k, c in cols.items()}
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.shade import gbuffer_textures
+    return gbuffer_textures(gb, origin, w)
 
 
 def test_tile_stats_parity(vsgl_pkg):

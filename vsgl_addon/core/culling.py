@@ -394,15 +394,15 @@ def cull(gbuffer, width, height, vsgls: VSGLSet, floor, model, tolerance, shade,
     budget = max(float(tolerance), 0.0) * reference
     keep = np.zeros((n_tiles, k), bool)
     err = np.zeros(n_tiles)
+    stats = tile_stats(gbuffer, vsgls.origin, ids, n_tiles)
     if k:
-        stats = tile_stats(gbuffer, vsgls.origin, ids, n_tiles)
         block = max(1, BLOCK_PAIRS // k)
         for start in range(0, n_tiles, block):
             rows = np.arange(start, min(n_tiles, start + block))
             keep[rows], err[rows] = select(pair_bounds(stats, vsgls, floor, model, rows, rough_cutoff),
                                             budget)
-        keep[stats["count"] == 0] = False
-        err[stats["count"] == 0] = 0.0
-    pixels = np.bincount(ids[gbuffer.valid], minlength=n_tiles)
+    pixels = stats["count"]
+    keep[pixels == 0] = False
+    err[pixels == 0] = 0.0
     return TileCulling(keep, pixels, float(reference), float(tolerance), int(width), int(height),
                        err, tile)

@@ -43,11 +43,8 @@ def _words(k):
 def mask_texture(tc):
     """Upload a :class:`core.culling.TileCulling`'s keep mask (the numpy backend's decision)."""
     words = tc.mask_words()
-    n, q, _ = words.shape
-    w, h = textures.table_layout(n * q)
-    data = np.zeros((w * h, 4), np.float32)
-    data[:n * q] = words.reshape(-1, 4)
-    return Mask(textures.upload(data, w, h), w, h, q, tc.tiles[0])
+    tex, w, h = textures.pack_table([words.reshape(-1, 4)])   # word i at TAB_AT(i, 0, w, h)
+    return Mask(tex, w, h, words.shape[1], tc.tiles[0])
 
 
 def unpack_mask(words, n_tiles, k):

@@ -125,6 +125,21 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     return out_d, out_g
 
 
+def gbuffer_textures(gbuffer, origin, width):
+    """A :class:`core.shading.GBuffer` as the kernels' textures, ``width`` pixels a row:
+    positions about ``origin`` (H8; w = valid), unit normals and views, GGX α in ``spec``'s w."""
+    n = len(gbuffer)
+    valid = gbuffer.valid
+    cols = {
+        "pos": [np.where(valid[:, None], gbuffer.position - origin, 0.0), valid.astype(np.float32)],
+        "nor": [normalize(gbuffer.normal), np.zeros(n)],
+        "view": [normalize(gbuffer.view), np.zeros(n)],
+        "albedo": [gbuffer.albedo, np.zeros(n)],
+        "spec": [gbuffer.specular, np.clip(gbuffer.alpha, 2.0 ** -31, 1.0)],
+    }
+    return {key: textures.upload(*textures.pack(c, n, width)) for key, c in cols.items()}
+
+
 def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width=1024, rough_cutoff=None,
           cull=None):
     """GLSL counterpart of :func:`core.shading.shade` for G-buffer arrays (float32, GGX).
@@ -135,23 +150,10 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
     """
     n = len(gbuffer)
     w = max(1, min(width, n))
-    valid = gbuffer.valid
-    x = np.where(valid[:, None], gbuffer.position - vsgls.origin, 0.0)
-    alpha = np.clip(gbuffer.alpha, 2.0 ** -31, 1.0)
-    cols = {
-        "pos": [x, valid.astype(np.float32)],
-        "nor": [normalize(gbuffer.normal), np.zeros(n)],
-        "view": [normalize(gbuffer.view), np.zeros(n)],
-        "albedo": [gbuffer.albedo, np.zeros(n)],
-        "spec": [gbuffer.specular, alpha],
-    }
-    gtex = {}
-    for key, c in cols.items():
-        data, w_, h = textures.pack(c, n, w)
-        gtex[key] = textures.upload(data, w_, h)
+    gtex = gbuffer_textures(gbuffer, vsgls.origin, w)
     h = gtex["pos"].height
     k = len(vsgls)
-    if k == 0 or not valid.any():
+    if k == 0 or not gbuffer.valid.any():
         z = np.zeros((n, 3), np.float32)
         return Indirect(z, z.copy())
     out_d, out_g = shade_textures(gtex, w, h, vsgl_table(vsgls), k, variance_floor(vsgls), model,
