@@ -60,7 +60,7 @@ BUCKET_SHIFT = 21
 #: radians taken off every angular gap: covers float32 acos near ±1 in the GLSL twin
 ANGLE_SLACK = 1e-3
 #: frames that would shade more than this share of their pairs shade them all: walking the keep
-#: bits costs the GLSL kernel 15–35 % more per kept pair on llvmpipe, so at 74–80 % kept the
+#: bits costs the GLSL kernel 20–25 % more per kept pair on llvmpipe, so at 74–80 % kept the
 #: culled frame is no faster (bench/savings.py, bench/backends.py; README)
 WORTH_IT = 0.7
 #: bound pairs per block (memory stays O(block) at any resolution)

@@ -1,7 +1,7 @@
 /* Per-tile VSGL culling with an error bound: the GLSL twin of core/culling (pair_bounds and
  * select). One invocation per tile bounds every VSGL twice — once into a histogram of threshold
  * buckets, once for the keep bits — rather than caching them: a work group per tile with shared
- * memory and barriers cost a CPU rasterizer 4× more, and a frame has thousands of tiles to keep a
+ * memory and barriers cost a CPU rasterizer several times more, and a frame has thousands of tiles to keep a
  * GPU busy. Writes the keep bits (64 VSGLs per mask texel, 16 bits per channel) and the culled
  * sum, the tile's per-pixel error bound. */
 /* ANGLE_SLACK, BUCKET_SHIFT, FD and FG (the model's LOBE_FACTORS) come from core/culling as
