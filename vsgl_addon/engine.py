@@ -12,7 +12,7 @@ import numpy as np
 from . import backend, direct
 from .pipeline import run_frame
 from .properties import frame_settings
-from .scene.export import export_scene
+from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
 
 PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLOR"),
           ("VSGL Glossy", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"), ("Normal", 3, "XYZ", "VECTOR"))
@@ -37,15 +37,23 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
 
     def render(self, depsgraph):
         scene = depsgraph.scene
-        w, h = self.resolution_x, self.resolution_y
+        # resolution_x/y are the full frame (percentage applied) even with a render border, but
+        # the result holds the border's pixels only: w × h is what is written
+        region = border_region(scene.render, self.resolution_x, self.resolution_y)
+        w, h = region[2:] if region else (self.resolution_x, self.resolution_y)
         layer = depsgraph.view_layer.name
+        transparent = scene.render.film_transparent
         tracemalloc.start()
         t_start = time.perf_counter()
         try:
+            if panoramic(scene.camera):
+                # nothing to rasterize: say so, and write the same black frame every time
+                self.report({"WARNING"}, PANORAMIC_MESSAGE)
+                return self._write({}, w, h, layer, transparent)
             self.update_stats("", "VSGL | exporting scene")
-            snapshot = export_scene(depsgraph, w, h)
+            snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region)
             if self.test_break():
-                return self._write({}, w, h, layer)
+                return self._write({}, w, h, layer, transparent)
             stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
             from .gpu.raster import rasterize
             settings = frame_settings(scene)
@@ -60,7 +68,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                                progress=lambda f: self.update_progress(0.1 + 0.9 * f))
             for msg in result.messages + [m for m in (stale, why) if m]:
                 self.report({"WARNING"}, msg)
-            self._write(result.passes, w, h, layer)
+            self._write(result.passes, w, h, layer, transparent)
             cur, peak = tracemalloc.get_traced_memory()
             self.update_memory_stats(memory_used=cur / 2 ** 20, memory_peak=peak / 2 ** 20)
             t = result.timings
@@ -73,35 +81,58 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         except Exception as exc:  # the image stays valid (black passes) and the user is told why
             from .core.shading import Cancelled
             if isinstance(exc, Cancelled):
-                self._write({}, w, h, layer)
+                self._write({}, w, h, layer, transparent)
                 return
             msg = f"VSGL render failed: {type(exc).__name__}: {exc}"
             self.report({"ERROR"}, msg)
             self.error_set(msg)
-            self._write({}, w, h, layer)
+            self._write({}, w, h, layer, transparent)
         finally:
             tracemalloc.stop()
 
-    def _write(self, passes, w, h, layer):
-        """Write every registered pass (black where missing); never NaN/Inf."""
+    def _write(self, passes, w, h, layer, transparent=False):
+        """Write every registered pass (black where missing); never NaN/Inf. With ``transparent``
+        (Film > Transparent) Combined's alpha is the camera raster's coverage — 0 on background,
+        1 on geometry, as EEVEE and Cycles give — else 1."""
         result = self.begin_result(0, 0, w, h, layer=layer)
         try:
             rl = result.layers[0]
+            n = result.resolution_x * result.resolution_y   # the border's pixels when one is set
+            depth = passes.get("Depth")
+            # no raster (black frame): nothing covered
+            covered = depth[:, 0] < 1e10 if depth is not None else np.zeros(n, bool)
             # derived passes (pipeline.Passes) first, so the arrays they are formed from still exist
             for p in sorted(rl.passes, key=lambda q: q.name not in ("Combined", "VSGL Indirect")):
                 arr = passes.get(p.name)
                 if arr is None:
-                    arr = np.zeros((w * h, p.channels), np.float32)
+                    arr = np.zeros((n, p.channels), np.float32)
                     if p.name == "Depth":
                         arr[:] = 1e10
                     elif p.name == "Combined":
                         arr[:, 3] = 1.0
+                if p.name == "Combined" and transparent:
+                    arr[:, 3] = covered
                 arr = np.ascontiguousarray(arr, np.float32)
                 np.nan_to_num(arr, copy=False, nan=0.0, posinf=0.0, neginf=0.0)   # in place: no copy
                 p.rect.foreach_set(arr.reshape(-1))
                 passes.pop(p.name, None)   # release each pass once Blender holds it
         finally:
             self.end_result(result)
+
+
+def border_region(render, width, height):
+    """``(x, y, w, h)`` pixels of the render border in a ``width × height`` frame (bottom-left
+    origin), or None without one. Blender crops the result to
+    ``int(border_min · size) … int(border_max · size)`` in float32 (checked against the size
+    ``begin_result`` returns and where an uncropped border lands); a full-frame border is None."""
+    if not render.use_border:
+        return None
+    f = np.float32
+    x0, x1 = (int(f(v) * f(width)) for v in (render.border_min_x, render.border_max_x))
+    y0, y1 = (int(f(v) * f(height)) for v in (render.border_min_y, render.border_max_y))
+    if (x0, y0, x1, y1) == (0, 0, width, height):
+        return None
+    return x0, y0, max(x1 - x0, 1), max(y1 - y0, 1)
 
 
 def _culling_note(stats):
