@@ -154,8 +154,7 @@ def main():
     for w, h in () if args.culling_only else resolutions:
         gb_full = gbuffers[(w, h)]
         idx = np.linspace(0, len(gb_full) - 1, min(args.numpy_pixels, len(gb_full))).astype(int)
-        sub = shading.GBuffer(gb_full.position[idx], gb_full.normal[idx], gb_full.view[idx],
-                              gb_full.albedo[idx], gb_full.specular[idx], gb_full.alpha[idx], gb_full.valid[idx])
+        sub = gb_full.take(idx)
         for k in counts:
             for model in models_for(w, h, k):
                 t = median_time(lambda: shading.shade(sub, sets[k], model), 1)

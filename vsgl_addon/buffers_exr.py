@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 
+from .core.principled import Principled
 from .core.shading import GBuffer
 from .core.vsgl import RSM
 
@@ -29,7 +30,7 @@ def write(path, origin, gbuf, rsms, width, height):
     import OpenEXR
     parts = []
     meta = {"origin": [float(x) for x in origin], "camera": [width, height],
-            "rsms": [list(r.shape) for r in rsms]}
+            "rsms": [list(r.shape) for r in rsms], "components": [list(r.components) for r in rsms]}
     # parts of one file share the display window (the union of every part's size)
     dw = max([width] + [r.shape[1] for r in rsms]), max([height] + [r.shape[0] for r in rsms])
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
@@ -44,7 +45,10 @@ def write(path, origin, gbuf, rsms, width, height):
         ch.update(_vec("albedo", gbuf.albedo, h, w, "RGB"))
         ch.update(_vec("specular", gbuf.specular, h, w, "RGB"))
         ch.update(_scalar("alpha", gbuf.alpha, h, w))
+        ch.update(_scalar("coat", gbuf.coat, h, w))
+        ch.update(_scalar("coat_alpha", gbuf.coat_alpha, h, w))
         ch.update(_scalar("valid", gbuf.valid, h, w))
+        ch.update(_material(gbuf.material, h, w))
         parts.append(OpenEXR.Part(dict(header), ch, "camera"))
     for i, r in enumerate(rsms):
         h, w = r.shape
@@ -57,11 +61,29 @@ def write(path, origin, gbuf, rsms, width, height):
         ch.update(_vec("flux", r.flux, h, w, "RGB"))
         ch.update(_vec("to_light", r.to_light, h, w))
         ch.update(_scalar("valid", r.valid, h, w))
+        ch.update(_material(r.material, h, w))
         parts.append(OpenEXR.Part(dict(header), ch, f"rsm{i}"))
     if not parts:
         raise ValueError("nothing to export: no camera and no VSGL-casting light")
     with OpenEXR.File(parts) as f:
         f.write(str(path))
+
+
+def _material(material, h, w):
+    """The raw Principled inputs (``principled.Principled.packed``) as channels ``material.00…15``."""
+    if material is None:
+        return {}
+    packed = material.packed()
+    out = {}
+    for c in range(packed.shape[1]):
+        out.update(_scalar(f"material.{c:02d}", packed[:, c], h, w))
+    return out
+
+
+def _get_material(ch):
+    if "material.00" not in ch:
+        return None
+    return Principled.unpacked(np.stack([_get1(ch, f"material.{c:02d}") for c in range(16)], -1))
 
 
 def _get(ch, prefix, names="XYZ"):
@@ -80,13 +102,18 @@ def read(path):
     with OpenEXR.File(str(path), separate_channels=True) as f:
         for part in f.parts:
             ch = part.channels
-            origin = np.array(json.loads(part.header["vsgl"])["origin"])
+            meta = json.loads(part.header["vsgl"])
+            origin = np.array(meta["origin"])
             if part.name() == "camera":
                 gbuf = GBuffer(_get(ch, "P"), _get(ch, "N"), _get(ch, "V"), _get(ch, "albedo", "RGB"),
-                               _get(ch, "specular", "RGB"), _get1(ch, "alpha"), _get1(ch, "valid") > 0.5)
+                               _get(ch, "specular", "RGB"), _get1(ch, "alpha"), _get1(ch, "valid") > 0.5,
+                               _get1(ch, "coat"), _get1(ch, "coat_alpha"), _get_material(ch))
             else:
                 shape = ch["alpha"].pixels.shape
+                comps = meta.get("components", [])
                 rsms.append(RSM(_get(ch, "P"), _get(ch, "N"), _get(ch, "albedo", "RGB"),
                                 _get(ch, "specular", "RGB"), _get1(ch, "alpha"), _get(ch, "flux", "RGB"),
-                                _get(ch, "to_light"), tuple(shape), _get1(ch, "valid") > 0.5))
+                                _get(ch, "to_light"), tuple(shape), _get1(ch, "valid") > 0.5,
+                                material=_get_material(ch),
+                                components=tuple(comps[len(rsms)]) if len(rsms) < len(comps) else (1.0, 1.0)))
     return origin, gbuf, rsms

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .core import culling, reference, shading, vsgl
+from .core import culling, principled, reference, shading, vsgl
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 
@@ -58,9 +58,9 @@ class FrameResult:
 
 
 def _geometry(snapshot, origin):
-    """Per-corner float32 vertex arrays for the rasterizer, grouped into draw calls: one for every
-    untextured material, one per material with an Image Texture on Base Color or Roughness."""
-    spec = np.concatenate([snapshot.specular, snapshot.roughness[:, None]], 1)
+    """Per-corner float32 vertex arrays for the rasterizer (the packed Principled inputs of each
+    corner's material as four vec4 attributes), grouped into draw calls: one for every untextured
+    material, one per material with an Image Texture on Base Color or Roughness."""
     n = snapshot.positions.shape[0]
     uv = snapshot.uv if snapshot.uv is not None else np.zeros((n, 2))
     rows = snapshot.material_rows if snapshot.material_rows is not None else np.zeros(n, np.int64)
@@ -81,20 +81,31 @@ def _geometry(snapshot, origin):
         prm = params[textured[g - 1]] if g else None
         groups.append({"start": start, "end": end,
                        "base": prm["base_tex"].key if prm and prm["base_tex"] else None,
-                       "rough": prm["rough_tex"].key if prm and prm["rough_tex"] else None,
-                       "metallic": prm["metallic"] if prm else 0.0,
-                       "f0": prm["f0"] if prm else (0.0, 0.0, 0.0)})
-    return {"pos": (snapshot.positions - origin)[order].astype(np.float32),
-            "nor": snapshot.normals[order].astype(np.float32),
-            "albedo": snapshot.albedo[order].astype(np.float32),
-            "spec": spec[order].astype(np.float32),
-            "uv": uv[order].astype(np.float32),
-            "groups": groups, "images": snapshot.images, "gpu_images": {}}
+                       "rough": prm["rough_tex"].key if prm and prm["rough_tex"] else None})
+    mats = np.asarray(snapshot.materials, np.float32).reshape(-1, 16)
+    packed = mats[rows[order]] if len(mats) else np.zeros((n, 16), np.float32)
+    out = {"pos": (snapshot.positions - origin)[order].astype(np.float32),
+           "nor": snapshot.normals[order].astype(np.float32),
+           "uv": uv[order].astype(np.float32),
+           "groups": groups, "images": snapshot.images, "gpu_images": {}}
+    for i in range(4):
+        out[f"m{i}"] = np.ascontiguousarray(packed[:, 4 * i:4 * i + 4])
+    return out
 
 
-def raster_face(raster, geometry, face, read=True):
+def raster_face(raster, geometry, face, read=True, material=False):
+    """One RSM face: texels carry what they reflect per unit incident flux (raster.py), scaled by
+    the light's diffuse and glossy ray visibility (scene/lights.py ``components``)."""
     n = face["resolution"]
-    return raster(geometry, face["view_proj"], n, n, face["eye"], face["axis"], face["ortho"], read=read)
+    return raster(geometry, face["view_proj"], n, n, face["eye"], face["axis"], face["ortho"], read=read,
+                  rsm=face["light"].get("components", (1.0, 1.0)), material=material)
+
+
+def _material(img):
+    """The raw Principled inputs of a raster read with ``material=True`` (else None)."""
+    if "m0" not in img:
+        return None
+    return principled.Principled.unpacked(np.concatenate([img[f"m{i}"] for i in range(4)], 1))
 
 
 def rsm_from_image(face, img):
@@ -104,7 +115,8 @@ def rsm_from_image(face, img):
     pos = img["position"][:, :3].astype(np.float64)
     flux, to_light = face_flux(face, pos)
     return vsgl.RSM(pos, normalize(img["normal"][:, :3].astype(np.float64)), img["albedo"][:, :3],
-                    img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok)
+                    img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok,
+                    material=_material(img), components=face["light"].get("components", (1.0, 1.0)))
 
 
 def _camera_view_proj(snapshot, origin):
@@ -112,10 +124,10 @@ def _camera_view_proj(snapshot, origin):
     return cam["projection"] @ np.linalg.inv(cam["world"]) @ translate(origin)
 
 
-def raster_camera(snapshot, raster, origin, geometry, read=True):
+def raster_camera(snapshot, raster, origin, geometry, read=True, material=False):
     cam = snapshot.camera
     return raster(geometry, _camera_view_proj(snapshot, origin), snapshot.width, snapshot.height,
-                  cam["position"] - origin, cam["forward"], cam["ortho"], read=read)
+                  cam["position"] - origin, cam["forward"], cam["ortho"], read=read, material=material)
 
 
 def gbuffer_from_image(snapshot, origin, img):
@@ -129,7 +141,8 @@ def gbuffer_from_image(snapshot, origin, img):
         view = normalize(cam["position"] - origin - pos)
     nrm = normalize(img["normal"][:, :3].astype(np.float64))
     spec = img["spec"]
-    return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], spec[:, 3], ok)
+    return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], spec[:, 3], ok,
+                           coat=img["albedo"][:, 3], coat_alpha=img["normal"][:, 3], material=_material(img))
 
 
 def scene_extent(snapshot):
@@ -168,7 +181,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     _check(should_stop)
     t0 = time.perf_counter()
     geometry = _geometry(snapshot, origin)
-    cam_img = raster_camera(snapshot, raster, origin, geometry, read=read)
+    cam_img = raster_camera(snapshot, raster, origin, geometry, read=read, material=reference)
     if read:
         gbuf = gbuffer_from_image(snapshot, origin, cam_img)
         surface = _surface_passes(gbuf.position, gbuf.normal, gbuf.valid, snapshot, origin)
@@ -186,7 +199,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     images = []
     for f in faces:
         _check(should_stop)
-        images.append(raster_face(raster, geometry, f, read=read))
+        images.append(raster_face(raster, geometry, f, read=read, material=reference))
     timings["raster"] = time.perf_counter() - t0
     extent = scene_extent(snapshot)
     rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
@@ -278,9 +291,10 @@ def frame_buffers(snapshot, raster, settings):
     geometry = _geometry(snapshot, origin)
     gbuf = None
     if snapshot.camera is not None:
-        gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry))
+        gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry,
+                                                                  material=True))
     faces = rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm)
-    rsms = [rsm_from_image(f, raster_face(raster, geometry, f)) for f in faces]
+    rsms = [rsm_from_image(f, raster_face(raster, geometry, f, material=True)) for f in faces]
     return origin, gbuf, rsms
 
 

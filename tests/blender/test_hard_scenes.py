@@ -96,6 +96,8 @@ def test_black_albedo_gives_black_indirect(demo_scene, tmp_path, capfd):
         bsdf = m.node_tree.nodes["Principled BSDF"]
         bsdf.inputs["Base Color"].default_value = (0, 0, 0, 1)
         bsdf.inputs["Specular IOR Level"].default_value = 0.0
+        # a black *metal* still reflects at grazing angles (F82: F → 1 as cos → 0), as in Cycles
+        bsdf.inputs["Metallic"].default_value = 0.0
     assert np.all(indirect(demo_scene, tmp_path / "b.exr") == 0.0)
 
 

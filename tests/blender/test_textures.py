@@ -59,16 +59,18 @@ def textured_scene():
 def test_base_color_and_roughness_textures(vsgl_module, tmp_path):
     scene = textured_scene()
     _, gbuf, rsms = exported(scene, tmp_path)
-    a = gbuf.albedo.reshape(16, 16, 3)
+    a = gbuf.material.base.reshape(16, 16, 3)
     alpha = gbuf.alpha.reshape(16, 16)
-    # left half red, right half blue (1.0 and 0.0 decode to themselves); metallic 0 → albedo = base
+    # left half red, right half blue (1.0 and 0.0 decode to themselves): the base colour input
+    # (the G-buffer albedo also holds the layer weights, checked against Cycles elsewhere)
     np.testing.assert_allclose(a[:, 2], np.tile([1.0, 0.0, 0.0], (16, 1)), atol=1e-5)
     np.testing.assert_allclose(a[:, 13], np.tile([0.0, 0.0, 1.0], (16, 1)), atol=1e-5)
     # roughness 0.2 / 0.8 (Non-Color, luminance of a grey = the grey) → α = r²
     np.testing.assert_allclose(alpha[:, 2], 0.04, rtol=1e-4)
     np.testing.assert_allclose(alpha[:, 13], 0.64, rtol=1e-4)
+    np.testing.assert_allclose(gbuf.material.roughness.reshape(16, 16)[:, 13], 0.8, rtol=1e-5)
     # the RSM sees the same texture
-    ra = rsms[0].albedo[rsms[0].valid]
+    ra = rsms[0].material.base[rsms[0].valid]
     assert (ra[:, 0] > 0.99).any() and (ra[:, 2] > 0.99).any()
 
 
@@ -81,4 +83,4 @@ def test_srgb_byte_texture_is_decoded(vsgl_module, tmp_path):
     img.pixels.foreach_set(px.reshape(-1))
     _, gbuf, _ = exported(scene, tmp_path)
     want = ((0.5 + 0.055) / 1.055) ** 2.4          # sRGB 0.5 → linear 0.214
-    assert np.allclose(gbuf.albedo[gbuf.valid], want, atol=3e-3)
+    assert np.allclose(gbuf.material.base[gbuf.valid], want, atol=3e-3)

@@ -35,7 +35,7 @@ def random_tile(rng, hard):
 def kernel_radiance(g, vs, model, rough_cutoff=None):
     """max over pixels and channels of each VSGL's outgoing radiance, from the shading kernel."""
     floor = shading.variance_floor(vs, np.float64)
-    wd, wg = shading._chunk_kernel(model, "ggx", g.position, normalize(g.normal), normalize(g.view),
+    wd, wg, _ = shading._chunk_kernel(model, "ggx", g.position, normalize(g.normal), normalize(g.view),
                                    np.clip(g.alpha, 2.0 ** -31, 1.0), vs.mean, vs.variance, floor,
                                    -vs.axis, vs.sharpness, vs.component == vsgl.DIFFUSE, rough_cutoff)
     j = vs.intensity

@@ -184,11 +184,16 @@ def tile_stats(gbuffer, origin, ids, n_tiles):
     z_axis, z_half = cone(normalize(2.0 * nv[:, None] * n - v), front)
     nv_min = red(np.minimum, nv, 1.0, front)
     alpha = np.clip(gbuffer.alpha[valid], 2.0 ** -31, 1.0)
+    # a coat lobe widens the tile's α range and adds its factor to the specular bound: each lobe
+    # is bounded at the tile's smallest α with the sum of the lobes' largest factors
+    coat = np.maximum(gbuffer.coat[valid], 0.0)
+    alpha_c = np.where(coat > 0, np.clip(gbuffer.coat_alpha[valid], 2.0 ** -31, 1.0), alpha)
     return {"count": count, "centre": centre, "radius": radius, "axis": axis, "half": half,
             "z_axis": z_axis, "z_half": z_half, "nv_min": nv_min,
-            "alpha_min": red(np.minimum, alpha, 1.0), "alpha_max": red(np.maximum, alpha, 2.0 ** -31),
+            "alpha_min": red(np.minimum, np.minimum(alpha, alpha_c), 1.0),
+            "alpha_max": red(np.maximum, np.maximum(alpha, alpha_c), 2.0 ** -31),
             "rho_d": red(np.maximum, np.max(np.maximum(gbuffer.albedo[valid], 0.0), -1), 0.0),
-            "rho_s": red(np.maximum, np.max(np.maximum(gbuffer.specular[valid], 0.0), -1), 0.0)}
+            "rho_s": red(np.maximum, np.max(np.maximum(gbuffer.specular[valid], 0.0), -1) + coat, 0.0)}
 
 
 def glossy_coefficient_bound(alpha, nv):
@@ -347,9 +352,7 @@ def reference_level(gbuffer, width, height, vsgls, model, shade):
     if len(vsgls) == 0:
         return 0.0
     idx = sample_pixels(width, height)
-    from .shading import GBuffer
-    sub = GBuffer(gbuffer.position[idx], gbuffer.normal[idx], gbuffer.view[idx],
-                  gbuffer.albedo[idx], gbuffer.specular[idx], gbuffer.alpha[idx], gbuffer.valid[idx])
+    sub = gbuffer.take(idx)
     return reference_from_samples(shade(sub, vsgls, model, dtype=np.float32).total, sub.valid)
 
 

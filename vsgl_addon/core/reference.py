@@ -3,16 +3,22 @@
 Brute-force VPL sum (evaluation.md §2.1; Dachsbacher & Stamminger 2005), float64, no visibility —
 the exact quantity VSGLs approximate, with the exact BRDFs at both bounces::
 
-    I_k(ω)  = Φ_in,k · [ρ_d,k/π + ρ_s,k f_s(l_k, ω; α_k)] · max(0, n_k·ω)      (VPL intensity)
-    L(x, v) = Σ_k I_k(−ω_k) · [ρ_d/π + ρ_s f_s(v, ω_k; α)] · max(0, n·ω_k) / max(d_k², r_min²)
+    I_k(ω)  = Φ_in,k · f_k(ω, l_k) · max(0, n_k·ω)                          (VPL intensity)
+    L(x, v) = Σ_k I_k(−ω_k) · f_x(v, ω_k) · max(0, n·ω_k) / max(d_k², r_min²)
 
-with ω_k the direction from x to texel k and f_s the microfacet BRDF of :mod:`.brdf` (F = 1).
+with ω_k the direction from x to texel k. Where the G-buffer and the RSM carry their raw
+Principled inputs (``material``), f is Blender's Principled BSDF exactly as Cycles evaluates it
+(:func:`principled.brdf`: per-microfacet Fresnel, energy compensation, layer weights at the cosine
+towards the previous vertex — the camera at x, the receiver at texel k), and the texel's diffuse
+and glossy parts are scaled by its light's ray visibility: the oracle of the whole approximation.
+Otherwise ``f = ρ_d/π + ρ_s f_s`` with the F = 1 microfacet BRDF of :mod:`.brdf`, the oracle of
+the clustering for given albedo and specular colour.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from . import brdf
+from . import brdf, principled
 from .numerics import dot, normalize
 from .shading import Cancelled, GBuffer, Indirect
 from .vsgl import RSM
@@ -36,6 +42,10 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
     rho_s = rsm.specular[tex]
     a_y = rsm.alpha[tex]
     r2min = max(min_distance, 0.0) ** 2
+    exact = gbuffer.material is not None and rsm.material is not None
+    if exact:
+        mat_y = rsm.material.take(tex)
+        comp = np.asarray(rsm.components, float)
     tchunk = max(1, min(tex.size, chunk_pairs // 64))
     pchunk = max(1, chunk_pairs // tchunk)
     for p0 in range(0, pix.size, pchunk):
@@ -46,6 +56,7 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
         n = normalize(gbuffer.normal[sel])[:, None, :]
         v = normalize(gbuffer.view[sel])[:, None, :]
         ax = gbuffer.alpha[sel][:, None]
+        mat_x = gbuffer.material.take(sel) if exact else None
         acc_d = np.zeros((sel.size, 3))
         acc_g = np.zeros((sel.size, 3))
         for t0 in range(0, tex.size, tchunk):
@@ -54,15 +65,26 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
             d2 = dot(ell, ell)
             w = ell / np.sqrt(np.maximum(d2, 1e-300))[..., None]
             cos_y = np.maximum(dot(ny[None, s], -w), 0.0)
+            g = (cos_y * np.maximum(dot(n, w), 0.0) / np.maximum(d2, max(r2min, 1e-300)))
+            if exact:
+                # the texel's BSDF with Cycles' wi = towards the receiver (texels × pixels)
+                wt = -np.swapaxes(w, 0, 1)
+                fd_y, fg_y = principled.brdf(mat_y.take(np.arange(t0, min(t0 + tchunk, tex.size))),
+                                             ny[s][:, None], wt, ly[s][:, None])
+                emit = phi[None, s] * np.swapaxes(comp[0] * fd_y + comp[1] * fg_y, 0, 1)
+                weight = emit * g[..., None]
+                fd_x, fg_x = principled.brdf(mat_x, n, v, w)
+                acc_d += (weight * fd_x).sum(1)
+                acc_g += (weight * fg_x).sum(1)
+                continue
             f_y = brdf.specular_brdf(ny[None, s], ly[None, s], -w, a_y[None, s], ndf)
             emit = phi[None, s] * (rho_d[None, s] / np.pi + rho_s[None, s] * f_y[..., None])
-            g = (cos_y * np.maximum(dot(n, w), 0.0) / np.maximum(d2, max(r2min, 1e-300)))
             weight = emit * g[..., None]
             acc_d += weight.sum(1) / np.pi
             f_x = brdf.specular_brdf(n, v, w, ax, ndf)
             acc_g += (weight * f_x[..., None]).sum(1)
-        out_d[sel] = gbuffer.albedo[sel] * acc_d
-        out_g[sel] = gbuffer.specular[sel] * acc_g
+        out_d[sel] = acc_d if exact else gbuffer.albedo[sel] * acc_d
+        out_g[sel] = acc_g if exact else gbuffer.specular[sel] * acc_g
     return Indirect(out_d, out_g)
 
 
@@ -126,4 +148,4 @@ def representative_vpls(rsm: RSM, count) -> RSM:
         keep[k] = True
         flux[k] = np.where(rsm.valid[idx, None], rsm.flux[idx], 0.0).sum(0)
     return RSM(rsm.position, rsm.normal, rsm.albedo, rsm.specular, rsm.alpha, flux, rsm.to_light,
-               rsm.shape, keep, rsm.ndf)
+               rsm.shape, keep, rsm.ndf, rsm.material, rsm.components)

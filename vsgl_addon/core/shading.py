@@ -23,8 +23,12 @@ Receiver models (``model``):
 ``sg`` and ``asg-asg`` also use the 2024 diffuse term.
 
 The ASG/SG receivers multiply by ``f·cos/(D/D_peak)`` at the product lobe's dominant direction
-(§4.6 ``Ccoef``), times :func:`lobes.reflection_cap_ratio` where the 2^41 bandwidth clamp binds. Fresnel = 1 (as in the author's code). Pixels × VSGLs are processed in chunks of
-at most ``chunk_pairs`` pairs, so memory is O(chunk) at any resolution.
+(§4.6 ``Ccoef``), times :func:`lobes.reflection_cap_ratio` where the 2^41 bandwidth clamp binds.
+These F = 1 single-scatter lobe integrals are turned into Blender's Principled BSDF by the
+G-buffer's per-pixel factors (:func:`principled.receiver_weights`: lobe-averaged Fresnel, energy
+compensation, layer weights — the split EEVEE uses), and a coated pixel adds a second GGX lobe
+(``GBuffer.coat``). Pixels × VSGLs are processed in chunks of at most ``chunk_pairs`` pairs, so
+memory is O(chunk) at any resolution.
 """
 from __future__ import annotations
 
@@ -58,8 +62,12 @@ DEFAULT_MODEL = "pg2015"
 class GBuffer:
     """Camera-visible points as flat per-pixel arrays.
 
-    ``view`` is the unit direction from the point towards the camera; ``alpha`` GGX alpha;
-    ``valid`` False for background pixels (they get 0 and cost nothing).
+    ``view`` is the unit direction from the point towards the camera; ``albedo`` and ``specular``
+    the factors on the diffuse and base-lobe integrals (for the Principled BSDF its diffuse albedo
+    with layer weights and ``k·F̄``, :func:`principled.receiver_weights`); ``alpha`` GGX alpha;
+    ``coat`` the factor on a second GGX lobe of α ``coat_alpha`` (0: none); ``material`` the raw
+    :class:`principled.Principled` inputs where the oracles need them (else None); ``valid``
+    False for background pixels (they get 0 and cost nothing).
     """
     position: np.ndarray
     normal: np.ndarray
@@ -68,12 +76,19 @@ class GBuffer:
     specular: np.ndarray
     alpha: np.ndarray
     valid: np.ndarray | None = None
+    coat: np.ndarray | None = None
+    coat_alpha: np.ndarray | None = None
+    material: object = None
 
     def __post_init__(self):
         n = np.asarray(self.position).reshape(-1, 3).shape[0]
         for name in ("position", "normal", "view", "albedo", "specular"):
             setattr(self, name, np.asarray(getattr(self, name), dtype=np.float64).reshape(n, 3))
         self.alpha = np.broadcast_to(np.asarray(self.alpha, np.float64), (n,)).reshape(n)
+        self.coat = np.zeros(n) if self.coat is None else \
+            np.broadcast_to(np.asarray(self.coat, np.float64), (n,)).reshape(n)
+        self.coat_alpha = np.ones(n) if self.coat_alpha is None else \
+            np.broadcast_to(np.asarray(self.coat_alpha, np.float64), (n,)).reshape(n)
         valid = np.ones(n, bool) if self.valid is None else np.asarray(self.valid, bool).reshape(n)
         finite = np.all(np.isfinite(self.position), -1) & np.all(np.isfinite(self.normal), -1)
         finite &= np.all(np.isfinite(self.view), -1)
@@ -81,6 +96,12 @@ class GBuffer:
 
     def __len__(self):
         return int(self.position.shape[0])
+
+    def take(self, idx):
+        """The pixels ``idx`` as a GBuffer of their own."""
+        return GBuffer(self.position[idx], self.normal[idx], self.view[idx], self.albedo[idx],
+                       self.specular[idx], self.alpha[idx], self.valid[idx], self.coat[idx],
+                       self.coat_alpha[idx], None if self.material is None else self.material.take(idx))
 
 
 @dataclass
@@ -222,8 +243,9 @@ def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
 
 
 def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
-                  rough_cutoff=None):
-    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo.
+                  rough_cutoff=None, coat_alpha=None):
+    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
+    and with ``coat_alpha`` (C,) those of the coat lobe too (else None).
 
     Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
     dt = x.dtype
@@ -248,21 +270,22 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     else:
         diff = a * sg_clamped_cosine_integral(dot(nn, xi_m), kappa)
 
-    nv = dot(n, v)
-    front = (nv > 0)[:, None]
-    rough = alpha >= rough_cutoff if rough_cutoff is not None else np.zeros(alpha.shape, bool)
-    if not rough.any():
-        gl = _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a)
-    elif rough.all():
-        gl = _rough_glossy(ndf, n, v, alpha, xi_m, kappa, a)
-    else:
-        gl = np.empty_like(kappa)
-        s, r = ~rough, rough
-        gl[s] = _glossy(model, ndf, n[s], v[s], alpha[s], xi_m[s], kappa[s], log_a[s], a[s])
-        gl[r] = _rough_glossy(ndf, n[r], v[r], alpha[r], xi_m[r], kappa[r], a[r])
-    gl = np.where(front, gl, 0.0)
-    return (finite_or_zero(diff * inv_var).astype(dt, copy=False),
-            finite_or_zero(gl * inv_var).astype(dt, copy=False))
+    front = (dot(n, v) > 0)[:, None]
+
+    def lobe(al):
+        rough = al >= rough_cutoff if rough_cutoff is not None else np.zeros(al.shape, bool)
+        if not rough.any():
+            gl = _glossy(model, ndf, n, v, al, xi_m, kappa, log_a, a)
+        elif rough.all():
+            gl = _rough_glossy(ndf, n, v, al, xi_m, kappa, a)
+        else:
+            gl = np.empty_like(kappa)
+            s, r = ~rough, rough
+            gl[s] = _glossy(model, ndf, n[s], v[s], al[s], xi_m[s], kappa[s], log_a[s], a[s])
+            gl[r] = _rough_glossy(ndf, n[r], v[r], al[r], xi_m[r], kappa[r], a[r])
+        return finite_or_zero(np.where(front, gl, 0.0) * inv_var).astype(dt, copy=False)
+    return (finite_or_zero(diff * inv_var).astype(dt, copy=False), lobe(alpha),
+            None if coat_alpha is None else lobe(coat_alpha))
 
 
 def _tile_ranges(tiles, kept, chunk_pairs):
@@ -339,10 +362,15 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         n = asf(normalize(gbuffer.normal[sel]), dtype)
         v = asf(normalize(gbuffer.view[sel]), dtype)
         al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
-        wd, wg = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
-                               eta[cols], comp_diffuse[cols], rough_cutoff)
+        coat = gbuffer.coat[sel]
+        al_c = asf(np.clip(gbuffer.coat_alpha[sel], 2.0 ** -31, 1.0), dtype) if np.any(coat > 0) else None
+        wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
+                                   eta[cols], comp_diffuse[cols], rough_cutoff, al_c)
         out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j[cols])   # chunks write disjoint rows
-        out_g[sel] = asf(gbuffer.specular[sel], dtype) * (wg @ j[cols])
+        glossy = asf(gbuffer.specular[sel], dtype) * (wg @ j[cols])
+        if wc is not None:                       # the coat: a second GGX lobe (principled.py)
+            glossy += asf(coat, dtype)[:, None] * (wc @ j[cols])
+        out_g[sel] = glossy
         return sel.size
 
     done = 0

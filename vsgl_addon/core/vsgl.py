@@ -43,7 +43,10 @@ class RSM:
 
     ``flux`` is the incident flux Φ_in per texel (RGB, W) and ``to_light`` the unit direction from
     the texel to the light, both from :mod:`.lights`; ``alpha`` is GGX alpha (:func:`brdf.ggx_alpha`);
-    ``valid`` marks texels that saw geometry.
+    ``valid`` marks texels that saw geometry. ``albedo`` and ``specular`` are what the texel
+    reflects diffusely and glossily per unit incident flux (for the Principled BSDF
+    :func:`principled.texel_weights`); ``material`` the raw Principled inputs where the oracles
+    need them and ``components`` the light's (diffuse, glossy) ray-visibility factors.
     """
     position: np.ndarray
     normal: np.ndarray
@@ -55,6 +58,8 @@ class RSM:
     shape: tuple
     valid: np.ndarray | None = None
     ndf: str = "ggx"
+    material: object = None
+    components: tuple = (1.0, 1.0)
 
     def __post_init__(self):
         n = int(np.prod(self.shape))

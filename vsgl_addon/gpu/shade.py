@@ -127,14 +127,15 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
 
 def gbuffer_textures(gbuffer, origin, width):
     """A :class:`core.shading.GBuffer` as the kernels' textures, ``width`` pixels a row:
-    positions about ``origin`` (H8; w = valid), unit normals and views, GGX α in ``spec``'s w."""
+    positions about ``origin`` (H8; w = valid), unit normals and views, GGX α in ``spec``'s w,
+    the coat lobe's factor in ``albedo``'s w and its α in ``nor``'s w (as gpu/raster.py writes)."""
     n = len(gbuffer)
     valid = gbuffer.valid
     cols = {
         "pos": [np.where(valid[:, None], gbuffer.position - origin, 0.0), valid.astype(np.float32)],
-        "nor": [normalize(gbuffer.normal), np.zeros(n)],
+        "nor": [normalize(gbuffer.normal), np.clip(gbuffer.coat_alpha, 2.0 ** -31, 1.0)],
         "view": [normalize(gbuffer.view), np.zeros(n)],
-        "albedo": [gbuffer.albedo, np.zeros(n)],
+        "albedo": [gbuffer.albedo, gbuffer.coat],
         "spec": [gbuffer.specular, np.clip(gbuffer.alpha, 2.0 ** -31, 1.0)],
     }
     return {key: textures.upload(*textures.pack(c, n, width)) for key, c in cols.items()}

@@ -17,12 +17,11 @@ from .lights import export_lights
 
 @dataclass
 class SceneSnapshot:
-    #: per-corner world positions (T·3, 3) float64, normals, and per-corner material rows
+    #: per-corner world positions (T·3, 3) float64 and normals
     positions: np.ndarray
     normals: np.ndarray
-    albedo: np.ndarray
-    specular: np.ndarray
-    roughness: np.ndarray
+    #: one row of packed Principled inputs per material (core.principled.Principled.packed)
+    materials: np.ndarray
     lights: list
     camera: dict | None
     width: int
@@ -88,8 +87,13 @@ def _mesh_arrays(obj, matrix):
     return p, n, np.repeat(mat_i, 3), slots, uvs
 
 
-def export_scene(depsgraph, width, height) -> SceneSnapshot:
-    """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph."""
+def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
+    """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph.
+
+    ``width × height`` is the full frame (resolution percentage applied). ``region`` is
+    ``(x, y, w, h)``, the render border in pixels of that frame (bottom-left origin), or None:
+    the snapshot is then ``w × h`` and its projection covers only those pixels (:func:`camera_view`).
+    """
     scene = depsgraph.scene_eval
     warnings = []
     pos, nor, mats, slots_per_obj, mat_rows, uv_per_obj, uv = [], [], [], [], [], [], []
@@ -134,18 +138,53 @@ def export_scene(depsgraph, width, height) -> SceneSnapshot:
                 images[ref.key] = image_pixels(ref, ref is prm["rough_tex"])
     lights, light_warnings = export_lights(depsgraph)
     warnings += light_warnings
-    camera = None
-    cam_obj = scene.camera
-    if cam_obj is not None:
-        proj = np.array(cam_obj.calc_matrix_camera(depsgraph, x=width, y=height,
-                                                   scale_x=scene.render.pixel_aspect_x,
-                                                   scale_y=scene.render.pixel_aspect_y))
-        world = np.array(cam_obj.matrix_world, dtype=np.float64)
-        camera = {"projection": proj, "world": world, "position": world[:3, 3].copy(),
-                  "ortho": cam_obj.data.type == "ORTHO", "forward": -world[:3, 2]}
-    return SceneSnapshot(positions, normals, table["albedo"][rows], table["specular"][rows],
-                         table["roughness"][rows], lights, camera, width, height, warnings,
+    camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
+    if camera_warning:
+        warnings.append(camera_warning)
+    if region is not None:
+        width, height = region[2], region[3]
+    return SceneSnapshot(positions, normals, table["packed"], lights, camera, width, height, warnings,
                          uv, rows, table["params"], images)
+
+
+PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "
+                     "(use a perspective or orthographic camera)")
+
+
+def panoramic(cam_obj):
+    """Whether the render camera is panoramic (no projection matrix a rasterizer can use)."""
+    return cam_obj is not None and cam_obj.type == "CAMERA" and cam_obj.data.type == "PANO"
+
+
+def camera_view(depsgraph, cam_obj, width, height, region=None):
+    """``(camera dict or None, warning or None)`` of the render camera for a ``width × height``
+    frame, cropped to ``region`` = ``(x, y, w, h)`` pixels when a render border is set.
+
+    ``calc_matrix_camera`` applies sensor fit, lens/ortho scale, shift and pixel aspect for the
+    full frame. A border must show the full frame's pixels, not a squeezed whole view, so the
+    clip-space x/y are remapped to the border's NDC window: its pixel centres then sit exactly
+    where the full frame's do, and only the border is rasterized and shaded.
+    A panoramic camera has no projection matrix a rasterizer can use (calc_matrix_camera returns
+    a plain perspective one): no camera, so the frame stays black instead of wrong.
+    """
+    if cam_obj is None:
+        return None, None
+    if panoramic(cam_obj):
+        return None, PANORAMIC_MESSAGE
+    render = depsgraph.scene_eval.render
+    proj = np.array(cam_obj.calc_matrix_camera(depsgraph, x=width, y=height,
+                                               scale_x=render.pixel_aspect_x,
+                                               scale_y=render.pixel_aspect_y), dtype=np.float64)
+    if region is not None:
+        x, y, w, h = region
+        crop = np.eye(4)     # ndc' = ndc·W/w + (W − 2x − w)/w maps pixels [x, x+w) onto [−1, 1]
+        crop[0, 0], crop[0, 3] = width / w, (width - 2.0 * x - w) / w
+        crop[1, 1], crop[1, 3] = height / h, (height - 2.0 * y - h) / h
+        proj = crop @ proj
+    world = np.array(cam_obj.matrix_world, dtype=np.float64)
+    ortho = cam_obj.type == "CAMERA" and cam_obj.data.type == "ORTHO"
+    return {"projection": proj, "world": world, "position": world[:3, 3].copy(),
+            "ortho": ortho, "forward": -world[:3, 2]}, None
 
 
 def _corner_uvs(rows, uvs, params):

@@ -1,14 +1,29 @@
 """Blender lights → plain dicts with radiometric quantities (core conventions, blender-5.md §7).
 
 Point and spot: radiant intensity ``I = P/(4π)·colour`` W/sr (the spot is not renormalised by its
-cone); sun: irradiance ``S·colour`` W/m². Area lights are not VSGL casters yet: they are skipped
-with a warning (their direct light still comes from EEVEE).
+cone); sun: irradiance ``S·colour`` W/m². The colour is Cycles' strength colour (principled.md §5,
+``blender/light.cpp``): ``color × temperature_color (if use_temperature) × 2^exposure``. Area lights
+are not VSGL casters yet: they are skipped with a warning (their direct light still comes from
+EEVEE).
+
+Ray visibility, as Cycles applies it to next-event estimation (``light_object_shader_flags``,
+``_surface_shader_exclude``): a light invisible to diffuse rays lights no diffuse closure, one
+invisible to glossy rays no glossy closure — so an RSM texel's diffuse or glossy VPL component
+gets no flux from it (``components``: diffuse, glossy factors 0/1).
 """
 from __future__ import annotations
 
 import numpy as np
 
 SUPPORTED = {"SPOT", "POINT", "SUN"}
+
+
+def light_colour(data):
+    """Cycles' strength per watt: ``color · temperature_color · 2^exposure`` (blender/light.cpp)."""
+    color = np.array(data.color[:3], float)
+    if getattr(data, "use_temperature", False):
+        color = color * np.array(data.temperature_color[:3], float)
+    return color * 2.0 ** float(getattr(data, "exposure", 0.0))
 
 
 def export_lights(depsgraph):
@@ -27,7 +42,7 @@ def export_lights(depsgraph):
         m = np.array(inst.matrix_world, dtype=np.float64)
         axis = -m[:3, 2]
         axis = axis / max(np.linalg.norm(axis), 1e-30)
-        color = np.array(data.color[:3], float)
+        color = light_colour(data)
         entry = {"name": obj.name, "type": data.type, "position": m[:3, 3].copy(), "axis": axis,
                  "up": m[:3, 1] / max(np.linalg.norm(m[:3, 1]), 1e-30)}
         if data.type == "SUN":
@@ -37,7 +52,8 @@ def export_lights(depsgraph):
         if data.type == "SPOT":
             entry["spot_size"] = float(data.spot_size)
             entry["spot_blend"] = float(data.spot_blend)
-        if np.all(entry.get("intensity", entry.get("irradiance")) <= 0):
+        entry["components"] = (float(obj.visible_diffuse), float(obj.visible_glossy))
+        if np.all(entry.get("intensity", entry.get("irradiance")) <= 0) or not any(entry["components"]):
             continue
         lights.append(entry)
     warnings = []

@@ -1,8 +1,6 @@
-"""Principled BSDF parameters → the VSGL material table (diffuse albedo, specular colour, roughness).
-
-Mapping (Fresnel = 1 in the VSGL model, vsgl-math.md §4.9): the dielectric specular colour is
-Blender's F0 ``((ior − 1)/(ior + 1))² · 2·specular_ior_level · specular_tint``, blended to the base
-colour by ``metallic``; the diffuse albedo is ``base · (1 − metallic)``. An Image Texture node
+"""Principled BSDF sockets → the VSGL material table: one row of Principled inputs per material
+(:class:`core.principled.Principled`, packed as the raster's vertex attributes), evaluated as
+Cycles evaluates them by core/principled and its GLSL twin. An Image Texture node
 feeding Base Color (its Color) or Roughness (Color as luminance, or Alpha) is sampled in the raster
 shader (:class:`TextureRef`); inputs driven by any other node use the socket's default value, and
 every such material is named in one warning.
@@ -10,6 +8,8 @@ every such material is named in one warning.
 from __future__ import annotations
 
 import numpy as np
+
+from ..core import principled
 
 DEFAULT = {"albedo": (0.8, 0.8, 0.8), "specular": (0.04, 0.04, 0.04), "roughness": 0.5}
 
@@ -62,16 +62,27 @@ def _image_link(sock):
     return TextureRef(node.image, link.from_socket.name, uv_map)
 
 
+#: Principled inputs VSGL does not model; a material using them is named in a warning
+UNMODELLED = (("Transmission Weight", 0.0), ("Subsurface Weight", 0.0), ("Sheen Weight", 0.0))
+
+
 def principled_parameters(material):
-    """Parameters of one material: dict with albedo, specular, roughness, metallic, f0, the
-    TextureRefs ``base_tex``/``rough_tex`` (or None) and ``exact`` (False on any fallback)."""
-    out = {"albedo": DEFAULT["albedo"], "specular": DEFAULT["specular"], "roughness": DEFAULT["roughness"],
-           "metallic": 0.0, "f0": DEFAULT["specular"], "base_tex": None, "rough_tex": None, "exact": True}
+    """Parameters of one material: dict with the Principled inputs of
+    :class:`core.principled.Principled` (``inputs``: base, metallic, roughness, ior (adjusted by
+    Specular IOR Level), tint, coat weight/roughness/ior/tint), the TextureRefs
+    ``base_tex``/``rough_tex`` (or None), ``exact`` (False on any fallback) and ``unmodelled``
+    (the names of non-zero inputs VSGL ignores)."""
+    base = np.array(DEFAULT["albedo"], float)
+    out = {"inputs": _inputs(base, 0.0, DEFAULT["roughness"], 0.5, 1.5, (1.0, 1.0, 1.0), 0.0, 0.03, 1.5,
+                             (1.0, 1.0, 1.0)),
+           "base_tex": None, "rough_tex": None, "exact": True, "unmodelled": ()}
     if material is None:
         return out
     node = _principled(material)
     if node is None:
-        out.update(albedo=tuple(material.diffuse_color[:3]), roughness=float(material.roughness), exact=False)
+        out["inputs"] = _inputs(np.array(material.diffuse_color[:3], float), 0.0, float(material.roughness),
+                                0.5, 1.5, (1.0, 1.0, 1.0), 0.0, 0.03, 1.5, (1.0, 1.0, 1.0))
+        out["exact"] = False
         return out
     exact = True
     textures = {}
@@ -90,19 +101,25 @@ def principled_parameters(material):
         v = sock.default_value
         return tuple(v) if hasattr(v, "__len__") else float(v)
 
-    base = np.array(value("Base Color", (0.8, 0.8, 0.8, 1.0))[:3], float)
-    metallic = float(np.clip(value("Metallic", 0.0), 0, 1))
-    rough = float(np.clip(value("Roughness", 0.5), 0, 1))
-    level = float(max(value("Specular IOR Level", 0.5), 0.0))
-    tint = np.array(value("Specular Tint", (1.0, 1.0, 1.0, 1.0))[:3], float)
-    ior = float(max(value("IOR", 1.5), 1.0))
-    f0 = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level * tint
-    spec = np.clip((1.0 - metallic) * f0 + metallic * base, 0.0, 1.0)
-    albedo = np.clip(base * (1.0 - metallic), 0.0, 1.0)
-    out.update(albedo=tuple(albedo), specular=tuple(spec), roughness=rough, metallic=metallic,
-               f0=tuple(np.clip(f0, 0.0, 1.0)), base_tex=textures.get("Base Color"),
-               rough_tex=textures.get("Roughness"), exact=exact)
+    out["inputs"] = _inputs(np.array(value("Base Color", (0.8, 0.8, 0.8, 1.0))[:3], float),
+                            value("Metallic", 0.0), value("Roughness", 0.5), value("Specular IOR Level", 0.5),
+                            value("IOR", 1.5), value("Specular Tint", (1.0, 1.0, 1.0, 1.0))[:3],
+                            value("Coat Weight", 0.0), value("Coat Roughness", 0.03), value("Coat IOR", 1.5),
+                            value("Coat Tint", (1.0, 1.0, 1.0, 1.0))[:3])
+    out.update(base_tex=textures.get("Base Color"), rough_tex=textures.get("Roughness"), exact=exact,
+               unmodelled=tuple(n for n, zero in UNMODELLED if float(value(n, zero)) > zero))
     return out
+
+
+def _inputs(base, metallic, roughness, level, ior, tint, coat_weight, coat_roughness, coat_ior, coat_tint):
+    """One material's row of :class:`core.principled.Principled` inputs (clamped as Cycles
+    clamps them; the dielectric IOR adjusted by Specular IOR Level, closure.h 411–420)."""
+    return {"base": tuple(np.maximum(base, 0.0)), "metallic": float(np.clip(metallic, 0, 1)),
+            "roughness": float(np.clip(roughness, 0, 1)),
+            "ior": float(principled.adjusted_ior(max(float(ior), 1.0), float(level))),
+            "tint": tuple(np.maximum(np.asarray(tint, float), 0.0)),
+            "coat_weight": float(np.clip(coat_weight, 0, 1)), "coat_roughness": float(np.clip(coat_roughness, 0, 1)),
+            "coat_ior": float(max(coat_ior, 1.0)), "coat_tint": tuple(np.maximum(np.asarray(coat_tint, float), 0.0))}
 
 
 def material_table(materials):
@@ -114,16 +131,20 @@ def material_table(materials):
     if None not in uniq:
         uniq.insert(0, None)
     rows = [principled_parameters(m) for m in uniq]
-    table = {"albedo": np.array([r["albedo"] for r in rows], float),
-             "specular": np.array([r["specular"] for r in rows], float),
-             "roughness": np.array([r["roughness"] for r in rows], float),
-             "params": rows}
+    packed = principled.Principled(**{f: np.array([r["inputs"][f] for r in rows], float)
+                                      for f in principled.FIELDS}).packed()
+    table = {"packed": packed, "params": rows}
     approx = sorted(m.name for m, r in zip(uniq, rows) if m is not None and not r["exact"])
     warnings = []
     if approx:
         warnings.append("VSGL reads Principled BSDF socket values and Image Textures on Base Color/"
                         "Roughness only; using the socket values (or the viewport colour) for: "
                         + ", ".join(approx))
+    ignored = sorted(f"{m.name} ({', '.join(r['unmodelled'])})" for m, r in zip(uniq, rows)
+                     if m is not None and r["unmodelled"])
+    if ignored:
+        warnings.append("VSGL does not model Principled transmission, subsurface or sheen; ignored for: "
+                        + ", ".join(ignored))
 
     def index_of(m):
         return uniq.index(m)

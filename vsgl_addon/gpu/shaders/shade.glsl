@@ -2,7 +2,8 @@
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
- * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). */
+ * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). A coated pixel adds a second GGX
+ * lobe (core/principled.py: the coat). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -92,17 +93,68 @@ float glossy_2024(Pixel2024 P, vec3 n, float alpha, vec3 xi, float kappa, float 
 
 float finite_weight(float w) { return (w >= 0.0 && w <= FLT_MAX) ? w : 0.0; }
 
+/* One GGX lobe of the receiver (the base, or the coat), set up once per pixel. */
+struct Lobe {
+  float alpha;
+#if MODEL == 3
+  Pixel2024 P;
+#else
+  vec3 rx, ry, rz;
+  float rlx, rly, eta_r, cap_ratio;
+#endif
+};
+
+Lobe setup_lobe(vec3 n, vec3 v, float alpha)
+{
+  Lobe L;
+  L.alpha = alpha;
+#if MODEL == 3
+  L.P = setup_2024(n, v, alpha);
+#else
+  reflection_asg(n, v, alpha, L.rx, L.ry, L.rz, L.rlx, L.rly);
+  L.eta_r = 2.0 * sqrt(L.rlx * L.rly);
+  L.cap_ratio = reflection_cap_ratio(L.rlx, L.rly, n, v, alpha);
+#endif
+  return L;
+}
+
 /* The receiver, set once per pixel in main() and read by shade_pair(). */
 vec3 x, n, v;
-float alpha;
-bool front;
-vec3 acc_d, acc_g;
+bool front, has_coat;
+vec3 acc_d, acc_g, acc_c;
+Lobe base_lobe, coat_lobe;
+
+/* The glossy weight of lobe L for the SG light (xi, kappa, amplitude a = exp(log_a)). */
+float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a)
+{
+  if (!front) {
+    return 0.0;
+  }
+  if (L.alpha >= rough_cutoff) {
+    /* rough-receiver shortcut (core.shading._rough_glossy): the BRDF at the light lobe axis */
+    return ggx_brdf(n, v, xi, L.alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
+  }
 #if MODEL == 3
-Pixel2024 P;
+  return glossy_2024(L.P, n, L.alpha, xi, kappa, log_a);
 #else
-vec3 rx, ry, rz;
-float rlx, rly, eta_r, cap_ratio;
+  vec3 w_dom = safe_normalize(L.eta_r * L.rz + kappa * xi, vec3(0.0, 0.0, 1.0));
+  float coef = brdf_cos_over_ndf(n, v, w_dom, L.alpha) * L.cap_ratio;
+#  if MODEL == 0
+  float integral = asg_sg_product_integral(L.rx, L.ry, L.rz, L.rlx, L.rly, xi, kappa);
+#  elif MODEL == 1
+  vec3 xi2;
+  float k2, la2;
+  sg_product(L.rz, L.eta_r, xi, kappa, xi2, k2, la2);
+  float integral = exp(la2) * sg_integral(k2);
+#  else
+  vec3 tl, bl;
+  onb_duff(xi, tl, bl);
+  float integral = asg_asg_product_integral(L.rx, L.ry, L.rz, L.rlx, L.rly, tl, bl, xi,
+                                            0.5 * kappa, 0.5 * kappa);
+#  endif
+  return coef * a * integral;
 #endif
+}
 
 /* Adds the diffuse and glossy weights × J of the VSGL at table position tp. */
 void shade_pair(ivec2 tp)
@@ -132,35 +184,11 @@ void shade_pair(ivec2 tp)
 #else
   wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
 #endif
-  float wg = 0.0;
-  if (front && alpha >= rough_cutoff) {
-    /* rough-receiver shortcut (core.shading._rough_glossy): the BRDF at the light lobe axis */
-    wg = ggx_brdf(n, v, xi, alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
-  }
-  else if (front) {
-#if MODEL == 3
-    wg = glossy_2024(P, n, alpha, xi, kappa, log_a);
-#else
-    vec3 w_dom = safe_normalize(eta_r * rz + kappa * xi, vec3(0.0, 0.0, 1.0));
-    float coef = brdf_cos_over_ndf(n, v, w_dom, alpha) * cap_ratio;
-#  if MODEL == 0
-    float integral = asg_sg_product_integral(rx, ry, rz, rlx, rly, xi, kappa);
-#  elif MODEL == 1
-    vec3 xi2;
-    float k2, la2;
-    sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
-    float integral = exp(la2) * sg_integral(k2);
-#  else
-    vec3 tl, bl;
-    onb_duff(xi, tl, bl);
-    float integral = asg_asg_product_integral(rx, ry, rz, rlx, rly, tl, bl, xi,
-                                              0.5 * kappa, 0.5 * kappa);
-#  endif
-    wg = coef * a * integral;
-#endif
-  }
   acc_d += finite_weight(wd * inv_var) * t2.rgb;
-  acc_g += finite_weight(wg * inv_var) * t2.rgb;
+  acc_g += finite_weight(lobe_weight(base_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
+  if (has_coat) {
+    acc_c += finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
+  }
 }
 
 void main()
@@ -171,18 +199,17 @@ void main()
   }
   acc_d = vec3(0.0);
   acc_g = vec3(0.0);
-  vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
+  acc_c = vec3(0.0);
+  /* albedo.w: the coat lobe's factor, normal.w its GGX alpha (gpu/raster.py) */
+  vec4 albedo = texelFetch(g_albedo, px, 0);
   vec4 spec = texelFetch(g_spec, px, 0);
   if (load_receiver(px, x, n, v)) {
-    alpha = clamp(spec.w, ALPHA_MIN, 1.0);
     front = dot(n, v) > 0.0;
-#if MODEL == 3
-    P = setup_2024(n, v, alpha);
-#else
-    reflection_asg(n, v, alpha, rx, ry, rz, rlx, rly);
-    eta_r = 2.0 * sqrt(rlx * rly);
-    cap_ratio = reflection_cap_ratio(rlx, rly, n, v, alpha);
-#endif
+    base_lobe = setup_lobe(n, v, clamp(spec.w, ALPHA_MIN, 1.0));
+    has_coat = albedo.w > 0.0;
+    if (has_coat) {
+      coat_lobe = setup_lobe(n, v, clamp(texelFetch(g_nor, px, 0).w, ALPHA_MIN, 1.0));
+    }
 #if CULL
     /* the VSGLs this pixel's tile keeps (core/culling.py, gpu/cull.py): 64 per mask texel,
      * 16 bits per channel (exact in float32), the set bits visited with findLSB — a loop that
@@ -218,6 +245,6 @@ void main()
     }
 #endif
   }
-  imageStore(out_diffuse, px, vec4(albedo * acc_d, 1.0));
-  imageStore(out_glossy, px, vec4(spec.rgb * acc_g, 1.0));
+  imageStore(out_diffuse, px, vec4(albedo.rgb * acc_d, 1.0));
+  imageStore(out_glossy, px, vec4(spec.rgb * acc_g + albedo.w * acc_c, 1.0));
 }

@@ -37,16 +37,20 @@ void main()
       continue;
     }
     vec4 spec = texelFetch(g_spec, px, 0);
+    vec4 alb = texelFetch(g_albedo, px, 0);
     float alpha = clamp(spec.w, ALPHA_MIN, 1.0);
+    /* a coat lobe (albedo.w factor, normal.w alpha) widens the tile's alpha range and adds its
+     * factor to the specular bound (core/culling.tile_statistics) */
+    float alpha_c = alb.w > 0.0 ? clamp(texelFetch(g_nor, px, 0).w, ALPHA_MIN, 1.0) : alpha;
     float nv = dot(n, v);
     count += 1.0;
     lo = min(lo, p);
     hi = max(hi, p);
     ns += n;
-    a_min = min(a_min, alpha);
-    a_max = max(a_max, alpha);
-    rho_d = max(rho_d, max3(texelFetch(g_albedo, px, 0).rgb));
-    rho_s = max(rho_s, max3(spec.rgb));
+    a_min = min(a_min, min(alpha, alpha_c));
+    a_max = max(a_max, max(alpha, alpha_c));
+    rho_d = max(rho_d, max3(alb.rgb));
+    rho_s = max(rho_s, max3(spec.rgb) + max(alb.w, 0.0));
     if (nv > 0.0) {
       fcount += 1.0;
       zs += mirror(n, v);
