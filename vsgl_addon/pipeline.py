@@ -84,6 +84,8 @@ def _geometry(snapshot, origin):
                        "rough": prm["rough_tex"].key if prm and prm["rough_tex"] else None})
     mats = np.asarray(snapshot.materials, np.float32).reshape(-1, 16)
     packed = mats[rows[order]] if len(mats) else np.zeros((n, 16), np.float32)
+    if snapshot.ray_class is not None:
+        packed[:, 15] = snapshot.ray_class[order]       # m3.w: the object's ray visibility bits
     out = {"pos": (snapshot.positions - origin)[order].astype(np.float32),
            "nor": snapshot.normals[order].astype(np.float32),
            "uv": uv[order].astype(np.float32),
@@ -95,10 +97,35 @@ def _geometry(snapshot, origin):
 
 def raster_face(raster, geometry, face, read=True, material=False):
     """One RSM face: texels carry what they reflect per unit incident flux (raster.py), scaled by
-    the light's diffuse and glossy ray visibility (scene/lights.py ``components``)."""
+    the light's diffuse and glossy ray visibility (scene/lights.py ``components``), and only
+    texels of the face's receiver class are covered (:func:`receiver_faces`)."""
     n = face["resolution"]
     return raster(geometry, face["view_proj"], n, n, face["eye"], face["axis"], face["ortho"], read=read,
-                  rsm=face["light"].get("components", (1.0, 1.0)), material=material)
+                  rsm=face["light"].get("components", (1.0, 1.0)), material=material,
+                  receiver_class=face.get("receiver_class", 0))
+
+
+def receiver_faces(snapshot, faces):
+    """Each RSM face once per receiver class of the scene's shadow-casting objects: the
+    diffuse/glossy bits of their ray visibility (Cycles: an object hidden from glossy rays is
+    not seen by the receivers' glossy lobes, so what it bounces reaches diffuse receivers only).
+    A scene where every object is visible to both — nearly every scene — keeps its faces as they
+    are; otherwise a face's VSGL budget is split evenly over the classes."""
+    rc = snapshot.ray_class
+    classes = [0] if rc is None else sorted({int(c) & 3 for c in np.unique(rc)})
+    if classes == [0]:
+        return faces
+    out = []
+    for f in faces:
+        for c in classes:
+            if c == 3:                       # hidden from both: it bounces nothing
+                continue
+            g = dict(f)
+            g["receiver_class"] = c
+            g["receivers"] = (0.0 if c & 1 else 1.0, 0.0 if c & 2 else 1.0)
+            g["budget_share"] = 1.0 / len([k for k in classes if k != 3])
+            out.append(g)
+    return out
 
 
 def _material(img):
@@ -116,7 +143,8 @@ def rsm_from_image(face, img):
     flux, to_light = face_flux(face, pos)
     return vsgl.RSM(pos, normalize(img["normal"][:, :3].astype(np.float64)), img["albedo"][:, :3],
                     img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok,
-                    material=_material(img), components=face["light"].get("components", (1.0, 1.0)))
+                    material=_material(img), components=face["light"].get("components", (1.0, 1.0)),
+                    receivers=face.get("receivers", (1.0, 1.0)))
 
 
 def _camera_view_proj(snapshot, origin):
@@ -195,7 +223,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         surface = _surface_passes(pos[:, :3], nrm[:, :3], valid, snapshot, origin)
         del pos, nrm
         gbuf = None
-    faces = rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm)
+    faces = receiver_faces(snapshot, rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm))
     images = []
     for f in faces:
         _check(should_stop)
@@ -210,14 +238,16 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     sets = []
     for i, f in enumerate(faces):
         _check(should_stop)
+        count = max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0))))
         if glsl:
             from .gpu import generate as gpu_generate
             vs_f = gpu_generate.generate_textures(
                 _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
-                settings.clustering, settings.level, settings.vsgl_count, extent)
+                settings.clustering, settings.level, count, extent)
         else:
-            vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level,
-                                 count=settings.vsgl_count, extent=extent)
+            vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level, count=count, extent=extent)
+        if "receivers" in f:
+            vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
         sets.append(vs_f)
     vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
@@ -293,7 +323,7 @@ def frame_buffers(snapshot, raster, settings):
     if snapshot.camera is not None:
         gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry,
                                                                   material=True))
-    faces = rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm)
+    faces = receiver_faces(snapshot, rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm))
     rsms = [rsm_from_image(f, raster_face(raster, geometry, f, material=True)) for f in faces]
     return origin, gbuf, rsms
 

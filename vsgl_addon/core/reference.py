@@ -43,6 +43,7 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
     a_y = rsm.alpha[tex]
     r2min = max(min_distance, 0.0) ** 2
     exact = gbuffer.material is not None and rsm.material is not None
+    rec_d, rec_g = (float(x) for x in rsm.receivers)     # its objects' ray visibility
     if exact:
         mat_y = rsm.material.take(tex)
         comp = np.asarray(rsm.components, float)
@@ -83,8 +84,8 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
             acc_d += weight.sum(1) / np.pi
             f_x = brdf.specular_brdf(n, v, w, ax, ndf)
             acc_g += (weight * f_x[..., None]).sum(1)
-        out_d[sel] = acc_d if exact else gbuffer.albedo[sel] * acc_d
-        out_g[sel] = acc_g if exact else gbuffer.specular[sel] * acc_g
+        out_d[sel] = rec_d * (acc_d if exact else gbuffer.albedo[sel] * acc_d)
+        out_g[sel] = rec_g * (acc_g if exact else gbuffer.specular[sel] * acc_g)
     return Indirect(out_d, out_g)
 
 
@@ -148,4 +149,4 @@ def representative_vpls(rsm: RSM, count) -> RSM:
         keep[k] = True
         flux[k] = np.where(rsm.valid[idx, None], rsm.flux[idx], 0.0).sum(0)
     return RSM(rsm.position, rsm.normal, rsm.albedo, rsm.specular, rsm.alpha, flux, rsm.to_light,
-               rsm.shape, keep, rsm.ndf, rsm.material, rsm.components)
+               rsm.shape, keep, rsm.ndf, rsm.material, rsm.components, rsm.receivers)

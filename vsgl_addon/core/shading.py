@@ -341,6 +341,7 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     eta = asf(vsgls.sharpness, dtype)
     j = asf(vsgls.intensity, dtype)
     comp_diffuse = vsgls.component == DIFFUSE
+    rec = None if vsgls.receivers is None else asf(vsgls.receiver_factors, dtype)
     floor = dtype.type(variance_floor(vsgls, dtype))
     chunk = max(16, int(chunk_pairs) // k)
     if cull is None:
@@ -366,10 +367,13 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         al_c = asf(np.clip(gbuffer.coat_alpha[sel], 2.0 ** -31, 1.0), dtype) if np.any(coat > 0) else None
         wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
                                    eta[cols], comp_diffuse[cols], rough_cutoff, al_c)
-        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ j[cols])   # chunks write disjoint rows
-        glossy = asf(gbuffer.specular[sel], dtype) * (wg @ j[cols])
+        jd = jg = j[cols]
+        if rec is not None:                      # VSGLs of objects hidden from diffuse/glossy rays
+            jd, jg = jd * rec[cols, 0:1], jg * rec[cols, 1:2]
+        out_d[sel] = asf(gbuffer.albedo[sel], dtype) * (wd @ jd)   # chunks write disjoint rows
+        glossy = asf(gbuffer.specular[sel], dtype) * (wg @ jg)
         if wc is not None:                       # the coat: a second GGX lobe (principled.py)
-            glossy += asf(coat, dtype)[:, None] * (wc @ j[cols])
+            glossy += asf(coat, dtype)[:, None] * (wc @ jg)
         out_g[sel] = glossy
         return sel.size
 

@@ -46,7 +46,8 @@ class RSM:
     ``valid`` marks texels that saw geometry. ``albedo`` and ``specular`` are what the texel
     reflects diffusely and glossily per unit incident flux (for the Principled BSDF
     :func:`principled.texel_weights`); ``material`` the raw Principled inputs where the oracles
-    need them and ``components`` the light's (diffuse, glossy) ray-visibility factors.
+    need them, ``components`` the light's (diffuse, glossy) ray-visibility factors and
+    ``receivers`` the (diffuse, glossy) receiver factors of its objects' ray visibility.
     """
     position: np.ndarray
     normal: np.ndarray
@@ -60,6 +61,7 @@ class RSM:
     ndf: str = "ggx"
     material: object = None
     components: tuple = (1.0, 1.0)
+    receivers: tuple = (1.0, 1.0)
 
     def __post_init__(self):
         n = int(np.prod(self.shape))
@@ -93,9 +95,17 @@ class VSGLSet:
     texels: np.ndarray        # (K,)   texels in the cluster
     variance_floor: float = 0.0
     stats: dict = field(default_factory=dict)
+    #: (K, 2) factors on the receivers' diffuse and glossy terms (0 where the texels' objects are
+    #: hidden from those rays, pipeline.receiver_faces); None: 1
+    receivers: np.ndarray | None = None
 
     def __len__(self):
         return int(self.mean.shape[0])
+
+    @property
+    def receiver_factors(self):
+        """:attr:`receivers` as a (K, 2) array (ones where None)."""
+        return np.ones((len(self), 2)) if self.receivers is None else np.asarray(self.receivers, float)
 
     @property
     def intensity(self):
@@ -106,14 +116,14 @@ class VSGLSet:
         """A copy with every power multiplied by ``factor`` (linearity tests)."""
         return VSGLSet(self.origin, self.mean, self.variance, self.axis, self.sharpness,
                        self.power * factor, self.component, self.texels, self.variance_floor,
-                       dict(self.stats))
+                       dict(self.stats), self.receivers)
 
     def about(self, origin):
         """The same VSGLs with their means re-expressed relative to ``origin``."""
         origin = np.asarray(origin, dtype=np.float64)
         return VSGLSet(origin, self.mean + (self.origin - origin), self.variance, self.axis,
                        self.sharpness, self.power, self.component, self.texels, self.variance_floor,
-                       dict(self.stats))
+                       dict(self.stats), self.receivers)
 
     @staticmethod
     def concatenate(sets):
@@ -132,7 +142,9 @@ class VSGLSet:
             np.concatenate([s.power for s in sets]),
             np.concatenate([s.component for s in sets]),
             np.concatenate([s.texels for s in sets]),
-            max(s.variance_floor for s in sets))
+            max(s.variance_floor for s in sets),
+            receivers=None if all(s.receivers is None for s in sets)
+            else np.concatenate([s.receiver_factors for s in sets]))
 
 
 def empty_set(origin=(0.0, 0.0, 0.0)):

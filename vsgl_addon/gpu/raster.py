@@ -30,6 +30,11 @@ void main()
   v_m3 = m3;
   v_uv = uv;
   gl_Position = view_proj * vec4(pos, 1.0);
+  /* ray visibility (m3.w, scene/export.RAY_BITS): an object hidden from the camera is not in the
+   * G-buffer (it still bounces light) */
+  if (flags.y < 0.5 && (int(m3.w + 0.5) & 4) != 0) {
+    gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     /* outside the clip volume: the triangle is dropped */
+  }
 }
 """
 
@@ -64,13 +69,17 @@ void main()
   out_m3 = v_m3;
 #else
   if (flags.y > 0.5) {
-    /* an RSM texel: what it reflects per unit incident flux (core/principled.texel_weights) */
+    /* an RSM texel: what it reflects per unit incident flux (core/principled.texel_weights); a
+     * face is rasterized once per receiver class (flags.y − 1: the diffuse/glossy bits of its
+     * objects' ray visibility); texels of another class stay uncovered but still occlude */
     vec3 albedo, spec;
     float alpha;
     principled_texel(m0, m1, v_m2, v_m3, mu, albedo, spec, alpha);
+    bool mine = (int(v_m3.w + 0.5) & 3) == int(flags.y - 0.5);
+    out_pos.w = mine ? 1.0 : 0.0;
     out_nor = vec4(n, 0.0);
-    out_albedo = vec4(albedo * flags.z, 0.0);
-    out_spec = vec4(spec * flags.w, alpha);
+    out_albedo = vec4(mine ? albedo * flags.z : vec3(0.0), 0.0);
+    out_spec = vec4(mine ? spec * flags.w : vec3(0.0), alpha);
   }
   else {
     /* a camera receiver: the factors on the shading's lobe integrals (receiver_weights);
@@ -135,11 +144,12 @@ def _image_texture(geometry, key):
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
-              material=False):
+              material=False, receiver_class=0):
     """Draw ``geometry`` (dict of per-vertex arrays :data:`ATTRIBUTES`) with ``view_proj``.
 
     ``rsm``: None for the camera, else the (diffuse, glossy) factors of the face's light (an RSM
-    face writes texel weights). ``material``: also the raw-input targets.
+    face writes texel weights) — and only the texels of objects whose diffuse/glossy ray
+    visibility bits equal ``receiver_class`` are covered. ``material``: also the raw-input targets.
 
     ``pos`` is relative to the frame's local origin (``view_proj`` includes that translation);
     the returned positions are in the same local frame, as is ``eye`` (camera or light position);
@@ -180,7 +190,7 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                     values = {"view_proj": Matrix(np.asarray(view_proj, np.float64).tolist()),
                               "eye": (*map(float, eye), 1.0 if ortho else 0.0),
                               "eye_axis": (*map(float, eye_axis), 0.0),
-                              "flags": (float(tex), 0.0 if rsm is None else 1.0,
+                              "flags": (float(tex), 0.0 if rsm is None else 1.0 + receiver_class,
                                         *map(float, rsm if rsm is not None else (1.0, 1.0)))}
                     samplers = {"lut": lut, "base_tex": _image_texture(geometry, grp.get("base")),
                                 "rough_tex": _image_texture(geometry, grp.get("rough"))}

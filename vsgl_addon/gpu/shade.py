@@ -59,8 +59,9 @@ def _shader(model, view_from_eye=True, cull=False):
 
 
 def vsgl_table(vsgls):
-    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, component) in the
-    :func:`textures.pack_table` layout: ``(texture, width, height)``."""
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code) in the
+    :func:`textures.pack_table` layout: ``(texture, width, height)``; code = component + 2·(hidden
+    from diffuse receivers) + 4·(hidden from glossy receivers) (``VSGLSet.receivers``)."""
     k = max(len(vsgls), 1)
     tab = np.zeros((3, k, 4), np.float32)
     if len(vsgls):
@@ -69,7 +70,8 @@ def vsgl_table(vsgls):
         tab[1, :, :3] = -vsgls.axis
         tab[1, :, 3] = vsgls.sharpness
         tab[2, :, :3] = vsgls.intensity
-        tab[2, :, 3] = vsgls.component
+        rec = vsgls.receiver_factors
+        tab[2, :, 3] = vsgls.component + 2.0 * (rec[:, 0] <= 0) + 4.0 * (rec[:, 1] <= 0)
     return textures.pack_table(list(tab))
 
 

@@ -15,6 +15,17 @@ from .materials import material_table
 from .lights import export_lights
 
 
+#: an object's ray visibility as bits (Cycles ``object_ray_visibility``): hidden from diffuse rays,
+#: from glossy rays, from the camera. Shadow visibility is not modelled: an RSM holds one surface
+#: per texel, so an object that bounces light but casts no shadow has no place in it.
+RAY_BITS = {"visible_diffuse": 1, "visible_glossy": 2, "visible_camera": 4}
+
+
+def ray_class(obj):
+    """The bits of :data:`RAY_BITS` an object has switched off (0: visible to every ray)."""
+    return sum(bit for name, bit in RAY_BITS.items() if not getattr(obj, name, True))
+
+
 @dataclass
 class SceneSnapshot:
     #: per-corner world positions (T·3, 3) float64 and normals
@@ -33,6 +44,8 @@ class SceneSnapshot:
     material_params: list = field(default_factory=list)
     #: texture key → (h, w, 4) float32 scene-linear pixels, rows bottom-to-top
     images: dict = field(default_factory=dict)
+    #: per-corner ray visibility bits (:data:`RAY_BITS`) of the object, or None (all visible)
+    ray_class: np.ndarray | None = None
 
     @property
     def n_triangles(self):
@@ -96,7 +109,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
     """
     scene = depsgraph.scene_eval
     warnings = []
-    pos, nor, mats, slots_per_obj, mat_rows, uv_per_obj, uv = [], [], [], [], [], [], []
+    pos, nor, mats, slots_per_obj, mat_rows, uv_per_obj, uv, classes = [], [], [], [], [], [], [], []
     for inst in depsgraph.object_instances:
         obj = inst.object
         if obj.type not in {"MESH", "CURVE", "SURFACE", "META", "FONT"}:
@@ -110,6 +123,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
         nor.append(n)
         mats.append(mi)
         slots_per_obj.append(slots)
+        classes.append(np.full(len(p), ray_class(obj), np.uint8))
     table, index_of, mat_warnings = material_table([s for slots in slots_per_obj for s in slots])
     warnings += mat_warnings
     for mi, slots, uvs in zip(mats, slots_per_obj, uv_per_obj):
@@ -122,7 +136,9 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
         normals = np.concatenate(nor)
         rows = np.concatenate(mat_rows)
         uv = np.concatenate(uv)
+        corner_class = np.concatenate(classes)
     else:
+        corner_class = np.zeros(0, np.uint8)
         positions = np.zeros((0, 3))
         normals = np.zeros((0, 3))
         rows = np.zeros(0, np.int64)
@@ -131,6 +147,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
     tri_ok = np.all(np.isfinite(positions.reshape(-1, 3, 3)), axis=(1, 2)) if len(positions) else np.zeros(0, bool)
     keep = np.repeat(tri_ok, 3)
     positions, normals, rows, uv = positions[keep], normals[keep], rows[keep], uv[keep]
+    corner_class = corner_class[keep]
     images = {}
     for prm in table["params"]:
         for ref in (prm["base_tex"], prm["rough_tex"]):
@@ -144,7 +161,8 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
     if region is not None:
         width, height = region[2], region[3]
     return SceneSnapshot(positions, normals, table["packed"], lights, camera, width, height, warnings,
-                         uv, rows, table["params"], images)
+                         uv, rows, table["params"], images,
+                         corner_class if np.any(corner_class) else None)
 
 
 PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "

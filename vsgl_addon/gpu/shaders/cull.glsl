@@ -56,7 +56,7 @@ float pair_bound(int k)
   float omega = min(t1b, t1b * exp(-eta * omc_beta) + sg_integral(eta) * tail);
   float b_d;
 #if MODEL == 0
-  if (t2.w < 0.5) {
+  if ((int(t2.w + 0.5) & 1) == 0) {   /* the component bit of the code (gpu/shade.py) */
     b_d = t1b * exp(-2.0 * eta * sq(sin(0.5 * theta0))) * max(cos_r, 0.0) / M_PI_F;
   }
   else {

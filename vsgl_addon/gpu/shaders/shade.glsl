@@ -174,8 +174,10 @@ void shade_pair(ivec2 tp)
   sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
   float a = exp(log_a);
   float wd;
+  /* t2.w = component + 2 (hidden from diffuse receivers) + 4 (from glossy ones), gpu/shade.py */
+  int code = int(t2.w + 0.5);
 #if MODEL == 0
-  if (t2.w < 0.5) {
+  if ((code & 1) == 0) {
     wd = sg_integral(eta_v) * sg_eval(omega_c, t1.xyz, t1.w) * max(dot(n, omega_c), 0.0) / M_PI_F;
   }
   else {
@@ -184,7 +186,12 @@ void shade_pair(ivec2 tp)
 #else
   wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
 #endif
-  acc_d += finite_weight(wd * inv_var) * t2.rgb;
+  if ((code & 2) == 0) {
+    acc_d += finite_weight(wd * inv_var) * t2.rgb;
+  }
+  if ((code & 4) != 0) {
+    return;
+  }
   acc_g += finite_weight(lobe_weight(base_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
   if (has_coat) {
     acc_c += finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
