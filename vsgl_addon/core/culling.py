@@ -22,8 +22,9 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
   ``∫G·G_V/σ̃² ≤ Ω = min(T₁, T₁·e^{η(cos β − 1)} + I(η)·min(1/σ̂², 1/(e(1 − cos β)d_min²)))``
   (inside the β-cone the emission lobe is at most ``e^{η(cos β − 1)}``; outside, the cap is at
   most ``e^{−η_V(1 − cos β)}`` and ``y·e^{−k d² y} ≤ 1/(e k d²)``).
-* Diffuse: Eq. 3 ≤ ``T₁·e^{η(cos θ₀ − 1)}·cos⁺/π`` with cos⁺ the largest receiver cosine towards
-  the VSGL over the normal cone; the SG-light forms ≤ ``F_D·Ω/π``.
+* Diffuse: Eq. 3 ≤ ``T₁·e(cos θ₀)·cos⁺/π`` with ``e`` the cluster's emission
+  (:func:`sg.lambert_cluster_emission`, largest at the smallest emission angle θ₀) and cos⁺ the
+  largest receiver cosine towards the VSGL over the normal cone; the SG-light forms ≤ ``F_D·Ω/π``.
 * Glossy (GGX): every model is ``coef × (lobe ≤ 1) × ∫G·G_V`` with ``coef ≤ D_peak G₂/(4 n·v)``;
   height-correlated Smith gives ``coef ≤ 1/(2πα²·min(s(n·v), 2 n·v))``, s(z) = √(α² + (1−α²)z²),
   largest at the tile's smallest α and n·v; so glossy ≤ ``F_G·coef_max·Ω``.
@@ -45,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
-from .sg import sg_integral
+from .sg import lambert_cluster_emission, sg_integral
 from .vsgl import DIFFUSE, VSGLSet
 
 #: tile side in pixels (the GLSL kernel looks tiles up by ``pixel // TILE``)
@@ -248,7 +249,7 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
         tail = np.minimum(1.0 / s2[None, :], 1.0 / (np.e * half2 * d_min * d_min))
     omega = np.minimum(t1, t1 * np.exp(-eta * half2) + i_eta * tail)
     if model == "pg2015":
-        eq3 = t1 * np.exp(-2.0 * eta * np.sin(0.5 * theta0) ** 2) * np.maximum(cos_r, 0.0) / np.pi
+        eq3 = t1 * lambert_cluster_emission(np.cos(theta0), eta) * np.maximum(cos_r, 0.0) / np.pi
         b_d = np.where(diffuse_vsgl[None, :], eq3, omega / np.pi)
     else:
         b_d = fd * omega / np.pi

@@ -39,7 +39,7 @@ __all__ = ["Principled", "adjusted_ior", "f0_of_ior", "fresnel_dielectric", "brd
            "receiver_weights", "texel_weights"]
 
 #: Gauss–Legendre nodes on μ ∈ [0, 1] for the cosine-weighted average of a texel's diffuse
-#: weight over the directions it emits into (error < 1e-4 against 64 nodes, tests)
+#: weight over the directions it emits into (error < 4e-4 against 64 nodes, tests)
 TEXEL_NODES = 6
 
 
@@ -195,7 +195,9 @@ def _layers(p: Principled, mu):
     f0c = f0_of_ior(p.coat_ior)[:, None] * np.ones(3)
     k_c, dark_c = energy(fss_generalized(f0c, p.coat_ior), e_c, ea_c)
     zc = _z_of_eta(p.coat_ior)
-    fbar_c = f0c + (1.0 - f0c) * lookup(t["s_lobe"], zc, mu, p.coat_roughness)[:, None]
+    # a coat of IOR 1 reflects nothing (F_d(c, 1) = 0); the tables' z = 0 node is taken at η > 1
+    fbar_c = np.where((p.coat_ior > 1.0)[:, None],
+                      f0c + (1.0 - f0c) * lookup(t["s_lobe"], zc, mu, p.coat_roughness)[:, None], 0.0)
     a_c = (dark_c * (f0c + (1.0 - f0c) * lookup(t["s"], zc, mu, p.coat_roughness)[:, None]))[:, 0]
     a_c = np.where(p.coat_ior > 1.0, a_c, 0.0)
     cos_t = np.sqrt(np.maximum(1.0 - (1.0 - mu * mu) / (p.coat_ior * p.coat_ior), 0.0))

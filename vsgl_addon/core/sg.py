@@ -221,3 +221,19 @@ def toksvig_mean_length(sharpness):
 
 #: Mean resultant length of the diffuse VPL lobe, ``B⁻¹(2.292504) = 0.5749255543539332`` (§2.3).
 LAMBERT_MEAN_LENGTH = float(banerjee_mean_length(np.float64(LAMBERT_VMF_SHARPNESS)))
+
+
+def lambert_cluster_emission(cos_e, sharpness):
+    """The emission lobe of a diffuse VSGL in Eq. 3, relative to its SG's normalisation:
+    ``I(η)·[ρ·max(0, cos θ)/π + (1 − ρ)/(4π)]`` with ``ρ = B⁻¹(η)/B⁻¹(2.2925)`` the cluster's
+    normal coherence (1 for coplanar texels, 0 for normals that cancel).
+
+    Each diffuse texel emits ``Φ·cos⁺θ/π``; its vMF stand-in ``G(θ; η = 2.29)`` (§2.3) is 16 % too
+    strong along the normal and 16–25 % too weak at 45–70° — where a wall lights the floor beside it
+    (measured: VSGL diffuse 0.90 of the brute force on a wall and floor, at one VSGL per texel).
+    This keeps the exact clamped cosine for coherent clusters and blends to an isotropic emitter
+    (same power) as their normals spread; it replaces ``G(ω_c; −ξ_e, η)`` in Eq. 3 only.
+    """
+    eta = asf(sharpness)
+    rho = np.clip(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0)
+    return sg_integral(eta) * (rho * np.maximum(asf(cos_e), 0.0) / np.pi + (1.0 - rho) / (4.0 * np.pi))

@@ -44,7 +44,7 @@ from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
-from .sg import (sg_clamped_cosine_integral, sg_eval, sg_integral, sg_product,
+from .sg import (lambert_cluster_emission, sg_clamped_cosine_integral, sg_integral, sg_product,
                  vmf_hemispherical_integral)
 from .vsgl import DIFFUSE, VSGLSet
 
@@ -264,7 +264,9 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     nn = n[:, None, :]
     if model == "pg2015":
         cos_c = np.maximum(dot(nn, omega_c), 0.0)
-        dd = sg_integral(eta_v) * sg_eval(omega_c, axis_s[None, :, :], eta[None, :]) * cos_c / np.pi
+        # Eq. 3 with the cluster's clamped-cosine emission (sg.lambert_cluster_emission)
+        dd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, axis_s[None, :, :]), eta[None, :]) \
+            * cos_c / np.pi
         dg = a * sg_integral(kappa) * np.maximum(dot(nn, xi_m), 0.0) / np.pi
         diff = np.where(comp_diffuse[None, :], dd, dg)
     else:

@@ -57,7 +57,7 @@ float pair_bound(int k)
   float b_d;
 #if MODEL == 0
   if ((int(t2.w + 0.5) & 1) == 0) {   /* the component bit of the code (gpu/shade.py) */
-    b_d = t1b * exp(-2.0 * eta * sq(sin(0.5 * theta0))) * max(cos_r, 0.0) / M_PI_F;
+    b_d = t1b * lambert_cluster_emission(cos(theta0), eta) * max(cos_r, 0.0) / M_PI_F;
   }
   else {
     b_d = omega / M_PI_F;

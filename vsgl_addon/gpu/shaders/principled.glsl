@@ -101,8 +101,10 @@ Layers principled_layers(vec4 m0, vec4 m1, vec4 m2, vec4 m3, float mu)
   vec2 sc = lut_s(r_c, mu, z_of_ior(eta_c));
   float k_c = energy_k(vec3(fss_dielectric(eta_c)), tc.x, lut_e_avg(r_c)).x;
   float a_c = eta_c > 1.0 ? tc.x * k_c * mix(f0c, 1.0, sc.x) : 0.0;
-  o.coat = w_c * k_c * mix(f0c, 1.0, sc.y);
-  o.coat_albedo = w_c * tc.x * k_c * mix(f0c, 1.0, sc.y);
+  /* a coat of IOR 1 reflects nothing; the tables' z = 0 node is taken at eta > 1 */
+  float fbar_c = eta_c > 1.0 ? mix(f0c, 1.0, sc.y) : 0.0;
+  o.coat = w_c * k_c * fbar_c;
+  o.coat_albedo = w_c * tc.x * k_c * fbar_c;
   float cos_t = sqrt(max(1.0 - (1.0 - mu * mu) / (eta_c * eta_c), 0.0));
   vec3 tint_t = pow(max(m3.rgb, vec3(0.0)), vec3(1.0 / max(cos_t, 1e-6)));
   vec3 below = w_c > 0.0 ? clamp(1.0 - w_c * a_c, 0.0, 1.0) * (1.0 + w_c * (tint_t - 1.0)) : vec3(1.0);

@@ -220,6 +220,17 @@ float banerjee_mean_length(float eta)
   return clamp(sqrt(1.0 + a * a) * (-2.0 * sin(M_PI_F / 6.0 - theta)) + a, 0.0, 1.0);
 }
 
+/* B^-1(2.292504), the diffuse VPL lobe's mean length (core/sg.LAMBERT_MEAN_LENGTH) */
+#define LAMBERT_MEAN_LENGTH 0.5749255543539332
+
+/* core/sg.lambert_cluster_emission: a diffuse VSGL's emission in Eq. 3, the clamped cosine of a
+ * coherent cluster blended to an isotropic emitter as its normals spread */
+float lambert_cluster_emission(float cos_e, float eta)
+{
+  float rho = clamp(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0);
+  return sg_integral(eta) * (rho * max(cos_e, 0.0) / M_PI_F + (1.0 - rho) / FOUR_PI_F);
+}
+
 /* ---- microfacet pieces (GGX, Fresnel = 1) --------------------------------------------------- */
 
 /* SG sharpness of the GGX NDF in half-vector space, 2/α² - 2 (lobes.ndf_sg_sharpness). */

@@ -178,7 +178,8 @@ void shade_pair(ivec2 tp)
   int code = int(t2.w + 0.5);
 #if MODEL == 0
   if ((code & 1) == 0) {
-    wd = sg_integral(eta_v) * sg_eval(omega_c, t1.xyz, t1.w) * max(dot(n, omega_c), 0.0) / M_PI_F;
+    wd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, t1.xyz), t1.w) * max(dot(n, omega_c), 0.0)
+         / M_PI_F;
   }
   else {
     wd = a * sg_integral(kappa) * max(dot(n, xi), 0.0) / M_PI_F;
