@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from vsgl_addon.core import principled  # noqa: E402
+from vsgl_addon.core.lobes import reflection_asg  # noqa: E402
 from vsgl_addon.core.reference import sphere_quadrature  # noqa: E402
 
 N = np.array([0.0, 0.0, 1.0])
@@ -38,7 +39,11 @@ def f_ss(v, om, alpha):
 
 
 def split_error(p, view_deg, light, kappa=None, n=160):
-    """(exact, split) glossy radiance (RGB) at one receiver for one light."""
+    """(exact, split, per-VSGL) glossy radiance (RGB) at one receiver for one light. The per-VSGL
+    form takes the Fresnel ratio (principled.fresnel_ratio) at the half vector of v and the
+    direction where the lobe meets the light (the SG light: the axis of the reflection ASG's and
+    the light's product, as the shading kernel takes it; the sky: every direction, the limit of
+    many small VSGLs)."""
     mu = np.cos(np.radians(view_deg))
     v = np.array([np.sqrt(1 - mu * mu), 0.0, mu])
     mirror = np.array([-v[0], 0.0, v[2]])
@@ -57,9 +62,21 @@ def split_error(p, view_deg, light, kappa=None, n=160):
     _, fg = principled.brdf(p, N[None, None], v[None, None], om[None])
     exact = (fg[0] * li[:, None]).sum(0)
     _, spec, coat = principled.receiver_weights(p, np.array([mu]))
-    base = (f_ss(v, om, max(p.roughness[0] ** 2, 1e-10)) * li).sum()
+    fres = principled.receiver_fresnel(p, np.array([mu]))[0]
+    fb = f_ss(v, om, max(p.roughness[0] ** 2, 1e-10)) * li
     lobe_c = (f_ss(v, om, max(p.coat_roughness[0] ** 2, 1e-10)) * li).sum()
-    return exact, spec[0] * base + coat[0] * lobe_c
+    h = principled.normalize(v + om, fallback=(0.0, 0.0, 1.0))
+    ratio = principled.fresnel_ratio(fres, h @ v)
+    if light == "sky":
+        per_vsgl = (fb * ratio).sum()
+    else:   # the shading kernel's direction: the reflection ASG's and the light's product axis
+        (_, _, az), (lx, ly) = reflection_asg(N[None], v[None], np.array([max(p.roughness[0] ** 2, 1e-10)]))
+        eta_r = 2.0 * np.sqrt(lx * ly)
+        w_dom = principled.normalize(eta_r[:, None] * az + kappa * axis[None])[0]
+        r = principled.fresnel_ratio(fres, principled.normalize(v + w_dom) @ v)
+        t = kappa / (kappa + eta_r[0])
+        per_vsgl = fb.sum() * (1.0 + t * (r - 1.0))
+    return exact, spec[0] * fb.sum() + coat[0] * lobe_c, spec[0] * per_vsgl + coat[0] * lobe_c
 
 
 def sweep():
@@ -71,11 +88,12 @@ def sweep():
         p = material(metallic, rough, ior, coat)
         for view in (0.0, 45.0, 70.0, 85.0):
             for light, kappa in (("sky", None), ("mirror", 100.0), ("mirror", 10.0), ("off30", 10.0)):
-                ex, sp = split_error(p, view, light, kappa)
-                rel = float(np.max(np.abs(sp - ex) / np.maximum(np.abs(ex), 1e-12)))
+                ex, sp, pv = split_error(p, view, light, kappa)
+                den = np.maximum(np.abs(ex), 1e-12)
                 rows.append(dict(metallic=metallic, roughness=rough, ior=ior, coat=coat, view=view,
-                                 light=light if kappa is None else f"{light} κ={kappa:g}", rel=rel,
-                                 exact=float(ex.mean())))
+                                 light=light if kappa is None else f"{light} κ={kappa:g}",
+                                 rel=float(np.max(np.abs(sp - ex) / den)),
+                                 rel_vsgl=float(np.max(np.abs(pv - ex) / den)), exact=float(ex.mean())))
     return rows
 
 
@@ -84,12 +102,15 @@ def main():
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     rows = sweep()
-    lines = ["| light | views | worst rel. error | median | 95th pct | worst case |", "|---|---|---|---|---|---|"]
-    for light, grazing in itertools.product(sorted({r["light"] for r in rows}), (False, True)):
+    lines = ["| light | views | Fresnel | worst rel. error | median | 95th pct | worst case |",
+             "|---|---|---|---|---|---|---|"]
+    for light, grazing, key in itertools.product(sorted({r["light"] for r in rows}), (False, True),
+                                                 ("rel", "rel_vsgl")):
         sel = [r for r in rows if r["light"] == light and (r["view"] >= 80.0) == grazing]
-        rel = np.array([r["rel"] for r in sel])
+        rel = np.array([r[key] for r in sel])
         worst = sel[int(np.argmax(rel))]
-        lines.append(f"| {light} | {'85°' if grazing else '0–70°'} | {rel.max():.3f} | {np.median(rel):.4f} | {np.percentile(rel, 95):.3f} | "
+        lines.append(f"| {light} | {'85°' if grazing else '0–70°'} | {'lobe average' if key == 'rel' else 'per VSGL'} | "
+                     f"{rel.max():.3f} | {np.median(rel):.4f} | {np.percentile(rel, 95):.3f} | "
                      f"m{worst['metallic']:g} r{worst['roughness']:g} ior {worst['ior']:g} coat {worst['coat']:g}"
                      f" view {worst['view']:g}° |")
     text = "\n".join(lines)

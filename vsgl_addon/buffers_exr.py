@@ -49,6 +49,9 @@ def write(path, origin, gbuf, rsms, width, height):
         ch.update(_scalar("coat_alpha", gbuf.coat_alpha, h, w))
         ch.update(_scalar("valid", gbuf.valid, h, w))
         ch.update(_material(gbuf.material, h, w))
+        if gbuf.fresnel is not None:
+            for c in range(5):
+                ch.update(_scalar(f"fresnel.{c}", gbuf.fresnel[:, c], h, w))
         parts.append(OpenEXR.Part(dict(header), ch, "camera"))
     for i, r in enumerate(rsms):
         h, w = r.shape
@@ -107,7 +110,9 @@ def read(path):
             if part.name() == "camera":
                 gbuf = GBuffer(_get(ch, "P"), _get(ch, "N"), _get(ch, "V"), _get(ch, "albedo", "RGB"),
                                _get(ch, "specular", "RGB"), _get1(ch, "alpha"), _get1(ch, "valid") > 0.5,
-                               _get1(ch, "coat"), _get1(ch, "coat_alpha"), _get_material(ch))
+                               _get1(ch, "coat"), _get1(ch, "coat_alpha"), _get_material(ch),
+                               np.stack([_get1(ch, f"fresnel.{c}") for c in range(5)], -1)
+                               if "fresnel.0" in ch else None)
             else:
                 shape = ch["alpha"].pixels.shape
                 comps = meta.get("components", [])

@@ -169,8 +169,10 @@ def gbuffer_from_image(snapshot, origin, img):
         view = normalize(cam["position"] - origin - pos)
     nrm = normalize(img["normal"][:, :3].astype(np.float64))
     spec = img["spec"]
+    fresnel = np.concatenate([img["fresnel"], np.maximum(img["position"][:, 3:4], 1.0)], 1)
     return shading.GBuffer(pos, nrm, view, img["albedo"][:, :3], spec[:, :3], spec[:, 3], ok,
-                           coat=img["albedo"][:, 3], coat_alpha=img["normal"][:, 3], material=_material(img))
+                           coat=img["albedo"][:, 3], coat_alpha=img["normal"][:, 3], material=_material(img),
+                           fresnel=fresnel)
 
 
 def scene_extent(snapshot):
@@ -330,7 +332,8 @@ def frame_buffers(snapshot, raster, settings):
 
 def _kernel_inputs(tex):
     """Raster targets under the names the GLSL kernels bind."""
-    return {"pos": tex["position"], "nor": tex["normal"], "albedo": tex["albedo"], "spec": tex["spec"]}
+    return {"pos": tex["position"], "nor": tex["normal"], "albedo": tex["albedo"], "spec": tex["spec"],
+            "fres": tex["fresnel"]}
 
 
 def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings):

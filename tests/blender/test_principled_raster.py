@@ -39,6 +39,10 @@ def test_receiver_factors_match_the_core(demo_scene, tmp_path):
     np.testing.assert_allclose(g.coat[v], coat, atol=2e-3)
     rc = g.material.coat_roughness[v]
     np.testing.assert_allclose(g.coat_alpha[v], np.maximum(rc * rc, 2.0 ** -31), rtol=1e-4)
+    # the base lobe's Fresnel coefficients and IOR (position.w) for the per-VSGL Fresnel
+    fres = p.receiver_fresnel(g.material.take(np.flatnonzero(v)), mu)
+    assert np.abs(fres[:, 1]).max() > 0.5                   # a real dielectric term is in view
+    np.testing.assert_allclose(g.fresnel[v], fres, atol=5e-3, rtol=5e-3)
 
 
 def test_texel_factors_match_the_core(demo_scene, tmp_path):

@@ -31,35 +31,33 @@ def test_single_vpl_brute_force_is_the_analytic_lambert_pair():
 
 def test_hard_case_6_zero_variance_is_the_vmf_point_light():
     # L = ρ/π · Φ e(−ω_c) · cos / d²: checks 2π, I(η), σ², J normalisations at once. The emission
-    # e is the vMF(n, 2.2925) for the SG-light models and, in pg2015's Eq. 3, the coherent
-    # cluster's exact Lambert lobe cos⁺/π (sg.lambert_cluster_emission)
+    # e of a coherent diffuse cluster is the exact Lambert lobe cos⁺/π in every model (Eq. 3 and
+    # the SG-light amplitude, sg.lambert_cluster_emission), not its vMF(n, 2.2925) stand-in
     for dt in (np.float32, F64):
         vs = single_vsgl([0, 0, 0.0], 0.0, [0.3, 0, 1.0], eta=sg.LAMBERT_VMF_SHARPNESS, comp=vsgl.DIFFUSE)
         for model in MODELS:
             out = shading.shade(pixel(n=(0, 0.2, -1), pos=(0.5, 0, 2.0), spec=0.0), vs, model, dtype=dt)
             wc = normalize(np.array([-0.5, 0, -2.0]))
             axis = normalize(np.array([0.3, 0, 1.0]))
-            vmf = sg.sg_eval(-wc, axis, sg.LAMBERT_VMF_SHARPNESS) / sg.sg_integral(sg.LAMBERT_VMF_SHARPNESS)
-            emission = max(0.0, -wc @ axis) / np.pi if model == "pg2015" else vmf
+            emission = max(0.0, -wc @ axis) / np.pi
             cos = max(0, normalize(np.array([0, 0.2, -1])) @ wc)
             want = emission * cos / (np.pi * (0.25 + 4.0))
             assert out.diffuse[0, 0] == pytest.approx(want, rel=1e-4 if model != "pg2015" else 1e-3)
 
 
 def test_hard_case_19_far_field_energy_ratio():
-    # diffuse emitter plane (64² texels), receiver ≥ 20σ on the axis: VSGL / VPL sum ≈ 1.158
+    # diffuse emitter plane (64² texels), receiver ≥ 20σ on the axis: VSGL / VPL sum ≈ 1
     quads = [synthetic.Quad((-0.5, -0.5, 0.0), (1.0, 0, 0), (0, 1.0, 0), albedo=(1, 1, 1))]
     rsm = synthetic.spot_rsm(quads, (0, 0, 1.0), (0, 0, -1.0), np.radians(53.13), 64, (1, 1, 1))
     vs = vsgl.generate(rsm, "two")
     sigma = np.sqrt(vs.variance[0])
     gb = pixel(n=(0, 0, -1), pos=(0, 0, 25 * sigma), spec=0.0)
-    ratio = shading.shade(gb, vs, "sg2024", dtype=F64).diffuse[0, 0] \
-        / reference.vpl_brute_force(gb, rsm).diffuse[0, 0]
-    assert ratio == pytest.approx(1.158, abs=0.01)     # the vMF's overshoot along the normal
-    # pg2015's Eq. 3 takes the coplanar cluster's exact Lambert emission: no overshoot
-    ratio = shading.shade(gb, vs, "pg2015", dtype=F64).diffuse[0, 0] \
-        / reference.vpl_brute_force(gb, rsm).diffuse[0, 0]
-    assert ratio == pytest.approx(1.0, abs=0.01)
+    # the coplanar cluster's exact Lambert emission: no overshoot along the normal (its vMF
+    # stand-in gave 1.158 here, sg.lambert_cluster_emission)
+    for model in ("pg2015", "sg2024"):
+        ratio = shading.shade(gb, vs, model, dtype=F64).diffuse[0, 0] \
+            / reference.vpl_brute_force(gb, rsm).diffuse[0, 0]
+        assert ratio == pytest.approx(1.0, abs=0.01)
 
 
 def _exact_glossy(vs, gb, ndf="ggx"):

@@ -46,7 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
-from .sg import lambert_cluster_emission, sg_integral
+from .principled import fresnel_ratio_bound
+from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral
 from .vsgl import DIFFUSE, VSGLSet
 
 #: tile side in pixels (the GLSL kernel looks tiles up by ``pixel // TILE``)
@@ -189,12 +190,14 @@ def tile_stats(gbuffer, origin, ids, n_tiles):
     # is bounded at the tile's smallest α with the sum of the lobes' largest factors
     coat = np.maximum(gbuffer.coat[valid], 0.0)
     alpha_c = np.where(coat > 0, np.clip(gbuffer.coat_alpha[valid], 2.0 ** -31, 1.0), alpha)
+    # the base lobe's per-light Fresnel is at most fresnel_ratio_bound × its lobe average
+    r_max = 1.0 if gbuffer.fresnel is None else fresnel_ratio_bound(gbuffer.fresnel[valid])
     return {"count": count, "centre": centre, "radius": radius, "axis": axis, "half": half,
             "z_axis": z_axis, "z_half": z_half, "nv_min": nv_min,
             "alpha_min": red(np.minimum, np.minimum(alpha, alpha_c), 1.0),
             "alpha_max": red(np.maximum, np.maximum(alpha, alpha_c), 2.0 ** -31),
             "rho_d": red(np.maximum, np.max(np.maximum(gbuffer.albedo[valid], 0.0), -1), 0.0),
-            "rho_s": red(np.maximum, np.max(np.maximum(gbuffer.specular[valid], 0.0), -1) + coat, 0.0)}
+            "rho_s": red(np.maximum, np.max(np.maximum(gbuffer.specular[valid], 0.0), -1) * r_max + coat, 0.0)}
 
 
 def glossy_coefficient_bound(alpha, nv):
@@ -258,6 +261,11 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
     if model != "asg-asg":
         b_g = _directional_glossy(model, b_g, omega, coef, stats, sel, vsgls, u, theta_t, theta0, dist,
                                   r, d_min, floor, eta, s2, rough_cutoff)
+    # a diffuse VSGL's SG-light forms carry its clamped-cosine emission factor (≤ the ratio bound)
+    em = np.where(diffuse_vsgl[None, :], lambert_emission_ratio_bound(eta, np.cos(theta0)), 1.0)
+    b_g = b_g * em
+    if model != "pg2015":
+        b_d = b_d * em
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)
     b = np.where((stats["count"][sel] > 0)[:, None], b, 0.0)
     return np.where(np.isfinite(b), b, np.inf)

@@ -218,7 +218,17 @@ def _layers(p: Principled, mu):
     fbar_d = f0t + (1.0 - f0t) * lookup(t["s_lobe"], z, mu, p.roughness)[:, None]
     a_d = np.where(has_d[:, None], dark_d * (f0t + (1.0 - f0t) * lookup(t["s"], z, mu, p.roughness)[:, None]), 0.0)
     m = p.metallic[:, None]
-    return {"coat": w_c * (k_c * fbar_c)[:, 0], "coat_albedo": w_c * (dark_c * fbar_c)[:, 0], "below": below,
+    # the base lobe's Fresnel per light direction, A + B s_d(c) + C (1−c)⁵ + D c(1−c)⁶ (channel
+    # means), relative to its lobe average (:func:`receiver_fresnel`)
+    dmask = has_d[:, None]
+    coeff = np.stack([(below * (m * k_m * f0m + np.where(dmask, (1.0 - m) * k_d * f0t, 0.0))).mean(-1),
+                      (below * np.where(dmask, (1.0 - m) * k_d * (1.0 - f0t), 0.0)).mean(-1),
+                      (below * m * k_m * (1.0 - f0m)).mean(-1),
+                      -(below * m * k_m * _f82_b(f0m, p.tint)).mean(-1)], -1)
+    base_mean = (below * (m * k_m * fbar_m + np.where(dmask, (1.0 - m) * k_d * fbar_d, 0.0))).mean(-1)
+    coeff = np.where((base_mean > 0)[:, None], coeff / np.where(base_mean > 0, base_mean, 1.0)[:, None],
+                     np.array([1.0, 0.0, 0.0, 0.0]))
+    return {"fresnel": coeff, "coat": w_c * (k_c * fbar_c)[:, 0], "coat_albedo": w_c * (dark_c * fbar_c)[:, 0], "below": below,
             "metal": below * m * k_m * fbar_m, "metal_albedo": below * m * dark_m * fbar_m,
             "dielectric": np.where(has_d[:, None], below * (1.0 - m) * k_d * fbar_d, 0.0),
             "dielectric_albedo": np.where(has_d[:, None], below * (1.0 - m) * dark_d * fbar_d, 0.0),
@@ -233,6 +243,43 @@ def receiver_weights(p: Principled, mu_view):
     ``w_c k_c F̄_c`` (lobe-averaged Fresnel F̄ from the tables, principled.md §4)."""
     lay = _layers(p, mu_view)
     return lay["diffuse"] * p.base, lay["metal"] + lay["dielectric"], lay["coat"]
+
+
+#: max over c of c(1 − c)⁶ (at c = 1/7): bounds the F82 tint term of :func:`fresnel_ratio`
+Q_MAX = (1.0 / 7.0) * (6.0 / 7.0) ** 6
+
+
+def receiver_fresnel(p: Principled, mu_view):
+    """The base lobe's Fresnel as a function of the light direction, relative to the lobe average
+    that :func:`receiver_weights` folds into ``specular``: (n, 5) = (A, B, C, D, η') with
+    ``R(c) = A + B·s_d(c; η') + C·(1 − c)⁵ + D·c(1 − c)⁶`` (:func:`fresnel_ratio`), c = h·v.
+
+    The shading evaluates R per VSGL at the half vector of the view and the product lobe's
+    dominant direction, so a sharp light sees the Fresnel of its own half vector instead of the
+    lobe's average (the split's error at rough, grazing, low-IOR receivers, docs/numerics.md).
+    Channel means: the Fresnel's colour stays the lobe average's."""
+    return np.concatenate([_layers(p, mu_view)["fresnel"], p.ior[:, None]], -1)
+
+
+def fresnel_ratio(coeff, c):
+    """``R(c) = max(0, A + B·s_d(c) + C·(1 − c)⁵ + D·c(1 − c)⁶)`` for coefficients (…, 5) from
+    :func:`receiver_fresnel` (broadcasting against ``c``)."""
+    coeff = np.asarray(coeff)
+    eta = coeff[..., 4]
+    f0 = f0_of_ior(eta)
+    c = np.clip(c, 0.0, 1.0)
+    s = np.where(eta > 1.0, np.clip((fresnel_dielectric(c, np.maximum(eta, 1.0)) - f0)
+                                    / np.maximum(1.0 - f0, 1e-12), 0.0, 1.0), 0.0)
+    omc = 1.0 - c
+    p5 = omc ** 5
+    return np.maximum(coeff[..., 0] + coeff[..., 1] * s + coeff[..., 2] * p5 + coeff[..., 3] * c * p5 * omc, 0.0)
+
+
+def fresnel_ratio_bound(coeff):
+    """An upper bound of :func:`fresnel_ratio` over every c (tile culling)."""
+    coeff = np.asarray(coeff)
+    return coeff[..., 0] + np.maximum(coeff[..., 1], 0.0) + np.maximum(coeff[..., 2], 0.0) \
+        + np.maximum(coeff[..., 3], 0.0) * Q_MAX
 
 
 def texel_weights(p: Principled, mu_light):

@@ -223,17 +223,56 @@ def toksvig_mean_length(sharpness):
 LAMBERT_MEAN_LENGTH = float(banerjee_mean_length(np.float64(LAMBERT_VMF_SHARPNESS)))
 
 
+
+def lambert_coherence(sharpness):
+    """``ρ = B⁻¹(η)/B⁻¹(2.2925)`` ∈ [0, 1]: 1 for a diffuse cluster of coplanar texels, → 0 as
+    its normals spread (the diffuse VPL lobe's mean length is B⁻¹(2.2925), §2.3)."""
+    return np.clip(banerjee_mean_length(asf(sharpness)) / LAMBERT_MEAN_LENGTH, 0.0, 1.0)
+
+
+def _lambert_sharpness(sharpness):
+    """η as the emission correction sees it: a diffuse cluster is never sharper than one texel's
+    lobe (2.2925) — only rounding or synthetic input make it so, and the correction must stay
+    bounded there."""
+    return np.minimum(asf(sharpness), asf(LAMBERT_VMF_SHARPNESS, asf(sharpness).dtype))
+
+
 def lambert_cluster_emission(cos_e, sharpness):
-    """The emission lobe of a diffuse VSGL in Eq. 3, relative to its SG's normalisation:
-    ``I(η)·[ρ·max(0, cos θ)/π + (1 − ρ)/(4π)]`` with ``ρ = B⁻¹(η)/B⁻¹(2.2925)`` the cluster's
-    normal coherence (1 for coplanar texels, 0 for normals that cancel).
+    """A diffuse VSGL's emission towards a direction at cosine ``cos_e`` from its axis, relative
+    to its SG's normalisation (the stand-in for ``G(ω; −ξ_e, η)``):
+    ``ρ·I(η)·max(0, cos θ)/π + (1 − ρ)·G(θ)`` with ρ :func:`lambert_coherence` — same power.
 
     Each diffuse texel emits ``Φ·cos⁺θ/π``; its vMF stand-in ``G(θ; η = 2.29)`` (§2.3) is 16 % too
-    strong along the normal and 16–25 % too weak at 45–70° — where a wall lights the floor beside it
-    (measured: VSGL diffuse 0.90 of the brute force on a wall and floor, at one VSGL per texel).
-    This keeps the exact clamped cosine for coherent clusters and blends to an isotropic emitter
-    (same power) as their normals spread; it replaces ``G(ω_c; −ξ_e, η)`` in Eq. 3 only.
+    strong along the normal and 16–25 % too weak at 45–70°, where a wall lights the floor beside it
+    (measured: VSGL diffuse 0.90 of the brute force on a wall and floor at one VSGL per texel).
+    A coherent cluster keeps the exact clamped cosine; as its normals spread it returns to the vMF
+    of their mean. Eq. 3 takes it directly, the SG-light forms as the amplitude factor
+    :func:`lambert_emission_log_ratio` at the cap's axis.
     """
     eta = asf(sharpness)
-    rho = np.clip(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0)
-    return sg_integral(eta) * (rho * np.maximum(asf(cos_e), 0.0) / np.pi + (1.0 - rho) / (4.0 * np.pi))
+    c = asf(cos_e)
+    rho = lambert_coherence(eta)
+    return rho * sg_integral(_lambert_sharpness(eta)) * np.maximum(c, 0.0) / np.pi \
+        + (1.0 - rho) * np.exp(eta * (c - 1.0))
+
+
+def lambert_emission_log_ratio(cos_e, sharpness):
+    """``log(lambert_cluster_emission / G(θ))``, in the stable form
+    ``η(1 − cos θ) + log(ρ·I(η)·cos⁺θ/π + (1 − ρ)·e^{−η(1 − cos θ)})`` (−∞ where it is 0)."""
+    eta = _lambert_sharpness(sharpness)
+    c = asf(cos_e)
+    rho = lambert_coherence(eta)
+    t = eta * (1.0 - c)
+    inner = rho * sg_integral(eta) * np.maximum(c, 0.0) / np.pi + (1.0 - rho) * np.exp(-t)
+    with np.errstate(divide="ignore"):
+        return np.where(inner > 0, t + np.log(np.where(inner > 0, inner, 1.0)), -np.inf)
+
+
+def lambert_emission_ratio_bound(sharpness, cos_max=1.0):
+    """max of the emission ratio (:func:`lambert_emission_log_ratio`) over the directions at cosine ≤ ``cos_max`` from the
+    axis (tile culling): ``c·e^{η(1 − c)}`` rises to c = min(1, 1/η) (1.37 at η = 2.2925, the
+    largest) and falls beyond it."""
+    eta = _lambert_sharpness(sharpness)
+    c = np.clip(np.minimum(np.minimum(1.0, 1.0 / np.maximum(eta, 1e-30)), cos_max), 0.0, 1.0)
+    rho = lambert_coherence(eta)
+    return rho * sg_integral(eta) * c * np.exp(eta * (1.0 - c)) / np.pi + (1.0 - rho)

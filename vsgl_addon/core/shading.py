@@ -39,13 +39,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import brdf
+from . import brdf, principled
 from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
-from .sg import (lambert_cluster_emission, sg_clamped_cosine_integral, sg_integral, sg_product,
-                 vmf_hemispherical_integral)
+from .sg import (lambert_cluster_emission, lambert_emission_log_ratio, sg_clamped_cosine_integral, sg_integral,
+                 sg_product, vmf_hemispherical_integral)
 from .vsgl import DIFFUSE, VSGLSet
 
 MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
@@ -65,7 +65,9 @@ class GBuffer:
     ``view`` is the unit direction from the point towards the camera; ``albedo`` and ``specular``
     the factors on the diffuse and base-lobe integrals (for the Principled BSDF its diffuse albedo
     with layer weights and ``k·F̄``, :func:`principled.receiver_weights`); ``alpha`` GGX alpha;
-    ``coat`` the factor on a second GGX lobe of α ``coat_alpha`` (0: none); ``material`` the raw
+    ``coat`` the factor on a second GGX lobe of α ``coat_alpha`` (0: none); ``fresnel`` (n, 5)
+    the base lobe's Fresnel per light direction (:func:`principled.receiver_fresnel`; None: the
+    lobe average in ``specular`` is used for every light); ``material`` the raw
     :class:`principled.Principled` inputs where the oracles need them (else None); ``valid``
     False for background pixels (they get 0 and cost nothing).
     """
@@ -79,6 +81,7 @@ class GBuffer:
     coat: np.ndarray | None = None
     coat_alpha: np.ndarray | None = None
     material: object = None
+    fresnel: np.ndarray | None = None
 
     def __post_init__(self):
         n = np.asarray(self.position).reshape(-1, 3).shape[0]
@@ -89,6 +92,8 @@ class GBuffer:
             np.broadcast_to(np.asarray(self.coat, np.float64), (n,)).reshape(n)
         self.coat_alpha = np.ones(n) if self.coat_alpha is None else \
             np.broadcast_to(np.asarray(self.coat_alpha, np.float64), (n,)).reshape(n)
+        if self.fresnel is not None:
+            self.fresnel = np.asarray(self.fresnel, np.float64).reshape(n, 5)
         valid = np.ones(n, bool) if self.valid is None else np.asarray(self.valid, bool).reshape(n)
         finite = np.all(np.isfinite(self.position), -1) & np.all(np.isfinite(self.normal), -1)
         finite &= np.all(np.isfinite(self.view), -1)
@@ -101,7 +106,8 @@ class GBuffer:
         """The pixels ``idx`` as a GBuffer of their own."""
         return GBuffer(self.position[idx], self.normal[idx], self.view[idx], self.albedo[idx],
                        self.specular[idx], self.alpha[idx], self.valid[idx], self.coat[idx],
-                       self.coat_alpha[idx], None if self.material is None else self.material.take(idx))
+                       self.coat_alpha[idx], None if self.material is None else self.material.take(idx),
+                       None if self.fresnel is None else self.fresnel[idx])
 
 
 @dataclass
@@ -158,7 +164,8 @@ def _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a):
     its expanded form (the §4.5 cross term), ``A_f = (A' + det'I)/(1 + tr' + det')`` with the
     per-diagonal fallback when that overflows (H12), ``p = D_{A_f}(h)/(4√(w_xyᵀA_f w_xy + w_z²))``,
     filtered visibility ``V = H_vMF`` of the product with the conservative reflection SG, and
-    ``S = a·V·p·I(κ)``; then × G2/G1 (height-correlated Smith) at ω = ξ_m.
+    ``S = a·V·p·I(κ)``; then × G2/G1 (height-correlated Smith) at ω = ξ_m. Also returns the
+    product of the reflection SG and the light's axis (the Fresnel's direction, :func:`_glossy`).
     """
     dt = xi_m.dtype
     t, b = onb_duff(n)
@@ -197,12 +204,14 @@ def _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a):
     p = d / (4.0 * proj)
     u_p = (kappa_r[:, None, None] * r_d[:, None, :]) + kappa[..., None] * xi_m
     kp = np.sqrt(dot(u_p, u_p))
+    w_dom = normalize(u_p)
     vis = vmf_hemispherical_integral(dot(normalize(u_p), n[:, None, :]), kp)
     g_ratio = brdf.masking_over_4(wz[:, None], np.clip(dot(xi_m, n[:, None, :]), 1e-7, 1.0),
                                   alpha[:, None]) * 4.0 * wz[:, None] \
         * np.clip(dot(xi_m, n[:, None, :]), 1e-7, 1.0) / _ggx_g1(wz, alpha)[:, None]
     g_ratio = np.where(dot(xi_m, n[:, None, :]) > 0, g_ratio, 1.0)
-    return (np.exp(log_a) * vis * p * sg_integral(kappa) * g_ratio).astype(dt, copy=False)
+    return (np.exp(log_a) * vis * p * sg_integral(kappa) * g_ratio).astype(dt, copy=False), w_dom, \
+        kappa / (kappa + kappa_r[:, None])
 
 
 def _rough_glossy(ndf, n, v, alpha, xi_m, kappa, a):
@@ -212,11 +221,16 @@ def _rough_glossy(ndf, n, v, alpha, xi_m, kappa, a):
     ``bench/savings.py``; off by default."""
     nn = n[:, None, :]
     f = brdf.specular_brdf(nn, v[:, None, :], xi_m, alpha[:, None], ndf)
-    return f * np.maximum(dot(nn, xi_m), 0.0) * a * sg_integral(kappa)
+    return f * np.maximum(dot(nn, xi_m), 0.0) * a * sg_integral(kappa), xi_m, np.ones_like(kappa)
 
 
 def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
-    """Glossy pair weights (C, K) of one receiver model (before × 1/σ², × J, × specular)."""
+    """Glossy pair weights (C, K) of one receiver model (before × 1/σ², × J, × specular), the
+    direction (C, K, 3) where the receiver lobe meets the light lobe — the dominant direction of
+    their product, at whose half vector with v the Fresnel is taken
+    (:func:`principled.fresnel_ratio`) — and how much of the lobe that light picks out,
+    ``t = κ/(κ + η_r)`` (C, K): a light much sharper than the reflection lobe sees the Fresnel of
+    its own half vector (t → 1), a much wider one the lobe's average (t → 0)."""
     if model == "sg2024":
         return _sg2024_glossy(n, v, alpha, xi_m, kappa, log_a)
     nn = n[:, None, :]
@@ -239,13 +253,15 @@ def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
             (np.repeat(ax[:, None], k, 1), np.repeat(ay[:, None], k, 1), np.repeat(az[:, None], k, 1)),
             (np.repeat(lx[:, None], k, 1), np.repeat(ly[:, None], k, 1)),
             (tl, bl, xi_m), (half, half))
-    return coef * a * integral
+    eta_r = (2.0 * np.sqrt(lx * ly))[:, None]
+    return coef * a * integral, w_dom, kappa / np.maximum(kappa + eta_r, FLT_MIN)
 
 
 def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
-                  rough_cutoff=None, coat_alpha=None):
+                  rough_cutoff=None, coat_alpha=None, fresnel=None):
     """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
-    and with ``coat_alpha`` (C,) those of the coat lobe too (else None).
+    and with ``coat_alpha`` (C,) those of the coat lobe too (else None). ``fresnel`` (C, 5):
+    the base lobe's Fresnel per pair (:func:`principled.fresnel_ratio`; None: its lobe average).
 
     Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
     dt = x.dtype
@@ -259,6 +275,9 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     eta_v = np.minimum(d2 / var_t, SHARPNESS_MAX)
     inv_var = 1.0 / var_t
     xi_m, kappa, log_a = sg_product(axis_s[None, :, :], eta[None, :], omega_c, eta_v)
+    # a diffuse VSGL's clamped-cosine emission at the cap's axis (sg.lambert_cluster_emission)
+    log_r = lambert_emission_log_ratio(dot(omega_c, axis_s[None, :, :]), eta[None, :])
+    log_a = np.where(comp_diffuse[None, :], log_a + log_r, log_a).astype(dt, copy=False)
     a = np.exp(log_a)
 
     nn = n[:, None, :]
@@ -274,19 +293,23 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
 
     front = (dot(n, v) > 0)[:, None]
 
-    def lobe(al):
+    def lobe(al, fres=None):
         rough = al >= rough_cutoff if rough_cutoff is not None else np.zeros(al.shape, bool)
         if not rough.any():
-            gl = _glossy(model, ndf, n, v, al, xi_m, kappa, log_a, a)
+            gl, w, t = _glossy(model, ndf, n, v, al, xi_m, kappa, log_a, a)
         elif rough.all():
-            gl = _rough_glossy(ndf, n, v, al, xi_m, kappa, a)
+            gl, w, t = _rough_glossy(ndf, n, v, al, xi_m, kappa, a)
         else:
-            gl = np.empty_like(kappa)
+            gl, w, t = np.empty_like(kappa), np.empty_like(xi_m), np.empty_like(kappa)
             s, r = ~rough, rough
-            gl[s] = _glossy(model, ndf, n[s], v[s], al[s], xi_m[s], kappa[s], log_a[s], a[s])
-            gl[r] = _rough_glossy(ndf, n[r], v[r], al[r], xi_m[r], kappa[r], a[r])
+            gl[s], w[s], t[s] = _glossy(model, ndf, n[s], v[s], al[s], xi_m[s], kappa[s], log_a[s], a[s])
+            gl[r], w[r], t[r] = _rough_glossy(ndf, n[r], v[r], al[r], xi_m[r], kappa[r], a[r])
+        if fres is not None:
+            h = normalize(v[:, None, :] + w, fallback=(0.0, 0.0, 1.0))
+            ratio = principled.fresnel_ratio(fres[:, None, :], dot(h, v[:, None, :]))
+            gl = gl * (1.0 + t * (ratio - 1.0))
         return finite_or_zero(np.where(front, gl, 0.0) * inv_var).astype(dt, copy=False)
-    return (finite_or_zero(diff * inv_var).astype(dt, copy=False), lobe(alpha),
+    return (finite_or_zero(diff * inv_var).astype(dt, copy=False), lobe(alpha, fresnel),
             None if coat_alpha is None else lobe(coat_alpha))
 
 
@@ -367,8 +390,9 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         al = asf(np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0), dtype)
         coat = gbuffer.coat[sel]
         al_c = asf(np.clip(gbuffer.coat_alpha[sel], 2.0 ** -31, 1.0), dtype) if np.any(coat > 0) else None
+        fres = None if gbuffer.fresnel is None else asf(gbuffer.fresnel[sel], dtype)
         wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
-                                   eta[cols], comp_diffuse[cols], rough_cutoff, al_c)
+                                   eta[cols], comp_diffuse[cols], rough_cutoff, al_c, fres)
         jd = jg = j[cols]
         if rec is not None:                      # VSGLs of objects hidden from diffuse/glossy rays
             jd, jg = jd * rec[cols, 0:1], jg * rec[cols, 1:2]

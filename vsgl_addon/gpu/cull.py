@@ -60,7 +60,7 @@ def _stats_shader(view_from_eye):
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
-        names = ["g_pos", "g_nor", "g_albedo", "g_spec"] + ([] if view_from_eye else ["g_view"])
+        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "g_fres"] + ([] if view_from_eye else ["g_view"])
         for slot, name in enumerate(names):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "stats_out", qualifiers={"WRITE"})
@@ -157,8 +157,8 @@ def tile_stats(gtex, width, height, eye=None):
     out = textures.empty(st_w, STATS_ROWS * st_h)
     shader = _stats_shader(from_eye)
     shader.bind()
-    for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec")) \
-            + (() if from_eye else (("g_view", "view"),)):
+    for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec"),
+                      ("g_fres", "fres")) + (() if from_eye else (("g_view", "view"),)):
         shader.uniform_sampler(name, gtex[key])
     if from_eye:
         _eye_uniforms(shader, eye)

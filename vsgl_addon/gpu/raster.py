@@ -3,8 +3,9 @@
 One shader serves the camera G-buffer and every RSM face: it writes position (w = 1 where
 covered), the shading normal turned towards the eye (surfaces are two-sided), and the Principled
 BSDF's factors at the eye's cosine (``shaders/principled.glsl``, the twin of core/principled): for
-the camera the receiver's diffuse albedo, base-lobe factor + GGX α and coat factor + coat α, for
-an RSM face what the texel reflects per unit incident flux. A float32 target holds positions
+the camera the receiver's diffuse albedo, base-lobe factor + GGX α, coat factor + coat α and the
+base lobe's Fresnel coefficients (target ``fresnel``, its IOR in position.w), for an RSM face what
+the texel reflects per unit incident flux. A float32 target holds positions
 exactly enough once they are relative to a local origin (vsgl-math.md H8). With
 ``material=True`` a second pass writes the raw Principled inputs to four more targets (for the
 oracles; a framebuffer holds at most six).
@@ -80,6 +81,7 @@ void main()
     out_nor = vec4(n, 0.0);
     out_albedo = vec4(mine ? albedo * flags.z : vec3(0.0), 0.0);
     out_spec = vec4(mine ? spec * flags.w : vec3(0.0), alpha);
+    out_fres = vec4(1.0, 0.0, 0.0, 0.0);
   }
   else {
     /* a camera receiver: the factors on the shading's lobe integrals (receiver_weights);
@@ -88,13 +90,16 @@ void main()
     float rc = clamp(v_m2.z, 0.0, 1.0);
     out_nor = vec4(n, clamp(rc * rc, 4.656612873077393e-10, 1.0));
     out_albedo = vec4(o.diffuse, o.coat);
+    /* the base lobe's Fresnel per light direction; position.w = its IOR (>= 1: still "covered") */
+    out_fres = o.fresnel;
+    out_pos.w = max(v_m2.x, 1.0);
     /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
     out_spec = vec4(o.base, clamp(m1.w * m1.w, 4.656612873077393e-10, 1.0));
   }
 #endif
 }
 """
-TARGETS = ("position", "normal", "albedo", "spec")
+TARGETS = ("position", "normal", "albedo", "spec", "fresnel")
 #: the raw Principled inputs (core.principled.Principled.packed), for the oracles' read-back
 MATERIAL_TARGETS = ("m0", "m1", "m2", "m3")
 ATTRIBUTES = ("pos", "nor", "m0", "m1", "m2", "m3", "uv")
@@ -122,11 +127,11 @@ def _shader(material):
             info.vertex_in(i, kind, name)
         info.vertex_out(iface)
         for i, name in enumerate(("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3") if material
-                                                 else ("out_nor", "out_albedo", "out_spec"))):
+                                                 else ("out_nor", "out_albedo", "out_spec", "out_fres"))):
             info.fragment_out(i, "VEC4", name)
         info.define("MATERIAL_TARGETS", "1" if material else "0")
         info.vertex_source(_VERT)
-        info.fragment_source(textures.shader_source("principled.glsl") + _FRAG)
+        info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl") + _FRAG)
         _SHADERS[material] = gpu.shader.create_from_info(info)
     return _SHADERS[material]
 

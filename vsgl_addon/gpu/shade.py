@@ -28,7 +28,7 @@ def _shader(model, view_from_eye=True, cull=False):
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
-        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "vsgl_tab"] + ([] if view_from_eye else ["g_view"]) \
+        names = ["g_pos", "g_nor", "g_albedo", "g_spec", "g_fres", "vsgl_tab"] + ([] if view_from_eye else ["g_view"]) \
             + (["cull_mask"] if cull else [])
         for slot, name in enumerate(names):
             info.sampler(slot, "FLOAT_2D", name)
@@ -53,7 +53,7 @@ def _shader(model, view_from_eye=True, cull=False):
         info.define("LOCAL_SIZE", str(LOCAL))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "shade.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "fresnel.glsl", "receiver.glsl", "shade.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 
@@ -99,8 +99,8 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
             raise Cancelled()
         rows = min(band, height - row0)
         shader.bind()
-        for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec")) \
-                + (() if from_eye else (("g_view", "view"),)):
+        for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec"),
+                          ("g_fres", "fres")) + (() if from_eye else (("g_view", "view"),)):
             shader.uniform_sampler(name, gtex[key])
         if from_eye:
             shader.uniform_float("eye", (*map(float, eye[0]), 1.0 if eye[2] else 0.0))
@@ -130,11 +130,14 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
 def gbuffer_textures(gbuffer, origin, width):
     """A :class:`core.shading.GBuffer` as the kernels' textures, ``width`` pixels a row:
     positions about ``origin`` (H8; w = valid), unit normals and views, GGX α in ``spec``'s w,
-    the coat lobe's factor in ``albedo``'s w and its α in ``nor``'s w (as gpu/raster.py writes)."""
+    the coat lobe's factor in ``albedo``'s w and its α in ``nor``'s w, the base lobe's Fresnel
+    coefficients in ``fres`` and its IOR in ``pos``'s w (≥ 1 where valid), as gpu/raster.py writes."""
     n = len(gbuffer)
     valid = gbuffer.valid
+    fres = np.tile([1.0, 0.0, 0.0, 0.0, 1.0], (n, 1)) if gbuffer.fresnel is None else gbuffer.fresnel
     cols = {
-        "pos": [np.where(valid[:, None], gbuffer.position - origin, 0.0), valid.astype(np.float32)],
+        "pos": [np.where(valid[:, None], gbuffer.position - origin, 0.0), valid * np.maximum(fres[:, 4], 1.0)],
+        "fres": [fres[:, :4]],
         "nor": [normalize(gbuffer.normal), np.clip(gbuffer.coat_alpha, 2.0 ** -31, 1.0)],
         "view": [normalize(gbuffer.view), np.zeros(n)],
         "albedo": [gbuffer.albedo, gbuffer.coat],

@@ -102,6 +102,14 @@ float pair_bound(int k)
 #  endif
   b_g = a_max >= rough_cutoff ? b_g : bound;
 #endif
+  /* a diffuse VSGL's SG-light forms carry its clamped-cosine emission factor (core/culling) */
+  if ((int(t2.w + 0.5) & 1) == 0) {
+    float em = lambert_emission_ratio_bound(eta, cos(theta0));
+    b_g *= em;
+#if MODEL != 0
+    b_d *= em;
+#endif
+  }
   float b = jmax * (rho_d * b_d + rho_s * b_g);
   return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;
 }

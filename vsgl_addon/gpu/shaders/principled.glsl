@@ -45,12 +45,6 @@ vec2 lut_s(float r, float mu, float z)
   return mix(c[0], c[1], fz);
 }
 
-float f0_of_ior(float eta)
-{
-  float q = (eta - 1.0) / (eta + 1.0);
-  return q * q;
-}
-
 float z_of_ior(float eta)
 {
   return sqrt(abs((eta - 1.0) / (eta + 1.0)));
@@ -76,6 +70,7 @@ vec3 energy_k(vec3 fss, float e, float e_avg)
 }
 
 struct Layers {
+  vec4 fresnel;        /* the base lobe's Fresnel per light direction (core/principled.receiver_fresnel) */
   float coat;          /* w_c k_c F̄_c: the coat lobe's factor */
   float coat_albedo;
   vec3 base;           /* W [m k_m F̄_82 + (1 - m) k_d F̄_d]: the base lobe's factor */
@@ -124,6 +119,15 @@ Layers principled_layers(vec4 m0, vec4 m1, vec4 m2, vec4 m3, float mu)
   vec3 fbar_d = mix(f0t, vec3(1.0), sd.y);
   vec3 a_d = has_d ? tb.x * k_d * mix(f0t, vec3(1.0), sd.x) : vec3(0.0);
   o.base = below * (m * k_m * fbar_m + (has_d ? (1.0 - m) * k_d * fbar_d : vec3(0.0)));
+  /* channel means of A + B s_d(c) + C (1-c)^5 + D c(1-c)^6 over the lobe average */
+  vec3 ca = below * (m * k_m * f0m + (has_d ? (1.0 - m) * k_d * f0t : vec3(0.0)));
+  vec3 cb = has_d ? below * (1.0 - m) * k_d * (1.0 - f0t) : vec3(0.0);
+  vec3 cc = below * m * k_m * (1.0 - f0m);
+  vec3 cd = -below * m * k_m * b;
+  float base_mean = (o.base.r + o.base.g + o.base.b) / 3.0;
+  o.fresnel = base_mean > 0.0 ? vec4(ca.r + ca.g + ca.b, cb.r + cb.g + cb.b, cc.r + cc.g + cc.b,
+                                     cd.r + cd.g + cd.b) / (3.0 * base_mean)
+                              : vec4(1.0, 0.0, 0.0, 0.0);
   o.base_albedo = below * tb.x * (m * k_m * fbar_m + (has_d ? (1.0 - m) * k_d * fbar_d : vec3(0.0)));
   o.diffuse = below * (1.0 - m) * clamp(1.0 - max(a_d.r, max(a_d.g, a_d.b)), 0.0, 1.0) * m0.rgb;
   return o;

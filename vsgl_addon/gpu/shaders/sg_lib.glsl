@@ -222,13 +222,43 @@ float banerjee_mean_length(float eta)
 
 /* B^-1(2.292504), the diffuse VPL lobe's mean length (core/sg.LAMBERT_MEAN_LENGTH) */
 #define LAMBERT_MEAN_LENGTH 0.5749255543539332
+/* the diffuse VPL lobe's sharpness: the emission correction never takes a sharper one
+ * (core/sg._lambert_sharpness) */
+#define LAMBERT_VMF_SHARPNESS 2.292504
+
+/* core/sg.lambert_coherence: 1 for a coplanar diffuse cluster, -> 0 as its normals spread */
+float lambert_coherence(float eta)
+{
+  return clamp(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0);
+}
 
 /* core/sg.lambert_cluster_emission: a diffuse VSGL's emission in Eq. 3, the clamped cosine of a
- * coherent cluster blended to an isotropic emitter as its normals spread */
+ * coherent cluster blended back to the vMF as its normals spread */
 float lambert_cluster_emission(float cos_e, float eta)
 {
-  float rho = clamp(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0);
-  return sg_integral(eta) * (rho * max(cos_e, 0.0) / M_PI_F + (1.0 - rho) / FOUR_PI_F);
+  float rho = lambert_coherence(eta);
+  return rho * sg_integral(min(eta, LAMBERT_VMF_SHARPNESS)) * max(cos_e, 0.0) / M_PI_F
+         + (1.0 - rho) * exp(eta * (cos_e - 1.0));
+}
+
+/* core/sg.lambert_emission_log_ratio: log of that emission over the vMF's (the SG light's
+ * amplitude factor), in the stable form; -FLT_MAX where it is 0 */
+float lambert_emission_log_ratio(float cos_e, float eta)
+{
+  eta = min(eta, LAMBERT_VMF_SHARPNESS);
+  float rho = lambert_coherence(eta);
+  float t = eta * (1.0 - cos_e);
+  float inner = rho * sg_integral(eta) * max(cos_e, 0.0) / M_PI_F + (1.0 - rho) * exp(-t);
+  return inner > 0.0 ? t + log(inner) : -FLT_MAX;
+}
+
+/* core/sg.lambert_emission_ratio_bound: its maximum over directions at cosine <= cos_max */
+float lambert_emission_ratio_bound(float eta, float cos_max)
+{
+  eta = min(eta, LAMBERT_VMF_SHARPNESS);
+  float c = clamp(min(min(1.0, 1.0 / max(eta, 1e-30)), cos_max), 0.0, 1.0);
+  float rho = lambert_coherence(eta);
+  return rho * sg_integral(eta) * c * exp(eta * (1.0 - c)) / M_PI_F + (1.0 - rho);
 }
 
 /* ---- microfacet pieces (GGX, Fresnel = 1) --------------------------------------------------- */

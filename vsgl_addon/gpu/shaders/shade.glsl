@@ -123,10 +123,14 @@ vec3 x, n, v;
 bool front, has_coat;
 vec3 acc_d, acc_g, acc_c;
 Lobe base_lobe, coat_lobe;
+vec4 fres;        /* the base lobe's Fresnel coefficients (g_fres) and IOR (g_pos.w) */
+float fres_eta;
 
 /* The glossy weight of lobe L for the SG light (xi, kappa, amplitude a = exp(log_a)). */
-float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a)
+float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a, out vec3 w_dom, out float t)
 {
+  w_dom = xi;
+  t = 1.0;
   if (!front) {
     return 0.0;
   }
@@ -135,9 +139,12 @@ float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a)
     return ggx_brdf(n, v, xi, L.alpha) * max(dot(n, xi), 0.0) * a * sg_integral(kappa);
   }
 #if MODEL == 3
+  w_dom = safe_normalize(L.P.kappa_r * L.P.r_d + kappa * xi, n);
+  t = kappa / max(kappa + L.P.kappa_r, FLT_MIN);
   return glossy_2024(L.P, n, L.alpha, xi, kappa, log_a);
 #else
-  vec3 w_dom = safe_normalize(L.eta_r * L.rz + kappa * xi, vec3(0.0, 0.0, 1.0));
+  w_dom = safe_normalize(L.eta_r * L.rz + kappa * xi, vec3(0.0, 0.0, 1.0));
+  t = kappa / max(kappa + L.eta_r, FLT_MIN);
   float coef = brdf_cos_over_ndf(n, v, w_dom, L.alpha) * L.cap_ratio;
 #  if MODEL == 0
   float integral = asg_sg_product_integral(L.rx, L.ry, L.rz, L.rlx, L.rly, xi, kappa);
@@ -172,10 +179,14 @@ void shade_pair(ivec2 tp)
   vec3 xi;
   float kappa, log_a;
   sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
-  float a = exp(log_a);
-  float wd;
   /* t2.w = component + 2 (hidden from diffuse receivers) + 4 (from glossy ones), gpu/shade.py */
   int code = int(t2.w + 0.5);
+  if ((code & 1) == 0) {
+    /* a diffuse VSGL's clamped-cosine emission at the cap's axis (core/sg.lambert_emission_log_ratio) */
+    log_a = max(log_a + lambert_emission_log_ratio(dot(omega_c, t1.xyz), t1.w), -FLT_MAX);
+  }
+  float a = exp(log_a);
+  float wd;
 #if MODEL == 0
   if ((code & 1) == 0) {
     wd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, t1.xyz), t1.w) * max(dot(n, omega_c), 0.0)
@@ -193,9 +204,15 @@ void shade_pair(ivec2 tp)
   if ((code & 4) != 0) {
     return;
   }
-  acc_g += finite_weight(lobe_weight(base_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
+  vec3 w_dom;
+  float t;
+  float wg = lobe_weight(base_lobe, xi, kappa, log_a, a, w_dom, t);
+  /* the base lobe's Fresnel at the half vector of v and the product's dominant direction, as
+   * far as this light picks a direction out of the lobe (core/shading._glossy) */
+  wg *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_dom, n), v)) - 1.0);
+  acc_g += finite_weight(wg * inv_var) * t2.rgb;
   if (has_coat) {
-    acc_c += finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a) * inv_var) * t2.rgb;
+    acc_c += finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var) * t2.rgb;
   }
 }
 
@@ -215,6 +232,8 @@ void main()
     front = dot(n, v) > 0.0;
     base_lobe = setup_lobe(n, v, clamp(spec.w, ALPHA_MIN, 1.0));
     has_coat = albedo.w > 0.0;
+    fres = texelFetch(g_fres, px, 0);
+    fres_eta = max(texelFetch(g_pos, px, 0).w, 1.0);
     if (has_coat) {
       coat_lobe = setup_lobe(n, v, clamp(texelFetch(g_nor, px, 0).w, ALPHA_MIN, 1.0));
     }

@@ -50,7 +50,11 @@ void main()
     a_min = min(a_min, min(alpha, alpha_c));
     a_max = max(a_max, max(alpha, alpha_c));
     rho_d = max(rho_d, max3(alb.rgb));
-    rho_s = max(rho_s, max3(spec.rgb) + max(alb.w, 0.0));
+    /* the base lobe's Fresnel per light direction is at most fresnel_ratio_bound times its
+     * lobe average (core/principled.fresnel_ratio_bound) */
+    vec4 fr = texelFetch(g_fres, px, 0);
+    float r_max = fr.x + max(fr.y, 0.0) + max(fr.z, 0.0) + max(fr.w, 0.0) * 0.05664911345427;
+    rho_s = max(rho_s, max3(spec.rgb) * r_max + max(alb.w, 0.0));
     if (nv > 0.0) {
       fcount += 1.0;
       zs += mirror(n, v);
