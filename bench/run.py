@@ -58,9 +58,9 @@ def render_to_exr(scene, path):
     return time.perf_counter() - t
 
 
-def cycles_reference(scene, tmp, samples):
-    """(indirect, combined, noise relMSE of the indirect, seconds) of Cycles one bounce."""
-    from vsgl_addon.core.metrics import relmse
+def cycles_one_bounce(scene, samples):
+    """Set ``scene`` up for Cycles one bounce, the truth (DESIGN.md, Oracles): max bounces 1,
+    clamps off, filter glossy 0, no denoising or adaptive sampling, the four colour/light passes."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
     c.device, c.samples, c.use_denoising, c.use_adaptive_sampling = "CPU", samples, False, False
@@ -72,6 +72,13 @@ def cycles_reference(scene, tmp, samples):
     vl = scene.view_layers[0]
     for p in ("diffuse_indirect", "diffuse_color", "glossy_indirect", "glossy_color"):
         setattr(vl, f"use_pass_{p}", True)
+    return c
+
+
+def cycles_reference(scene, tmp, samples):
+    """(indirect, combined, noise relMSE of the indirect, seconds) of Cycles one bounce."""
+    from vsgl_addon.core.metrics import relmse
+    c = cycles_one_bounce(scene, samples)
     halves, combined, secs = [], [], 0.0
     for seed in (1, 2):
         c.seed = seed

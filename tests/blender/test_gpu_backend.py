@@ -69,6 +69,37 @@ def test_shading_parity_every_model(vsgl_pkg):
         assert np.abs(ref.total).max() > 0  # the comparison is not vacuous
 
 
+def test_principled_shading_parity(vsgl_pkg):
+    """The Principled receiver terms — per-VSGL Fresnel of the base lobe and the coat lobe — in
+    GLSL against float64 numpy, for every model, with real per-pixel factors from the core."""
+    import importlib
+    core = core_of(vsgl_pkg)
+    principled = importlib.import_module(f"{vsgl_pkg.__name__}.core.principled")
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
+    rsm, gb = scene_inputs(core)
+    n = len(gb)
+    rng = np.random.default_rng(5)
+    p = principled.Principled(rng.uniform(0, 1, (n, 3)), rng.choice([0.0, 0.5, 1.0], n), rng.uniform(0.1, 1, n),
+                              rng.choice([1.0, 1.3, 1.5, 2.5], n), rng.uniform(0.5, 1, (n, 3)),
+                              rng.choice([0.0, 1.0], n), 0.1, 1.5, rng.uniform(0.5, 1, (n, 3)))
+    mu = np.clip(np.sum(core.shading.normalize(gb.normal) * core.shading.normalize(gb.view), -1), 0, 1)
+    albedo, spec, coat = principled.receiver_weights(p, mu)
+    gb = core.shading.GBuffer(gb.position, gb.normal, gb.view, albedo, spec, p.roughness ** 2, gb.valid,
+                              coat, np.full(n, 0.01), None, principled.receiver_fresnel(p, mu))
+    assert np.abs(gb.fresnel[:, 1]).max() > 0.5 and gb.coat.max() > 0   # both terms are exercised
+    vs = core.vsgl.generate(rsm, "importance", count=32)
+    out = in_gpu(vsgl_pkg, lambda: {m: gshade.shade(gb, vs, m) for m in MODELS})
+    for m, g in out.items():
+        ref = core.shading.shade(gb, vs, m, dtype=np.float64)
+        l2, mx = rel_errors(g.total, ref.total)
+        assert l2 <= TOL[m][0] and mx <= TOL[m][1], (m, l2, mx)
+        # the per-VSGL Fresnel changes the result (the test is not vacuous)
+        plain = core.shading.shade(core.shading.GBuffer(gb.position, gb.normal, gb.view, albedo, spec,
+                                                        gb.alpha, gb.valid, coat, gb.coat_alpha), vs, m,
+                                   dtype=np.float64)
+        assert rel_errors(plain.glossy, ref.glossy)[0] > 10 * TOL[m][0]
+
+
 def test_rough_shortcut_parity(vsgl_pkg):
     core = core_of(vsgl_pkg)
     from bl_ext.user_default.vsgl.vsgl_addon.gpu import shade as gshade
