@@ -112,20 +112,12 @@ def receiver_faces(snapshot, faces):
     A scene where every object is visible to both — nearly every scene — keeps its faces as they
     are; otherwise a face's VSGL budget is split evenly over the classes."""
     rc = snapshot.ray_class
-    classes = [0] if rc is None else sorted({int(c) & 3 for c in np.unique(rc)})
-    if classes == [0]:
+    classes = {0} if rc is None else {int(c) & 3 for c in np.unique(rc)}
+    if classes == {0}:
         return faces
-    out = []
-    for f in faces:
-        for c in classes:
-            if c == 3:                       # hidden from both: it bounces nothing
-                continue
-            g = dict(f)
-            g["receiver_class"] = c
-            g["receivers"] = (0.0 if c & 1 else 1.0, 0.0 if c & 2 else 1.0)
-            g["budget_share"] = 1.0 / len([k for k in classes if k != 3])
-            out.append(g)
-    return out
+    bouncing = sorted(classes - {3})         # hidden from both: it bounces nothing (still occludes)
+    return [dict(f, receiver_class=c, receivers=(0.0 if c & 1 else 1.0, 0.0 if c & 2 else 1.0),
+                 budget_share=1.0 / len(bouncing)) for f in faces for c in bouncing]
 
 
 def _material(img):

@@ -81,13 +81,9 @@ class Principled:
     def take(self, idx):
         return Principled(*(getattr(self, f)[idx] for f in FIELDS))
 
-    @staticmethod
-    def default(n):
-        """Blender's node defaults (base 0.8, roughness 0.5, IOR 1.5, no coat)."""
-        return Principled(np.full((n, 3), 0.8), 0.0, 0.5, 1.5, 1.0, 0.0, 0.03, 1.5, 1.0)
-
     def packed(self):
-        """(n, 16) float32: the raster's four material targets, in :data:`PACKING` order."""
+        """(n, 16) float32, the raster's four material attributes/targets: (base.rgb, metallic),
+        (tint.rgb, roughness), (ior', coat weight, coat roughness, coat ior), (coat tint.rgb, —)."""
         out = np.zeros((len(self), 16), np.float32)
         out[:, 0:3], out[:, 3] = self.base, self.metallic
         out[:, 4:7], out[:, 7] = self.tint, self.roughness
@@ -105,11 +101,6 @@ class Principled:
 
 FIELDS = ("base", "metallic", "roughness", "ior", "tint", "coat_weight", "coat_roughness", "coat_ior",
           "coat_tint")
-#: what the raster's four material targets hold (``gpu/raster.py``, ``shaders/principled.glsl``)
-PACKING = ("base.rgb, metallic", "tint.rgb, roughness", "ior', coat weight, coat roughness, coat ior",
-           "coat tint.rgb, 0")
-
-
 def f0_of_ior(eta):
     """``F0 = ((η − 1)/(η + 1))²``."""
     eta = np.asarray(eta, np.float64)
