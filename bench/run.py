@@ -179,7 +179,7 @@ def run_scene(name, args, tmp):
     cyc_ind, cyc_final, cyc_noise, cyc_secs = cycles_reference(scene, tmp, 512 if args.full else 128)
     eevee_direct, eevee_ind, eevee_secs = eevee_images(scene, tmp)
     frange = flip_range(cyc_final)
-    brute_sizes = (64, 128, 256) if args.full else (64, 128)      # numpy brute force: pixels × N² pairs
+    brute_sizes = args.brute_sizes or ((64, 128, 256) if args.full else (64, 128))   # pixels × N² pairs
     rsm_sizes = (64, 128, 256, 512) if args.full else (64, 128, 256)
     out = {"scene": name, "resolution": [w, h], "cycles": {"seconds": cyc_secs, "noise_relmse": cyc_noise},
            "flip_exposures": frange, "references": {}, "configs": [], "peers": []}
@@ -351,6 +351,8 @@ def main():
     ap.add_argument("--scenes", nargs="*", default=None)
     ap.add_argument("--frames", type=int, default=3, help="timed frames per configuration (after a warm-up)")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
+    ap.add_argument("--brute-sizes", type=int, nargs="*", default=None,
+                    help="RSM sizes of the brute-force reference (default 64 128; --full 64 128 256)")
     args = ap.parse_args()
     import scenes
     os.makedirs(args.out, exist_ok=True)

@@ -309,36 +309,74 @@ def _ggx_f_ss(n, v, l, h, alpha):
     return np.where(ok, d * g2 / (4.0 * mvs * mls), 0.0)
 
 
-def brdf(p: Principled, n, v, l):
+#: μ nodes on which a point's layer factors are tabulated when many directions share it (the
+#: brute force's texels, seen from every receiver); linear interpolation between them changes
+#: the brute force by < 1e-4 relative (tests) — below the tables' own interpolation
+MU_NODES = 129
+
+
+class LayerTable:
+    """Each point's layer factors (:func:`_layers`) on :data:`MU_NODES` view cosines, for
+    :func:`brdf` at many views per point: built once, interpolated linearly per pair."""
+
+    def __init__(self, p: Principled):
+        m = MU_NODES
+        self.layers = _layers(p.take(np.repeat(np.arange(len(p)), m)), np.tile(np.linspace(0.0, 1.0, m), len(p)))
+
+    def at(self, rows, mu):
+        """``per_pair(a)`` mapping a tabulated array to the (P, K) pairs of points ``rows`` (P,)
+        at view cosines ``mu`` (P, K)."""
+        m = MU_NODES
+        x = mu * (m - 1)
+        i = np.minimum(np.floor(x).astype(np.int64), m - 2)
+        f = x - i
+        base = (np.asarray(rows) * m)[:, None] + i
+
+        def per_pair(a):
+            a = np.asarray(a)
+            ff = f.reshape(f.shape + (1,) * (a.ndim - 1))
+            return a[base] * (1.0 - ff) + a[base + 1] * ff
+        return per_pair
+
+
+def brdf(p: Principled, n, v, l, table=None):
     """Exact Principled BRDF ``(f_diffuse, f_glossy)``, each (P, K, 3), for unit normal ``n`` and
     view ``v`` (Cycles' ``wi``: towards the previous vertex), each (P, 1, 3) or (P, K, 3), and
     light ``l`` (P, K, 3); ``p`` has P points. Per-microfacet Fresnel at ``h·v``, energy
-    compensation and layer weights at ``μ = n·v`` (per pair where ``v`` varies)."""
+    compensation and layer weights at ``μ = n·v`` (per pair where ``v`` varies). ``table``:
+    ``(LayerTable, rows)`` of a larger point set that ``p`` is ``rows`` of, whose tabulated layer
+    factors are used instead of evaluating them per pair."""
     mu = np.clip(dot(n, v), 0.0, 1.0)
     mu = np.broadcast_to(mu, (len(p), max(mu.shape[1], 1)))
     kv = mu.shape[1]
-    lay = _layers(p.take(np.repeat(np.arange(len(p)), kv)), mu.reshape(-1))
+    if table is not None:
+        lay = table[0].layers
+        per_pair = table[0].at(table[1], mu)
+    else:
+        lay = _layers(p.take(np.repeat(np.arange(len(p)), kv)), mu.reshape(-1))
 
-    def per_pair(a):
-        return np.asarray(a).reshape((len(p), kv) + np.shape(a)[1:])
+        def per_pair(a):
+            return np.asarray(a).reshape((len(p), kv) + np.shape(a)[1:])
     h = normalize(v + l, fallback=(0.0, 0.0, 1.0))
     hv = np.clip(dot(h, v), 0.0, 1.0)
     a_b = np.maximum(p.roughness ** 2, ALPHA_MIN)[:, None]
-    a_c = np.maximum(p.coat_roughness ** 2, ALPHA_MIN)[:, None]
     f_b = _ggx_f_ss(n, v, l, h, a_b)[..., None]
-    f_c = _ggx_f_ss(n, v, l, h, a_c)[..., None]
-    k_c, k_m, k_d = (per_pair(k) for k in lay["k"])
     below = per_pair(lay["below"])
     m = p.metallic[:, None, None]
-    f0m = np.clip(p.base, 0.0, 1.0)[:, None]
-    glossy = below * m * k_m * fresnel_f82(hv, f0m, p.tint[:, None]) * f_b
-    has_d = (p.ior > 1.0)[:, None, None]
-    f0t = (f0_of_ior(p.ior)[:, None] * p.tint)[:, None]
-    glossy = glossy + np.where(has_d, below * (1.0 - m) * k_d * fresnel_generalized(hv, f0t, p.ior[:, None])
-                               * f_b, 0.0)
-    coat = (p.coat_weight[:, None] * k_c)[..., None] * fresnel_dielectric(hv, p.coat_ior[:, None])[..., None] * f_c
-    glossy = glossy + coat
+    glossy = np.zeros(hv.shape + (3,))
+    # each layer only where some point has it (the brute force's inner loop)
+    if np.any(p.metallic > 0):
+        f0m = np.clip(p.base, 0.0, 1.0)[:, None]
+        glossy += below * m * per_pair(lay["k"][1]) * fresnel_f82(hv, f0m, p.tint[:, None]) * f_b
+    has_d = p.ior > 1.0
+    if np.any(has_d & (p.metallic < 1)):
+        f0t = (f0_of_ior(p.ior)[:, None] * p.tint)[:, None]
+        glossy += np.where(has_d[:, None, None], below * (1.0 - m) * per_pair(lay["k"][2])
+                           * fresnel_generalized(hv, f0t, p.ior[:, None]) * f_b, 0.0)
+    if np.any(p.coat_weight > 0):
+        a_c = np.maximum(p.coat_roughness ** 2, ALPHA_MIN)[:, None]
+        glossy += (p.coat_weight[:, None] * per_pair(lay["k"][0]))[..., None] \
+            * fresnel_dielectric(hv, p.coat_ior[:, None])[..., None] * _ggx_f_ss(n, v, l, h, a_c)[..., None]
     front = (dot(n, l) > 0) & (dot(n, v) > 0)
-    diffuse = np.where(front[..., None], per_pair(lay["diffuse"] * p.take(np.repeat(np.arange(len(p)), kv)).base)
-                       / np.pi, 0.0)
+    diffuse = np.where(front[..., None], per_pair(lay["diffuse"]) * p.base[:, None] / np.pi, 0.0)
     return diffuse, np.where(front[..., None], glossy, 0.0)

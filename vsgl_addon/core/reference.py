@@ -46,6 +46,7 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
     rec_d, rec_g = (float(x) for x in rsm.receivers)     # its objects' ray visibility
     if exact:
         mat_y = rsm.material.take(tex)
+        table_y = principled.LayerTable(mat_y)      # each texel is seen from every receiver
         comp = np.asarray(rsm.components, float)
     tchunk = max(1, min(tex.size, chunk_pairs // 64))
     pchunk = max(1, chunk_pairs // tchunk)
@@ -70,8 +71,9 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
             if exact:
                 # the texel's BSDF with Cycles' wi = towards the receiver (texels × pixels)
                 wt = -np.swapaxes(w, 0, 1)
-                fd_y, fg_y = principled.brdf(mat_y.take(np.arange(t0, min(t0 + tchunk, tex.size))),
-                                             ny[s][:, None], wt, ly[s][:, None])
+                rows = np.arange(t0, min(t0 + tchunk, tex.size))
+                fd_y, fg_y = principled.brdf(mat_y.take(rows), ny[s][:, None], wt, ly[s][:, None],
+                                             table=(table_y, rows))
                 emit = phi[None, s] * np.swapaxes(comp[0] * fd_y + comp[1] * fg_y, 0, 1)
                 weight = emit * g[..., None]
                 fd_x, fg_x = principled.brdf(mat_x, n, v, w)
