@@ -441,3 +441,24 @@ def test_coat_tint_multiplies_layers_below_by_tint_power():
             np.testing.assert_allclose(tinted[key], white[key] * factor, rtol=1e-12, err_msg=key)
         # the coat lobe itself is not tinted
         assert tinted["coat"] == pytest.approx(white["coat"][0], rel=1e-12)
+
+
+def test_layer_table_matches_the_per_pair_layers():
+    # the brute force interpolates each texel's layer factors on MU_NODES view cosines
+    # (principled.LayerTable); against evaluating them per pair it must stay below 1e-3 of the
+    # largest value (measured 4.7e-4, at grazing views where E and s bend fastest)
+    rng = np.random.default_rng(3)
+    n, k = 6, 400
+    p = principled.Principled(rng.uniform(0, 1, (n, 3)), rng.choice([0.0, 0.5, 1.0], n), rng.uniform(0, 1, n),
+                              rng.choice([1.0, 1.3, 1.5, 2.5], n), rng.uniform(0.5, 1, (n, 3)),
+                              rng.choice([0.0, 1.0], n), rng.uniform(0, 1, n), 1.5, rng.uniform(0.5, 1, (n, 3)))
+    nrm = np.tile([0.0, 0.0, 1.0], (n, 1, 1))
+    v = rng.normal(size=(n, k, 3))
+    v[..., 2] = np.abs(v[..., 2])
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    light = np.tile(np.array([0.3, -0.2, 1.0]) / np.linalg.norm([0.3, -0.2, 1.0]), (n, 1, 1))
+    exact = principled.brdf(p, nrm, v, light)
+    tab = principled.brdf(p, nrm, v, light, table=(principled.LayerTable(p), np.arange(n)))
+    for e, t in zip(exact, tab):
+        assert np.abs(t - e).max() <= 1e-3 * np.abs(e).max()
+        assert np.abs(e).max() > 0

@@ -310,8 +310,8 @@ def _ggx_f_ss(n, v, l, h, alpha):
 
 
 #: μ nodes on which a point's layer factors are tabulated when many directions share it (the
-#: brute force's texels, seen from every receiver); linear interpolation between them changes
-#: the brute force by < 1e-4 relative (tests) — below the tables' own interpolation
+#: brute force's texels, seen from every receiver); linear interpolation between them stays within
+#: 1e-3 of the largest BRDF value (measured 4.7e-4, tests) — below the tables' own interpolation
 MU_NODES = 129
 
 
