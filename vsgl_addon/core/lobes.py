@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .brdf import phong_exponent
+from .sg import LAMBERT_VMF_SHARPNESS
 from .numerics import (ALPHA_MIN, FLT_MIN, SHARPNESS_MAX, asf, cross, dot, normalize, onb_duff,
                        reflect, to_local)
 
@@ -60,7 +61,14 @@ def vpl_glossy_lobe(normal, to_light, alpha, ndf="ggx"):
     axis_local = reflect(w, m)
     eta = ndf_sg_sharpness(alpha, ndf) * m[..., 2] / np.maximum(4.0 * np.abs(wm), FLT_MIN)
     axis = (axis_local[..., 0:1] * t + axis_local[..., 1:2] * b + axis_local[..., 2:3] * n)
-    return normalize(axis, fallback=(0.0, 0.0, 1.0)), np.clip(eta, 0.0, SHARPNESS_MAX)
+    axis = normalize(axis, fallback=(0.0, 0.0, 1.0))
+    # a lobe wider than the diffuse one (η_s < 2.2925: GGX r ≳ 0.8) would send its power below
+    # the surface (η_s → 0 at r = 1 is isotropic): it becomes the diffuse lobe, its axis pulled
+    # to the normal by the missing sharpness (measured: a rough metal wall lit the floor at 0.53
+    # of Cycles, 1.0 after; docs/numerics.md)
+    short = np.clip(LAMBERT_VMF_SHARPNESS - eta, 0.0, None)[..., None]
+    axis = np.where(short > 0, normalize(eta[..., None] * axis + short * n, fallback=(0.0, 0.0, 1.0)), axis)
+    return axis, np.clip(np.maximum(eta, LAMBERT_VMF_SHARPNESS), 0.0, SHARPNESS_MAX)
 
 
 def reflection_asg(normal, view, alpha, ndf="ggx"):

@@ -330,6 +330,12 @@ void vpl_glossy_lobe(vec3 n, vec3 to_light, float alpha, out vec3 axis, out floa
   vec3 al = reflect_about(w, m);
   axis = safe_normalize(al.x * t + al.y * b + al.z * n, vec3(0.0, 0.0, 1.0));
   eta = clamp(ndf_sg_sharpness(alpha) * m.z / max(4.0 * abs(wm), FLT_MIN), 0.0, SHARPNESS_MAX);
+  /* a lobe wider than the diffuse one becomes it, its axis pulled to the normal (core/lobes) */
+  float short_ = max(LAMBERT_VMF_SHARPNESS - eta, 0.0);
+  if (short_ > 0.0) {
+    axis = safe_normalize(eta * axis + short_ * n, vec3(0.0, 0.0, 1.0));
+    eta = LAMBERT_VMF_SHARPNESS;
+  }
 }
 
 /* Reflection lobe as an ASG (supplement Section A, lobes.reflection_asg). */
