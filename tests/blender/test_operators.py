@@ -45,8 +45,8 @@ def test_vsgl_indirect_equals_core_shading_of_exported_arrays(demo_scene, tmp_pa
     _, gbuf, rsms = exported(demo_scene, tmp_path)
     sets = [m["core.vsgl"].generate(r, "tiles", level=3, extent=None) for r in rsms]
     # the engine's σ² floor uses the scene extent; it binds only for receivers on a cluster mean
-    want = m["core.shading"].shade(gbuf, m["core.vsgl"].VSGLSet.concatenate(sets), s.model,
-                                   dtype=np.float64).total
+    want = m["core.shading"].shade(gbuf, m["core.vsgl"].VSGLSet.concatenate(sets), s.model, dtype=np.float64,
+                                   rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2).total
     got = rendered_indirect(demo_scene, tmp_path / "r.exr")
     assert np.abs(want).max() > 0
     assert np.linalg.norm(got - want) / np.linalg.norm(want) < 1e-4
