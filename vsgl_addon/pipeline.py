@@ -26,7 +26,7 @@ class FrameSettings:
     precision: str = "float32"
     backend: str = "numpy"
     fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
-    rough_cutoff: float | None = 0.36   # GGX α (roughness 0.6) from which receivers take the rough shortcut
+    rough_cutoff: float | None = 0.2025  # GGX α (roughness 0.45) from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
     chunk_pairs: int = 32768

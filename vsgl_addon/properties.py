@@ -49,9 +49,11 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     ], default="AUTO")
     fit_rsm: BoolProperty(name="Fit RSM to Lit Geometry", default=True,
                           description="Fit each RSM face to the geometry it sees and skip faces that see none")
-    # default 0.6 by measurement (bench/diffuse_emission.py --rough): the ASG × SG product loses
-    # 8–25 % of a lobe as wide as r ≥ 0.7, where the BRDF at the light's axis is within 1 %
-    rough_shortcut: FloatProperty(name="Rough Shortcut From Roughness", default=0.6, min=0.0, max=1.0,
+    # default 0.45 by measurement: the ASG × SG product loses 8–25 % of a lobe as wide as
+    # r ≥ 0.7 (bench/diffuse_emission.py --rough) and is 15 % high / 20 % low at r = 0.5 on the
+    # material sweep's floor (30–60° / 10° elevation), where the BRDF at the light's axis is
+    # within 4 % of Cycles (docs/benchmarks.md, material response)
+    rough_shortcut: FloatProperty(name="Rough Shortcut From Roughness", default=0.45, min=0.0, max=1.0,
                                   description="Receivers at least this rough take the BRDF at the light "
                                               "lobe's axis instead of the lobe product (1 = off)")
     tile_culling: BoolProperty(name="Tile Culling", default=True,
