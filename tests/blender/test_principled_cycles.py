@@ -23,13 +23,13 @@ Measured (2 cores; ratio = mean / Cycles mean, Cycles rse in brackets):
 
     cell                  Cycles d / g                         brute force d / g   VSGL d / g
     m0 r0.2 ior1.5 e30°   0.0599 (0.33 %) / 0.0263 (0.32 %)    1.001 / 0.995       1.003 / 1.020
-    m0 r0.5 ior2   e10°   0.0210 (0.62 %) / 0.0304 (0.40 %)    0.970 / 0.961       0.972 / 0.777  (gap)
-    m1 r0.5 ior1.5 e30°   0 / 0.1549 (0.13 %)                  0 / 0.998           2e-15 / 1.116  (gap)
+    m0 r0.5 ior2   e10°   0.0210 (0.62 %) / 0.0304 (0.40 %)    0.970 / 0.961       0.972 / 0.964
+    m1 r0.5 ior1.5 e30°   0 / 0.1549 (0.13 %)                  0 / 0.998           2e-15 / 1.001
     m0 r0.2 ior1.3 e60°   0.0917 (0.22 %) / 0.00474 (0.83 %)   0.999 / 1.010       1.001 / 1.017
 
 Before the diffuse clusters' clamped-cosine emission (core/sg.lambert_cluster_emission) VSGL's
-diffuse was 0.87–0.91 in every cell and the e60° glossy 0.79. The two gaps (VSGL_GAPS) are the
-clustered glossy reflection's shape, not the BSDF: the brute force over the same RSM is right.
+diffuse was 0.87–0.91 in every cell and the e60° glossy 0.79; before the rough shortcut from
+roughness 0.45 the r 0.5 glossy cells were at 0.78 (e10°) and 1.12 (metal).
 Exposure: 0 difference (GLSL), 1e-7 (numpy); temperature: 4e-5 of the maximum (GLSL), 2e-7
 (numpy); Cycles' per-channel ratio equals VSGL's to < 1e-5. Visibility ratios off/on (Cycles /
 brute force / VSGL): no glossy — diffuse 0.380 / 0.381 / 0.368, glossy 0.307 / 0.306 / 0.277; no
@@ -105,14 +105,7 @@ def cell_renders(vsgl_module, tmp_path_factory):
     return get
 
 
-#: the VSGL cells that miss the ±10 % target, with the band they are held to instead (so a
-#: regression still fails): the glossy reflection of the wall at a grazing view (10° elevation)
-#: and on a metal floor — the clustered reflection's shape (issue 15), measured 0.78 and 1.12 of
-#: Cycles while the brute force over the same RSM is at 0.96 and 1.00
-VSGL_GAPS = {(0.0, 0.5, 2.0, 10.0): {"glossy": 0.25}, (1.0, 0.5, 1.5, 30.0): {"glossy": 0.15}}
-
-
-def check_cell(res, method, tol, gaps=None):
+def check_cell(res, method, tol):
     lines, bad = [], []
     glossy_ref = res["cycles"]["glossy"][0]
     assert glossy_ref > 0
@@ -125,7 +118,7 @@ def check_cell(res, method, tol, gaps=None):
                 bad.append(k)
             continue
         ratio = got / ref
-        lim = (gaps or {}).get(k, tol) + SIGMAS * rse
+        lim = tol + SIGMAS * rse
         lines.append(f"{k}: Cycles {ref:.5g} (rse {100 * rse:.2f} %), {method} {got:.5g}, ratio {ratio:.4f} "
                      f"(allowed ±{100 * lim:.1f} %)")
         if not abs(ratio - 1.0) <= lim:
@@ -142,7 +135,7 @@ def test_brute_force_principled_matches_cycles(cell_renders, cell):
 
 @pytest.mark.parametrize("cell", CELLS, ids=cell_id)
 def test_vsgl_principled_matches_cycles(cell_renders, cell):
-    check_cell(cell_renders(cell), "vsgl", 0.10, VSGL_GAPS.get(cell))
+    check_cell(cell_renders(cell), "vsgl", 0.10)
 
 
 # ---------------------------------------------------------------------------------------------
