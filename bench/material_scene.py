@@ -65,6 +65,51 @@ def _aim(obj, target):
     obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()
 
 
+def dark_scene(name):
+    """A new scene with a black world (no light but the scene's own)."""
+    scene = bpy.data.scenes.new(name)
+    world = bpy.data.worlds.new(f"{name} black")
+    if hasattr(world, "use_nodes") and not world.use_nodes:
+        world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    if bg is not None:
+        bg.inputs["Strength"].default_value = 0.0
+    world.color = (0.0, 0.0, 0.0)
+    scene.world = world
+    return scene
+
+
+def add_spot(collection, name, energy, size_deg, blend, location, target):
+    """A point-sized spot (soft falloff off) at ``location`` aimed at ``target``."""
+    light = bpy.data.lights.new(name, "SPOT")
+    light.energy = energy
+    light.spot_size = math.radians(size_deg)
+    light.spot_blend = blend
+    light.shadow_soft_size = 0.0
+    light.use_soft_falloff = False
+    spot = bpy.data.objects.new("Spot", light)
+    spot.location = location
+    collection.objects.link(spot)
+    _aim(spot, target)
+    return spot
+
+
+def finish(scene, collection, name, lens, location, target, width, height):
+    """The camera (``lens`` mm at ``location`` aimed at ``target``) and the still's settings."""
+    cam = bpy.data.cameras.new(name)
+    cam.lens = lens
+    co = bpy.data.objects.new("Camera", cam)
+    co.location = location
+    collection.objects.link(co)
+    _aim(co, target)
+    scene.camera = co
+    r = scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, 100
+    scene.frame_start = scene.frame_end = 1
+    scene.eevee.taa_render_samples = 1
+    return scene
+
+
 def camera_location(elevation_deg, distance=CAMERA_DISTANCE, target=TARGET):
     e = math.radians(elevation_deg)
     return (target[0], target[1] - distance * math.cos(e), target[2] + distance * math.sin(e))
@@ -77,16 +122,8 @@ def build_scene(metallic, roughness, ior, elevation_deg, width, height, variant=
     if variant not in ("floor", "wall"):
         raise ValueError(f"variant must be 'floor' or 'wall', not {variant!r}")
     name = name or f"material m{metallic:g} r{roughness:g} ior{ior:g} e{elevation_deg:g} {variant}"
-    scene = bpy.data.scenes.new(name)
+    scene = dark_scene(name)
     col = scene.collection
-    world = bpy.data.worlds.new(f"{name} black")
-    if hasattr(world, "use_nodes") and not world.use_nodes:
-        world.use_nodes = True
-    bg = world.node_tree.nodes.get("Background")
-    if bg is not None:
-        bg.inputs["Strength"].default_value = 0.0
-    world.color = (0.0, 0.0, 0.0)
-    scene.world = world
     swept = principled(f"{name} swept", FLOOR_BASE, metallic, roughness, ior)
     floor_mat, wall_mat = (swept, diffuse_white(f"{name} white")) if variant == "floor" else \
         (diffuse_white(f"{name} white"), swept)
@@ -95,25 +132,5 @@ def build_scene(metallic, roughness, ior, elevation_deg, width, height, variant=
     w = WALL_WIDTH / 2
     _quad("Wall", [(-w, WALL_Y, 0), (w, WALL_Y, 0), (w, WALL_Y, WALL_HEIGHT), (-w, WALL_Y, WALL_HEIGHT)],
           wall_mat, col)                                                                      # normal −y
-    light = bpy.data.lights.new(f"{name} spot", "SPOT")
-    light.energy = SPOT_ENERGY
-    light.spot_size = math.radians(SPOT_SIZE_DEG)
-    light.spot_blend = SPOT_BLEND
-    light.shadow_soft_size = 0.0
-    light.use_soft_falloff = False
-    spot = bpy.data.objects.new("Spot", light)
-    spot.location = SPOT_LOCATION
-    col.objects.link(spot)
-    _aim(spot, SPOT_TARGET)
-    cam = bpy.data.cameras.new(f"{name} camera")
-    cam.lens = CAMERA_LENS
-    co = bpy.data.objects.new("Camera", cam)
-    co.location = camera_location(elevation_deg)
-    col.objects.link(co)
-    _aim(co, TARGET)
-    scene.camera = co
-    r = scene.render
-    r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, 100
-    scene.frame_start = scene.frame_end = 1
-    scene.eevee.taa_render_samples = 1
-    return scene
+    add_spot(col, f"{name} spot", SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND, SPOT_LOCATION, SPOT_TARGET)
+    return finish(scene, col, f"{name} camera", CAMERA_LENS, camera_location(elevation_deg), TARGET, width, height)

@@ -19,12 +19,11 @@ Pure bpy (like bench/material_scene.py): needs neither the extension nor the rep
 so a test can import it (``sys.path.insert(0, <repo>/bench)``) and render it with Cycles and with the
 installed VSGL engine. Object names: Floor, Back Wall, Left Wall, Right Wall, Block, Spot, Camera.
 """
-import math
 
 import bpy
 from mathutils import Vector
 
-from material_scene import WALL_BASE, camera_location, principled
+from material_scene import WALL_BASE, add_spot, camera_location, dark_scene, finish, principled
 
 ROOM_SIZE, WALL_HEIGHT = 4.0, 2.5
 FLOOR_BASE, FLOOR_ROUGHNESS = (0.5, 0.5, 0.5), 0.25
@@ -75,16 +74,8 @@ def _aim(obj, target):
 def build_room(width, height, name="VSGL room"):
     """Create and return the room scene at ``width × height`` (engine left at Blender's default;
     the caller picks Cycles or VSGL)."""
-    scene = bpy.data.scenes.new(name)
+    scene = dark_scene(name)
     col = scene.collection
-    world = bpy.data.worlds.new(f"{name} black")
-    if hasattr(world, "use_nodes") and not world.use_nodes:
-        world.use_nodes = True
-    bg = world.node_tree.nodes.get("Background")
-    if bg is not None:
-        bg.inputs["Strength"].default_value = 0.0
-    world.color = (0.0, 0.0, 0.0)
-    scene.world = world
 
     floor = principled(f"{name} floor", FLOOR_BASE, metallic=0.0, roughness=FLOOR_ROUGHNESS, ior=1.5)
     yellow = diffuse(f"{name} yellow", BACK_WALL_BASE)
@@ -98,27 +89,6 @@ def build_room(width, height, name="VSGL room"):
     _quad("Right Wall", [(s, -s, 0), (s, s, 0), (s, s, h), (s, -s, h)], (-1, 0, 0), white, col)
     _box("Block", BLOCK_CENTER, BLOCK_SIZE, metal, col)
 
-    light = bpy.data.lights.new(f"{name} spot", "SPOT")
-    light.energy = SPOT_ENERGY
-    light.spot_size = math.radians(SPOT_SIZE_DEG)
-    light.spot_blend = SPOT_BLEND
-    light.shadow_soft_size = 0.0
-    light.use_soft_falloff = False
-    spot = bpy.data.objects.new("Spot", light)
-    spot.location = SPOT_LOCATION
-    col.objects.link(spot)
-    _aim(spot, SPOT_TARGET)
-
-    cam = bpy.data.cameras.new(f"{name} camera")
-    cam.lens = CAMERA_LENS
-    co = bpy.data.objects.new("Camera", cam)
-    co.location = camera_location(CAMERA_ELEVATION_DEG, CAMERA_DISTANCE, TARGET)
-    col.objects.link(co)
-    _aim(co, TARGET)
-    scene.camera = co
-
-    r = scene.render
-    r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, 100
-    scene.frame_start = scene.frame_end = 1
-    scene.eevee.taa_render_samples = 1
-    return scene
+    add_spot(col, f"{name} spot", SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND, SPOT_LOCATION, SPOT_TARGET)
+    return finish(scene, col, f"{name} camera", CAMERA_LENS,
+                  camera_location(CAMERA_ELEVATION_DEG, CAMERA_DISTANCE, TARGET), TARGET, width, height)
