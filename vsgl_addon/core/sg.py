@@ -247,7 +247,7 @@ def lambert_cluster_emission(cos_e, sharpness):
     (measured: VSGL diffuse 0.90 of the brute force on a wall and floor at one VSGL per texel).
     A coherent cluster keeps the exact clamped cosine; as its normals spread it returns to the vMF
     of their mean. Eq. 3 takes it directly, the SG-light forms as the amplitude factor
-    :func:`lambert_emission_log_ratio` at the cap's axis.
+    :func:`lambert_emission_ratio` at the cap's axis.
     """
     eta = asf(sharpness)
     c = asf(cos_e)
@@ -256,20 +256,26 @@ def lambert_cluster_emission(cos_e, sharpness):
         + (1.0 - rho) * np.exp(eta * (c - 1.0))
 
 
-def lambert_emission_log_ratio(cos_e, sharpness):
-    """``log(lambert_cluster_emission / G(θ))``, in the stable form
-    ``η(1 − cos θ) + log(ρ·I(η)·cos⁺θ/π + (1 − ρ)·e^{−η(1 − cos θ)})`` (−∞ where it is 0)."""
+def lambert_emission_constants(sharpness):
+    """Per diffuse VSGL, the constants of :func:`lambert_emission_ratio`: ``(ρ, ρ·I(η')/π, η')``
+    with η' the sharpness clamped to the diffuse lobe's (a cluster is never sharper; only
+    rounding or synthetic input make it so), computed once per VSGL."""
     eta = _lambert_sharpness(sharpness)
-    c = asf(cos_e)
     rho = lambert_coherence(eta)
-    t = eta * (1.0 - c)
-    inner = rho * sg_integral(eta) * np.maximum(c, 0.0) / np.pi + (1.0 - rho) * np.exp(-t)
-    with np.errstate(divide="ignore"):
-        return np.where(inner > 0, t + np.log(np.where(inner > 0, inner, 1.0)), -np.inf)
+    return rho, rho * sg_integral(eta) / np.pi, eta
+
+
+def lambert_emission_ratio(cos_e, constants):
+    """:func:`lambert_cluster_emission` over the vMF's ``G(θ)`` at cosine ``cos_e``:
+    ``ρI/π·c⁺·e^{η'(1 − c)} + 1 − ρ`` (``constants`` from :func:`lambert_emission_constants`),
+    bounded by η' ≤ 2.2925 (≤ 86): the SG-light forms' amplitude factor at the cap's axis."""
+    rho, r_i, eta = constants
+    c = asf(cos_e)
+    return r_i * np.maximum(c, 0.0) * np.exp(eta * (1.0 - c)) + (1.0 - rho)
 
 
 def lambert_emission_ratio_bound(sharpness, cos_max=1.0):
-    """max of the emission ratio (:func:`lambert_emission_log_ratio`) over the directions at cosine ≤ ``cos_max`` from the
+    """max of :func:`lambert_emission_ratio` over the directions at cosine ≤ ``cos_max`` from the
     axis (tile culling): ``c·e^{η(1 − c)}`` rises to c = min(1, 1/η) (1.37 at η = 2.2925, the
     largest) and falls beyond it."""
     eta = _lambert_sharpness(sharpness)

@@ -44,8 +44,8 @@ from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
-from .sg import (lambert_cluster_emission, lambert_emission_log_ratio, sg_clamped_cosine_integral, sg_integral,
-                 sg_product, vmf_hemispherical_integral)
+from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
+                 sg_clamped_cosine_integral, sg_integral, sg_product, vmf_hemispherical_integral)
 from .vsgl import DIFFUSE, VSGLSet
 
 MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
@@ -276,8 +276,11 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     inv_var = 1.0 / var_t
     xi_m, kappa, log_a = sg_product(axis_s[None, :, :], eta[None, :], omega_c, eta_v)
     # a diffuse VSGL's clamped-cosine emission at the cap's axis (sg.lambert_cluster_emission)
-    log_r = lambert_emission_log_ratio(dot(omega_c, axis_s[None, :, :]), eta[None, :])
-    log_a = np.where(comp_diffuse[None, :], log_a + log_r, log_a).astype(dt, copy=False)
+    ratio = lambert_emission_ratio(dot(omega_c, axis_s[None, :, :]),
+                                   [c[None, :] for c in lambert_emission_constants(eta)])
+    ratio = np.where(comp_diffuse[None, :], ratio, 1.0)
+    with np.errstate(divide="ignore"):
+        log_a = np.where(ratio > 0, log_a + np.log(np.where(ratio > 0, ratio, 1.0)), -np.inf).astype(dt, copy=False)
     a = np.exp(log_a)
 
     nn = n[:, None, :]

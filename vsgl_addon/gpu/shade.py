@@ -12,6 +12,7 @@ import numpy as np
 
 from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
+from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
 from . import cull as gpu_cull
 from . import textures
@@ -59,12 +60,15 @@ def _shader(model, view_from_eye=True, cull=False):
 
 
 def vsgl_table(vsgls):
-    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code) in the
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η') in the
     :func:`textures.pack_table` layout: ``(texture, width, height)``; code = component + 2·(hidden
     from diffuse receivers) + 4·(hidden from glossy receivers) (``VSGLSet.receivers``)."""
     k = max(len(vsgls), 1)
-    tab = np.zeros((3, k, 4), np.float32)
+    tab = np.zeros((4, k, 4), np.float32)
     if len(vsgls):
+        # row 3: a diffuse VSGL's emission constants (core/sg.lambert_emission_constants), once
+        # per VSGL instead of a B⁻¹(η) per pair
+        tab[3, :, :3] = np.stack(lambert_emission_constants(vsgls.sharpness), -1)
         tab[0, :, :3] = vsgls.mean
         tab[0, :, 3] = vsgls.variance
         tab[1, :, :3] = -vsgls.axis

@@ -241,17 +241,6 @@ float lambert_cluster_emission(float cos_e, float eta)
          + (1.0 - rho) * exp(eta * (cos_e - 1.0));
 }
 
-/* core/sg.lambert_emission_log_ratio: log of that emission over the vMF's (the SG light's
- * amplitude factor), in the stable form; -FLT_MAX where it is 0 */
-float lambert_emission_log_ratio(float cos_e, float eta)
-{
-  eta = min(eta, LAMBERT_VMF_SHARPNESS);
-  float rho = lambert_coherence(eta);
-  float t = eta * (1.0 - cos_e);
-  float inner = rho * sg_integral(eta) * max(cos_e, 0.0) / M_PI_F + (1.0 - rho) * exp(-t);
-  return inner > 0.0 ? t + log(inner) : -FLT_MAX;
-}
-
 /* core/sg.lambert_emission_ratio_bound: its maximum over directions at cosine <= cos_max */
 float lambert_emission_ratio_bound(float eta, float cos_max)
 {

@@ -2,7 +2,7 @@
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
- * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, component). A coated pixel adds a second GGX
+ * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'). A coated pixel adds a second GGX
  * lobe (core/principled.py: the coat). */
 
 float ggx_g1(float z, float alpha)
@@ -181,11 +181,18 @@ void shade_pair(ivec2 tp)
   sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
   /* t2.w = component + 2 (hidden from diffuse receivers) + 4 (from glossy ones), gpu/shade.py */
   int code = int(t2.w + 0.5);
-  if ((code & 1) == 0) {
-    /* a diffuse VSGL's clamped-cosine emission at the cap's axis (core/sg.lambert_emission_log_ratio) */
-    log_a = max(log_a + lambert_emission_log_ratio(dot(omega_c, t1.xyz), t1.w), -FLT_MAX);
-  }
   float a = exp(log_a);
+  if ((code & 1) == 0) {
+    /* a diffuse VSGL's clamped-cosine emission at the cap's axis (core/sg.lambert_emission_ratio;
+     * row 3 holds its constants, gpu/shade.vsgl_table; bounded, so no logarithm per pair) */
+    vec4 t3 = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0);
+    float c = dot(omega_c, t1.xyz);
+    float ratio = t3.y * max(c, 0.0) * exp(t3.z * (1.0 - c)) + (1.0 - t3.x);
+    a *= ratio;
+#if MODEL == 3
+    log_a = ratio > 0.0 ? log_a + log(ratio) : -FLT_MAX;
+#endif
+  }
   float wd;
 #if MODEL == 0
   if ((code & 1) == 0) {
