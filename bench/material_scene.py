@@ -14,14 +14,14 @@ so this isolates the material (BSDF) part of the error.
 swept BSDF is then the sender's (RSM / VSGL lobes), not the receiver's.
 
 The camera looks at ``TARGET`` on the floor from ``elevation_deg`` above the floor plane, from
-the −y side, at ``CAMERA_DISTANCE``. Pure bpy: needs neither the extension nor the repository on
-sys.path, so a test can import it (``sys.path.insert(0, <repo>/bench)``) and render the scene
-with Cycles and with the installed VSGL engine.
+the −y side, at ``CAMERA_DISTANCE``. bpy and the bench's ``scenes`` helpers (the repository root
+and ``bench/`` on sys.path, as the tests and benches have them); the extension need not be
+installed, so the scene renders with Cycles and with the installed VSGL engine alike.
 """
 import math
 
 import bpy
-from mathutils import Vector
+from scenes import _aim, _spot     # the bench's own point-sized spot and aiming
 
 FLOOR_BASE = (0.8, 0.6, 0.3)
 WALL_BASE = (0.8, 0.8, 0.8)
@@ -61,10 +61,6 @@ def _quad(name, corners, material, collection):
     return ob
 
 
-def _aim(obj, target):
-    obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()
-
-
 def dark_scene(name):
     """A new scene with a black world (no light but the scene's own)."""
     scene = bpy.data.scenes.new(name)
@@ -77,21 +73,6 @@ def dark_scene(name):
     world.color = (0.0, 0.0, 0.0)
     scene.world = world
     return scene
-
-
-def add_spot(collection, name, energy, size_deg, blend, location, target):
-    """A point-sized spot (soft falloff off) at ``location`` aimed at ``target``."""
-    light = bpy.data.lights.new(name, "SPOT")
-    light.energy = energy
-    light.spot_size = math.radians(size_deg)
-    light.spot_blend = blend
-    light.shadow_soft_size = 0.0
-    light.use_soft_falloff = False
-    spot = bpy.data.objects.new("Spot", light)
-    spot.location = location
-    collection.objects.link(spot)
-    _aim(spot, target)
-    return spot
 
 
 def finish(scene, collection, name, lens, location, target, width, height):
@@ -132,5 +113,5 @@ def build_scene(metallic, roughness, ior, elevation_deg, width, height, variant=
     w = WALL_WIDTH / 2
     _quad("Wall", [(-w, WALL_Y, 0), (w, WALL_Y, 0), (w, WALL_Y, WALL_HEIGHT), (-w, WALL_Y, WALL_HEIGHT)],
           wall_mat, col)                                                                      # normal −y
-    add_spot(col, f"{name} spot", SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND, SPOT_LOCATION, SPOT_TARGET)
+    _spot(col, "Spot", SPOT_LOCATION, SPOT_TARGET, SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND)
     return finish(scene, col, f"{name} camera", CAMERA_LENS, camera_location(elevation_deg), TARGET, width, height)

@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from vsgl_addon.core import principled  # noqa: E402
+from vsgl_addon.core.brdf import specular_brdf  # noqa: E402
 from vsgl_addon.core.lobes import reflection_asg  # noqa: E402
 from vsgl_addon.core.reference import sphere_quadrature  # noqa: E402
 
@@ -34,8 +35,7 @@ def material(metallic, roughness, ior, coat=0.0):
 
 
 def f_ss(v, om, alpha):
-    h = principled.normalize(v + om, fallback=(0.0, 0.0, 1.0))
-    return principled._ggx_f_ss(N, v, om, h, alpha)
+    return specular_brdf(N, v, om, alpha)
 
 
 def split_error(p, view_deg, light, kappa=None, n=160):

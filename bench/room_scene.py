@@ -23,7 +23,8 @@ installed VSGL engine. Object names: Floor, Back Wall, Left Wall, Right Wall, Bl
 import bpy
 from mathutils import Vector
 
-from material_scene import WALL_BASE, add_spot, camera_location, dark_scene, finish, principled
+from material_scene import WALL_BASE, camera_location, dark_scene, finish, principled
+from scenes import _spot
 
 ROOM_SIZE, WALL_HEIGHT = 4.0, 2.5
 FLOOR_BASE, FLOOR_ROUGHNESS = (0.5, 0.5, 0.5), 0.25
@@ -67,10 +68,6 @@ def _box(name, center_xy, size, material, collection):
     return _mesh(name, v, faces, material, collection)
 
 
-def _aim(obj, target):
-    obj.rotation_euler = (Vector(target) - obj.location).to_track_quat("-Z", "Y").to_euler()
-
-
 def build_room(width, height, name="VSGL room"):
     """Create and return the room scene at ``width × height`` (engine left at Blender's default;
     the caller picks Cycles or VSGL)."""
@@ -89,6 +86,6 @@ def build_room(width, height, name="VSGL room"):
     _quad("Right Wall", [(s, -s, 0), (s, s, 0), (s, s, h), (s, -s, h)], (-1, 0, 0), white, col)
     _box("Block", BLOCK_CENTER, BLOCK_SIZE, metal, col)
 
-    add_spot(col, f"{name} spot", SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND, SPOT_LOCATION, SPOT_TARGET)
+    _spot(col, "Spot", SPOT_LOCATION, SPOT_TARGET, SPOT_ENERGY, SPOT_SIZE_DEG, SPOT_BLEND)
     return finish(scene, col, f"{name} camera", CAMERA_LENS,
                   camera_location(CAMERA_ELEVATION_DEG, CAMERA_DISTANCE, TARGET), TARGET, width, height)

@@ -81,11 +81,13 @@ def masking_over_4(z_i, z_o, alpha, ndf="ggx"):
     return g2 / np.maximum(4.0 * z_i * z_o, FLT_MIN)
 
 
-def specular_brdf(n, v, l, alpha, ndf_name="ggx"):
-    """Microfacet specular BRDF ``f = D G2 / (4 z_i z_o)`` (F = 1), 0 below either horizon."""
+def specular_brdf(n, v, l, alpha, ndf_name="ggx", h=None):
+    """Microfacet specular BRDF ``f = D G2 / (4 z_i z_o)`` (F = 1), 0 below either horizon;
+    ``h``: the half vector of ``v`` and ``l`` where the caller has it already."""
     z_i = dot(n, v)
     z_o = dot(n, l)
-    h = normalize(v + l, fallback=(0.0, 0.0, 1.0))
+    if h is None:
+        h = normalize(v + l, fallback=(0.0, 0.0, 1.0))
     d = ndf(dot(n, h), alpha, ndf_name)
     ok = (z_i > 0) & (z_o > 0)
     zi = np.where(ok, z_i, 1.0)

@@ -32,8 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .brdf import specular_brdf
 from .numerics import ALPHA_MIN, dot, normalize
-from .principled_tables import fresnel_dielectric, lookup, smith_lambda, tables
+from .principled_tables import fresnel_dielectric, lookup, tables
 
 __all__ = ["Principled", "adjusted_ior", "f0_of_ior", "fresnel_dielectric", "brdf",
            "receiver_weights", "texel_weights"]
@@ -180,7 +181,6 @@ def _layers(p: Principled, mu):
     the layers below and the diffuse weight."""
     mu = np.clip(mu, 0.0, 1.0)
     t = tables()
-    one = np.ones(len(p))
     # coat
     e_c, ea_c = ggx_albedo(p.coat_roughness, mu)
     f0c = f0_of_ior(p.coat_ior)[:, None] * np.ones(3)
@@ -223,8 +223,8 @@ def _layers(p: Principled, mu):
             "metal": below * m * k_m * fbar_m, "metal_albedo": below * m * dark_m * fbar_m,
             "dielectric": np.where(has_d[:, None], below * (1.0 - m) * k_d * fbar_d, 0.0),
             "dielectric_albedo": np.where(has_d[:, None], below * (1.0 - m) * dark_d * fbar_d, 0.0),
-            "diffuse": below * (1.0 - m) * np.clip(1.0 - a_d.max(-1), 0.0, 1.0)[:, None] * one[:, None],
-            "k": (k_c[:, 0], k_m, k_d), "e": (e_c, e_b)}
+            "diffuse": below * (1.0 - m) * np.clip(1.0 - a_d.max(-1), 0.0, 1.0)[:, None],
+            "k": (k_c[:, 0], k_m, k_d)}
 
 
 def receiver_weights(p: Principled, mu_view):
@@ -297,18 +297,6 @@ def texel_weights(p: Principled, mu_light):
     return diffuse * p.base, base + coat[:, None], np.clip(alpha, ALPHA_MIN, 1.0)
 
 
-def _ggx_f_ss(n, v, l, h, alpha):
-    """Single-scatter GGX ``D·G2/(4 μ_v μ_l)`` (height-correlated Smith), 0 below a horizon."""
-    mv, ml, mh = dot(n, v), dot(n, l), np.clip(dot(n, h), 0.0, 1.0)
-    a2 = alpha * alpha
-    den = mh * mh * (a2 - 1.0) + 1.0
-    d = a2 / (np.pi * np.maximum(den * den, 1e-300))
-    ok = (mv > 0) & (ml > 0)
-    mvs, mls = np.where(ok, mv, 1.0), np.where(ok, ml, 1.0)
-    g2 = 1.0 / (1.0 + smith_lambda(mvs, alpha) + smith_lambda(mls, alpha))
-    return np.where(ok, d * g2 / (4.0 * mvs * mls), 0.0)
-
-
 #: μ nodes on which a point's layer factors are tabulated when many directions share it (the
 #: brute force's texels, seen from every receiver); linear interpolation between them stays within
 #: 1e-3 of the largest BRDF value (measured 4.7e-4, tests) — below the tables' own interpolation
@@ -360,7 +348,7 @@ def brdf(p: Principled, n, v, l, table=None):
     h = normalize(v + l, fallback=(0.0, 0.0, 1.0))
     hv = np.clip(dot(h, v), 0.0, 1.0)
     a_b = np.maximum(p.roughness ** 2, ALPHA_MIN)[:, None]
-    f_b = _ggx_f_ss(n, v, l, h, a_b)[..., None]
+    f_b = specular_brdf(n, v, l, a_b, h=h)[..., None]
     below = per_pair(lay["below"])
     m = p.metallic[:, None, None]
     glossy = np.zeros(hv.shape + (3,))
@@ -376,7 +364,7 @@ def brdf(p: Principled, n, v, l, table=None):
     if np.any(p.coat_weight > 0):
         a_c = np.maximum(p.coat_roughness ** 2, ALPHA_MIN)[:, None]
         glossy += (p.coat_weight[:, None] * per_pair(lay["k"][0]))[..., None] \
-            * fresnel_dielectric(hv, p.coat_ior[:, None])[..., None] * _ggx_f_ss(n, v, l, h, a_c)[..., None]
+            * fresnel_dielectric(hv, p.coat_ior[:, None])[..., None] * specular_brdf(n, v, l, a_c, h=h)[..., None]
     front = (dot(n, l) > 0) & (dot(n, v) > 0)
     diffuse = np.where(front[..., None], per_pair(lay["diffuse"]) * p.base[:, None] / np.pi, 0.0)
     return diffuse, np.where(front[..., None], glossy, 0.0)
