@@ -1,12 +1,14 @@
 """Oracles: the brute-force VPL sum that VSGLs approximate, and dense quadrature on the sphere.
 
-Brute-force VPL sum (evaluation.md §2.1; Dachsbacher & Stamminger 2005), float64, no visibility —
-the exact quantity VSGLs approximate, with the exact BRDFs at both bounces::
+Brute-force VPL sum (evaluation.md §2.1; Dachsbacher & Stamminger 2005), float64 — the exact
+quantity VSGLs approximate, with the exact BRDFs at both bounces::
 
     I_k(ω)  = Φ_in,k · f_k(ω, l_k) · max(0, n_k·ω)                          (VPL intensity)
-    L(x, v) = Σ_k I_k(−ω_k) · f_x(v, ω_k) · max(0, n·ω_k) / max(d_k², r_min²)
+    L(x, v) = Σ_k V(x, y_k) · I_k(−ω_k) · f_x(v, ω_k) · max(0, n·ω_k) / max(d_k², r_min²)
 
-with ω_k the direction from x to texel k. Where the G-buffer and the RSM carry their raw
+with ω_k the direction from x to texel k and V the binary visibility of the segment between them
+(visibility.md §6.1), ray cast against the scene's triangles (:class:`raycast.Occluders`) when
+``occluders`` is given, else 1 (the unshadowed sum the paper's VSGLs approximate). Where the G-buffer and the RSM carry their raw
 Principled inputs (``material``), f is Blender's Principled BSDF exactly as Cycles evaluates it
 (:func:`principled.brdf`: per-microfacet Fresnel, energy compensation, layer weights at the cosine
 towards the previous vertex — the camera at x, the receiver at texel k), and the texel's diffuse
@@ -25,8 +27,13 @@ from .vsgl import RSM
 
 
 def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chunk_pairs=1 << 18,
-                    should_stop=None) -> Indirect:
-    """The unclamped (``min_distance = 0``) brute-force VPL sum over every valid RSM texel."""
+                    should_stop=None, occluders=None, eps=None) -> Indirect:
+    """The unclamped (``min_distance = 0``) brute-force VPL sum over every valid RSM texel.
+
+    ``occluders`` (:class:`raycast.Occluders`, in the G-buffer's frame): each pair that carries
+    light is ray cast from ``x + ε·n_x`` to ``y_k + ε·n_k``, shortened by ε at both ends, with
+    ``ε`` (default 10⁻⁴ of the pixels' and texels' extent) well above float32 rounding of the
+    rasterized positions and far below any wall's thickness."""
     n_pix = len(gbuffer)
     out_d = np.zeros((n_pix, 3))
     out_g = np.zeros((n_pix, 3))
@@ -44,6 +51,9 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
     r2min = max(min_distance, 0.0) ** 2
     exact = gbuffer.material is not None and rsm.material is not None
     rec_d, rec_g = (float(x) for x in rsm.receivers)     # its objects' ray visibility
+    if occluders is not None and eps is None:
+        pts = np.concatenate([y, gbuffer.position[pix]])
+        eps = 1e-4 * max(float(np.ptp(pts, axis=0).max()), 1e-30)
     if exact:
         mat_y = rsm.material.take(tex)
         table_y = principled.LayerTable(mat_y)      # each texel is seen from every receiver
@@ -68,6 +78,8 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
             w = ell / np.sqrt(np.maximum(d2, 1e-300))[..., None]
             cos_y = np.maximum(dot(ny[None, s], -w), 0.0)
             g = (cos_y * np.maximum(dot(n, w), 0.0) / np.maximum(d2, max(r2min, 1e-300)))
+            if occluders is not None:
+                g = g * _visible(occluders, x, n, y[s], ny[s], g > 0, eps)
             if exact:
                 # the texel's BSDF with Cycles' wi = towards the receiver (texels × pixels)
                 wt = -np.swapaxes(w, 0, 1)
@@ -89,6 +101,17 @@ def vpl_brute_force(gbuffer: GBuffer, rsm: RSM, ndf="ggx", min_distance=0.0, chu
         out_d[sel] = rec_d * (acc_d if exact else gbuffer.albedo[sel] * acc_d)
         out_g[sel] = rec_g * (acc_g if exact else gbuffer.specular[sel] * acc_g)
     return Indirect(out_d, out_g)
+
+
+def _visible(occluders, x, n, y, ny, carries, eps):
+    """V (P, T) ∈ {0, 1} of the pairs that carry light (the others stay 1: they add nothing)."""
+    vis = np.ones(carries.shape)
+    pi, ti = np.nonzero(carries)
+    if pi.size:
+        a = x[pi, 0] + eps * n[pi, 0]
+        b = y[ti] + eps * ny[ti]
+        vis[pi, ti] = ~occluders.blocked(a, b, eps)
+    return vis
 
 
 # --- quadrature on the sphere -----------------------------------------------------------------------

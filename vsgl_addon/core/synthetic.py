@@ -78,6 +78,16 @@ def ray_cast(origin, rays, quads):
     return ok, pos, nrm, idx
 
 
+def quad_triangles(quads):
+    """The quads as a triangle soup (2·Q, 3, 3) for :class:`raycast.Occluders` (both faces
+    occlude, whatever side the quad's material faces)."""
+    tris = []
+    for q in quads:
+        c, u, v = (np.asarray(a, float) for a in (q.corner, q.edge_u, q.edge_v))
+        tris += [(c, c + u, c + u + v), (c, c + u + v, c + v)]
+    return np.asarray(tris, float).reshape(-1, 3, 3)
+
+
 def _materials(quads, idx, ok):
     alb = np.array([q.albedo for q in quads], float)[np.maximum(idx, 0)] * ok[:, None]
     spe = np.array([q.specular for q in quads], float)[np.maximum(idx, 0)] * ok[:, None]
