@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core import culling, principled, reference, shading, vsgl
+from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 
@@ -29,6 +30,9 @@ class FrameSettings:
     rough_cutoff: float | None = 0.2025  # GGX α (roughness 0.45) from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
+    visibility: str = "off"         # indirect shadows: "maps" (core/visibility.py) or "off"
+    visibility_resolution: int = 32  # cube-face side of each visibility map
+    visibility_maps: int = 64       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
 
 
@@ -227,7 +231,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:
         return _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop,
-                                keep_intermediates)
+                                keep_intermediates, settings.visibility != "off")
     t0 = time.perf_counter()
     sets = []
     for i, f in enumerate(faces):
@@ -248,12 +252,19 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     _check(should_stop)
     stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
+    vis = None
+    if settings.visibility == "maps" and len(vs):
+        t0 = time.perf_counter()
+        vis = _visibility_maps(vs, geometry, extent, settings, should_stop, read=not glsl)
+        timings["visibility maps"] = time.perf_counter() - t0
+        stats["visibility_maps"] = vis[0].count
+        _check(should_stop)
     if glsl:
         images.clear()           # the RSM textures are no longer needed (GPU memory)
         cam = snapshot.camera
         eye = (cam["position"] - origin, cam["forward"], cam["ortho"])
         ind, tiles = _shade_glsl(cam_img.pop("textures"), w, h, vs, settings, should_stop, progress,
-                                 eye, timings)
+                                 eye, timings, vis)
     else:
         tiles = None
         if settings.cull_tolerance is not None and len(vs):
@@ -267,7 +278,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
                             should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff,
-                            cull=tiles if used else None)
+                            cull=tiles if used else None, visibility=None if vis is None else vis[0])
         timings["shade"] = time.perf_counter() - t0
     if tiles is not None:
         stats.update(_culling_stats(tiles))
@@ -286,14 +297,23 @@ def _culling_stats(tiles):
             "cull_reference": tiles.reference}
 
 
-def _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop, keep):
+def occluders(snapshot, origin, engine="auto"):
+    """The snapshot's triangles about ``origin`` as :class:`core.raycast.Occluders`."""
+    from .core.raycast import Occluders
+    return Occluders(np.asarray(snapshot.positions, np.float64).reshape(-1, 3, 3) - origin, engine)
+
+
+def _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop, keep,
+                     shadows=False):
     """The brute-force VPL sum over every texel of the same RSMs (core.reference): the VSGLs'
-    approximation error is measured against this."""
+    approximation error is measured against this. With ``shadows`` every pair is ray cast
+    (:func:`occluders`: Embree where ``embreex`` is installed, else Blender's BVH tree)."""
     t0 = time.perf_counter()
     n = len(gbuf)
     diffuse, glossy = np.zeros((n, 3)), np.zeros((n, 3))
+    occ = occluders(snapshot, origin) if shadows else None
     for rsm in rsms:
-        ind = reference.vpl_brute_force(gbuf, rsm, should_stop=should_stop)
+        ind = reference.vpl_brute_force(gbuf, rsm, should_stop=should_stop, occluders=occ)
         diffuse += ind.diffuse
         glossy += ind.glossy
     timings["reference"] = time.perf_counter() - t0
@@ -328,9 +348,22 @@ def _kernel_inputs(tex):
             "fres": tex["fresnel"]}
 
 
-def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings):
+def _visibility_maps(vs, geometry, extent, settings, should_stop, read):
+    """The frame's visibility maps (core/visibility.py) rasterized over its geometry:
+    ``(Maps, atlas texture)``; with ``read`` the atlas is also read back into ``Maps.atlas``
+    (the numpy backend's lookup)."""
+    from .gpu import visibility as gpu_vis
+    maps = cvis.build_maps(vs, settings.visibility_resolution, settings.visibility_maps)
+    atlas = gpu_vis.render_maps(geometry, maps, far=4.0 * max(extent, 1e-6), should_stop=should_stop)
+    if read:
+        maps.atlas = gpu_vis.download_atlas(atlas)
+    return maps, atlas
+
+
+def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings, vis=None):
     """GLSL shading straight from the camera raster textures (VSGL means are frame-local), with
-    tile culling on the GPU when the settings ask for it: ``(Indirect, TileCulling or None)``."""
+    tile culling on the GPU when the settings ask for it and each pair's visibility from ``vis``
+    (:func:`_visibility_maps`): ``(Indirect, TileCulling or None)``."""
     from .gpu import cull as gpu_cull
     from .gpu import shade as gpu_shade
     from .gpu.textures import download
@@ -339,7 +372,7 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
     local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
     kernel_in = _kernel_inputs(cam_tex)
     cam_tex.clear()
-    table = gpu_shade.vsgl_table(local)
+    table = gpu_shade.vsgl_table(local, None if vis is None else vis[0])
     floor = shading.variance_floor(local)
     mask = tiles = None
     if settings.cull_tolerance is not None:
@@ -353,8 +386,12 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
     t0 = time.perf_counter()
     if tiles is not None and not culling.worth_it(tiles):
         mask = None
+    vis_in = None
+    if vis is not None:
+        from .gpu import visibility as gpu_vis
+        vis_in = (vis[0], vis[1], gpu_vis.map_table(vis[0]))
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, settings.model,
-                                            should_stop, progress, eye, settings.rough_cutoff, mask)
+                                            should_stop, progress, eye, settings.rough_cutoff, mask, vis_in)
     kernel_in.clear()            # free the G-buffer textures before the read-back
     diffuse = np.ascontiguousarray(download(out_d)[:, :3])
     del out_d

@@ -4,7 +4,8 @@
  * Each of the GROUP threads sums a strided subset, then a shared-memory tree adds the partial sums
  * (pairwise summation: error O(ε log n) instead of O(ε n)). The variance is a second pass about μ,
  * exact where E|y|² − |μ|² would cancel (H7). Positions are relative to the frame's local origin
- * (H8). Output rows: 0 (μ, σ²), 1 (−ξ_e, η), 2 (J, component), 3 (Φ, W). */
+ * (H8). Output rows: 0 (μ, σ²), 1 (−ξ_e, η), 2 (J, component), 3 (Φ, W), 4 (δ, 0, 0, 0) with
+ * δ = max (y − μ)·ξ_e ≥ 0, where the visibility maps lift their centre (core/vsgl.VSGLSet.lift). */
 #define GROUP 256
 #define LAMBERT_MEAN_LENGTH 0.5749255543539332
 shared float s_w[GROUP];
@@ -71,33 +72,38 @@ void main()
   vec3 power = s_p[0];
   barrier();
 
-  /* second pass: Σ w |y − μ|² */
+  /* second pass: Σ w |y − μ|² and max (y − μ)·ξ_e */
+  float r_len = length(res);
+  vec3 xi = r_len > 0.0 ? res / r_len : vec3(0.0, 0.0, 1.0);
   float v_acc = 0.0;
+  float lift = 0.0;
   for (int i = int(lid); i < count; i += GROUP) {
     ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
     float w = comp == 0 ? texelFetch(vpl_d, px, 0).w : texelFetch(vpl_s, px, 0).w;
     if (w > 0.0) {
       vec3 d = texelFetch(r_pos, px, 0).xyz - mu;
       v_acc += w * dot(d, d);
+      lift = max(lift, dot(d, xi));
     }
   }
   s_w[lid] = v_acc;
+  s_r[lid].x = lift;
   barrier();
   for (uint stride = uint(GROUP) / 2u; stride > 0u; stride >>= 1u) {
     if (lid < stride) {
       s_w[lid] += s_w[lid + stride];
+      s_r[lid].x = max(s_r[lid].x, s_r[lid + stride].x);
     }
     barrier();
   }
   if (lid == 0u) {
     float var = W > 0.0 ? s_w[0] / (2.0 * W) : 0.0;
-    float r = length(res);
-    vec3 axis = r > 0.0 ? res / r : vec3(0.0, 0.0, 1.0);
-    float eta = min(banerjee_sharpness(clamp(r, 0.0, 1.0)), SHARPNESS_MAX);
+    float eta = min(banerjee_sharpness(clamp(r_len, 0.0, 1.0)), SHARPNESS_MAX);
     vec3 j = power / (TWO_PI_F * sg_integral(eta));
     imageStore(vsgl_out, TAB_AT(cid, 0, tab_w, tab_h), vec4(mu, var));
-    imageStore(vsgl_out, TAB_AT(cid, 1, tab_w, tab_h), vec4(-axis, eta));
+    imageStore(vsgl_out, TAB_AT(cid, 1, tab_w, tab_h), vec4(-xi, eta));
     imageStore(vsgl_out, TAB_AT(cid, 2, tab_w, tab_h), vec4(W > 0.0 ? j : vec3(0.0), float(comp)));
     imageStore(vsgl_out, TAB_AT(cid, 3, tab_w, tab_h), vec4(power, W));
+    imageStore(vsgl_out, TAB_AT(cid, 4, tab_w, tab_h), vec4(s_r[0].x, 0.0, 0.0, 0.0));
   }
 }

@@ -2,8 +2,9 @@
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
- * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'). A coated pixel adds a second GGX
- * lobe (core/principled.py: the coat). */
+ * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'), 4 (map, σ²_vis). A coated
+ * pixel adds a second GGX lobe (core/principled.py: the coat). With VISIBILITY = 1 each pair is
+ * multiplied by its VSGL's visibility (visibility.glsl). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -205,22 +206,35 @@ void shade_pair(ivec2 tp)
 #else
   wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
 #endif
-  if ((code & 2) == 0) {
-    acc_d += finite_weight(wd * inv_var) * t2.rgb;
+  wd = (code & 2) == 0 ? finite_weight(wd * inv_var) : 0.0;
+  float wg = 0.0;
+  float wc = 0.0;
+  if ((code & 4) == 0) {
+    vec3 w_dom;
+    float t;
+    wg = lobe_weight(base_lobe, xi, kappa, log_a, a, w_dom, t);
+    /* the base lobe's Fresnel at the half vector of v and the product's dominant direction, as
+     * far as this light picks a direction out of the lobe (core/shading._glossy) */
+    wg *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_dom, n), v)) - 1.0);
+    wg = finite_weight(wg * inv_var);
+    if (has_coat) {
+      wc = finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var);
+    }
   }
-  if ((code & 4) != 0) {
-    return;
+#if VISIBILITY
+  /* the VSGL's visibility from its map (row 4: map index, filter variance), only where the pair
+   * carries light (visibility.glsl) */
+  if (wd > 0.0 || wg > 0.0 || wc > 0.0) {
+    vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
+    float vis = pair_visibility(int(t4.x + 0.5), t4.y, x, n);
+    wd *= vis;
+    wg *= vis;
+    wc *= vis;
   }
-  vec3 w_dom;
-  float t;
-  float wg = lobe_weight(base_lobe, xi, kappa, log_a, a, w_dom, t);
-  /* the base lobe's Fresnel at the half vector of v and the product's dominant direction, as
-   * far as this light picks a direction out of the lobe (core/shading._glossy) */
-  wg *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_dom, n), v)) - 1.0);
-  acc_g += finite_weight(wg * inv_var) * t2.rgb;
-  if (has_coat) {
-    acc_c += finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var) * t2.rgb;
-  }
+#endif
+  acc_d += wd * t2.rgb;
+  acc_g += wg * t2.rgb;
+  acc_c += wc * t2.rgb;
 }
 
 void main()

@@ -1,0 +1,158 @@
+"""The visibility maps on the GPU: every cube face of every map in one instanced draw into an
+R32F atlas of radial distances (core/visibility.py has the design and the numpy lookup), and the
+map table the shading kernel reads.
+
+Instance ``i`` draws face ``i mod 6`` of map ``i div 6``: the vertex shader projects the scene
+onto that face (a 90° perspective about the map's centre) and into the face's tile of the atlas;
+four clip distances keep each face inside its tile (visibility.md §8 row 5: none spill).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core import visibility as cvis
+from . import textures
+
+_SHADERS = {}
+#: instances per draw call: bounds one call's work, so a cancel is seen between calls
+INSTANCES_PER_DRAW = 96
+
+_VERT = """
+void main()
+{
+  int tile = gl_InstanceID + inst0;
+  int m = tile / 6;
+  int f = tile - 6 * m;
+  vec4 c = texelFetch(map_tab, ivec2(m % tab_w, m / tab_w), 0);
+  vec4 ax = texelFetch(map_tab, ivec2(m % tab_w, m / tab_w + tab_h), 0);
+  vec3 p = pos - c.xyz;
+  int a = f / 2;
+  float sgn = (f - 2 * a) == 1 ? -1.0 : 1.0;
+  /* face frames as core/visibility._U, _V */
+  vec3 U = a == 0 ? vec3(0.0, 1.0, 0.0) : (a == 1 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0));
+  vec3 V = a == 0 ? vec3(0.0, 0.0, 1.0) : (a == 1 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0));
+  float wq = sgn * p[a];
+  float xq = dot(p, U);
+  float yq = dot(p, V);
+  gl_ClipDistance[0] = wq - xq;
+  gl_ClipDistance[1] = wq + xq;
+  gl_ClipDistance[2] = wq - yq;
+  gl_ClipDistance[3] = wq + yq;
+  int tx = tile % tiles.x;
+  int ty = tile / tiles.x;
+  /* perspective depth between near and far (depth.x, depth.y); the colour holds |p − c| */
+  float zc = wq * (depth.y + depth.x) / (depth.y - depth.x) - 2.0 * depth.y * depth.x / (depth.y - depth.x);
+  gl_Position = vec4(((xq + wq) * 0.5 + float(tx) * wq) * (2.0 / float(tiles.x)) - wq,
+                     ((yq + wq) * 0.5 + float(ty) * wq) * (2.0 / float(tiles.y)) - wq, zc, wq);
+  v_rel = p;
+  v_nor = nor;
+  v_axis = ax.xyz;
+}
+"""
+
+_FRAG = """
+void main()
+{
+  /* the emitter's own surface: behind the centre's tangent plane and facing along ξ
+   * (core/visibility.py); it can only block light sent behind the emitter */
+  float n2 = dot(v_nor, v_nor);
+  if (dot(v_rel, v_axis) <= 0.0 && n2 > 0.0 && abs(dot(v_nor, v_axis)) > SELF_COS * sqrt(n2)) {
+    discard;
+  }
+  out_dist = vec4(length(v_rel), 0.0, 0.0, 0.0);
+}
+"""
+
+
+def _shader():
+    if "raster" not in _SHADERS:
+        import gpu
+        iface = gpu.types.GPUStageInterfaceInfo("vsgl_vis_iface")
+        iface.smooth("VEC3", "v_rel")
+        iface.smooth("VEC3", "v_nor")
+        iface.flat("VEC3", "v_axis")
+        info = gpu.types.GPUShaderCreateInfo()
+        info.push_constant("IVEC2", "tiles")
+        info.push_constant("VEC2", "depth")
+        info.push_constant("INT", "inst0")
+        info.push_constant("INT", "tab_w")
+        info.push_constant("INT", "tab_h")
+        info.sampler(0, "FLOAT_2D", "map_tab")
+        info.vertex_in(0, "VEC3", "pos")
+        info.vertex_in(1, "VEC3", "nor")
+        info.vertex_out(iface)
+        info.fragment_out(0, "VEC4", "out_dist")
+        info.define("SELF_COS", repr(float(cvis.SELF_COS)))
+        info.vertex_source(_VERT)
+        info.fragment_source(_FRAG)
+        _SHADERS["raster"] = gpu.shader.create_from_info(info)
+    return _SHADERS["raster"]
+
+
+def upload_atlas(atlas):
+    """A (h, w) float32 atlas array (row 0 at the bottom) as an R32F texture."""
+    import gpu
+    data = np.ascontiguousarray(atlas, np.float32)
+    buf = gpu.types.Buffer("FLOAT", data.size, data.reshape(-1))
+    return gpu.types.GPUTexture((data.shape[1], data.shape[0]), format="R32F", data=buf)
+
+
+def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
+    """Rows (c, ε), (ξ, R) per map in the :func:`textures.pack_table` layout, the centres
+    re-expressed about ``frame_origin`` (that of the geometry or G-buffer they meet)."""
+    m = max(maps.count, 1)
+    tab = np.zeros((2, m, 4), np.float32)
+    if maps.count:
+        tab[0, :, :3] = maps.centre + (maps.origin - np.asarray(frame_origin, float))
+        tab[0, :, 3] = maps.eps
+        tab[1, :, :3] = maps.axis
+        tab[1, :, 3] = maps.resolution
+    return textures.pack_table(list(tab))
+
+
+def render_maps(geometry, maps, far, should_stop=None):
+    """Rasterize the atlas of ``maps`` over ``geometry``'s ``pos``/``nor`` arrays (frame-local,
+    origin 0; ``far`` bounds every distance): returns the R32F atlas texture (``maps.shape``)."""
+    import gpu
+    from gpu_extras.batch import batch_for_shader
+    h, w = maps.shape
+    atlas = gpu.types.GPUTexture((w, h), format="R32F")
+    dtex = gpu.types.GPUTexture((w, h), format="DEPTH_COMPONENT32F")
+    fb = gpu.types.GPUFrameBuffer(color_slots=(atlas,), depth_slot=dtex)
+    tab, tab_w, tab_h = map_table(maps)
+    tx, ty = cvis.atlas_layout(maps.count, maps.resolution)
+    near = max(0.5 * maps.eps, 1e-7 * far)
+    with fb.bind():
+        fb.clear(color=(cvis.FAR, 0.0, 0.0, 0.0), depth=1.0)
+        if len(geometry["pos"]) and maps.count:
+            shader = _shader()
+            batch = batch_for_shader(shader, "TRIS", {"pos": geometry["pos"], "nor": geometry["nor"]})
+            gpu.state.depth_test_set("LESS")
+            gpu.state.depth_mask_set(True)
+            gpu.state.face_culling_set("NONE")
+            gpu.state.clip_distances_set(4)
+            total = 6 * maps.count
+            for i0 in range(0, total, INSTANCES_PER_DRAW):
+                if should_stop is not None and should_stop():
+                    break
+                shader.bind()
+                shader.uniform_sampler("map_tab", tab)
+                shader.uniform_int("tiles", (tx, ty))
+                shader.uniform_float("depth", (float(near), float(far)))
+                shader.uniform_int("inst0", i0)
+                shader.uniform_int("tab_w", tab_w)
+                shader.uniform_int("tab_h", tab_h)
+                batch.draw_instanced(shader, instance_count=min(INSTANCES_PER_DRAW, total - i0))
+            gpu.state.clip_distances_set(0)
+            gpu.state.depth_test_set("NONE")
+            gpu.state.depth_mask_set(False)
+    return atlas
+
+
+def download_atlas(atlas):
+    """The atlas as a (h, w) float32 array, row 0 at the bottom (the Buffer's view of a
+    one-channel texture is Fortran-strided over C-ordered memory, as textures.download notes)."""
+    buf = atlas.read()
+    out = np.asarray(buf).ravel(order="F").reshape(atlas.height, atlas.width)
+    del buf
+    return np.ascontiguousarray(out, np.float32)
