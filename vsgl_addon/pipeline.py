@@ -31,6 +31,7 @@ class FrameSettings:
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
     visibility: str = "off"         # indirect shadows: "maps" (core/visibility.py) or "off"
+    visibility_scale: int = 2       # the visibility ratio per block of scale × scale pixels
     visibility_resolution: int = 32  # cube-face side of each visibility map
     visibility_maps: int = 64       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
@@ -278,8 +279,15 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         dtype = np.float64 if settings.precision == "float64" else np.float32
         ind = shading.shade(gbuf, vs, settings.model, dtype=dtype, chunk_pairs=settings.chunk_pairs,
                             should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff,
-                            cull=tiles if used else None, visibility=None if vis is None else vis[0])
+                            cull=tiles if used else None)
         timings["shade"] = time.perf_counter() - t0
+        if vis is not None and settings.visibility == "maps":
+            t0 = time.perf_counter()
+            full = cvis.frame_ratio(gbuf, vs, vis[0], shading.variance_floor(vs, np.float64), w, h,
+                                    settings.visibility_scale)
+            ind.diffuse = (ind.diffuse * full[:, 0:1]).astype(ind.diffuse.dtype)
+            ind.glossy = (ind.glossy * full[:, 1:2]).astype(ind.glossy.dtype)
+            timings["visibility"] = time.perf_counter() - t0
     if tiles is not None:
         stats.update(_culling_stats(tiles))
     res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
@@ -362,8 +370,8 @@ def _visibility_maps(vs, geometry, extent, settings, should_stop, read):
 
 def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings, vis=None):
     """GLSL shading straight from the camera raster textures (VSGL means are frame-local), with
-    tile culling on the GPU when the settings ask for it and each pair's visibility from ``vis``
-    (:func:`_visibility_maps`): ``(Indirect, TileCulling or None)``."""
+    tile culling on the GPU when the settings ask for it and the visibility ratio from ``vis``
+    (:func:`_visibility_maps`) applied on the GPU: ``(Indirect, TileCulling or None)``."""
     from .gpu import cull as gpu_cull
     from .gpu import shade as gpu_shade
     from .gpu.textures import download
@@ -386,17 +394,20 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
     t0 = time.perf_counter()
     if tiles is not None and not culling.worth_it(tiles):
         mask = None
-    vis_in = None
-    if vis is not None:
-        from .gpu import visibility as gpu_vis
-        vis_in = (vis[0], vis[1], gpu_vis.map_table(vis[0]))
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, settings.model,
-                                            should_stop, progress, eye, settings.rough_cutoff, mask, vis_in)
+                                            should_stop, progress, eye, settings.rough_cutoff, mask)
+    if vis is not None and settings.visibility == "maps":
+        t1 = time.perf_counter()
+        from .gpu import visibility as gpu_vis
+        ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],
+                                               settings.visibility_scale, eye, should_stop)
+        gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, settings.visibility_scale, out_d, out_g)
+        timings["visibility"] = time.perf_counter() - t1
     kernel_in.clear()            # free the G-buffer textures before the read-back
     diffuse = np.ascontiguousarray(download(out_d)[:, :3])
     del out_d
     glossy = np.ascontiguousarray(download(out_g)[:, :3])
-    timings["shade"] = time.perf_counter() - t0
+    timings["shade"] = time.perf_counter() - t0 - timings.get("visibility", 0.0)
     return shading.Indirect(diffuse, glossy), tiles
 
 

@@ -46,7 +46,6 @@ from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero
                        onb_duff, reflect, to_local)
 from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
                  sg_clamped_cosine_integral, sg_integral, sg_product, vmf_hemispherical_integral)
-from .visibility import pair_visibility
 from .vsgl import DIFFUSE, VSGLSet
 
 MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
@@ -340,7 +339,7 @@ def variance_floor(vsgls, dtype=np.float32):
 
 def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtype=np.float32,
           chunk_pairs=32768, should_stop=None, progress=None, rough_cutoff=None,
-          threads=DEFAULT_THREADS, cull=None, visibility=None) -> Indirect:
+          threads=DEFAULT_THREADS, cull=None) -> Indirect:
     """Indirect outgoing radiance ``L = Σ_l E_l ⊙ (ρ_d D_l + ρ_s S_l)`` (§1.1 step 8, §4.4).
 
     ``rough_cutoff``: receivers with GGX α at or above it take the rough-receiver shortcut.
@@ -349,8 +348,6 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     ``threads`` worker threads shade chunks in parallel (the result does not depend on it).
     ``cull`` (:class:`culling.TileCulling`) restricts each tile's pixels to the VSGLs it keeps:
     pixels are taken tile by tile, each chunk within one tile and over that tile's VSGLs only.
-    ``visibility`` (:class:`visibility.Maps` with its atlas)
-    multiplies every pair by its VSGL's visibility (:func:`visibility.pair_visibility`).
     Never returns NaN or Inf.
     """
     if model not in MODELS:
@@ -399,11 +396,6 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         fres = None if gbuffer.fresnel is None else asf(gbuffer.fresnel[sel], dtype)
         wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
                                    eta[cols], comp_diffuse[cols], rough_cutoff, al_c, fres)
-        if visibility is not None:
-            vis = pair_visibility(visibility, np.arange(k)[cols],
-                                  gbuffer.position[sel] - visibility.origin, normalize(gbuffer.normal[sel]))
-            wd, wg = wd * vis.astype(dtype), wg * vis.astype(dtype)
-            wc = None if wc is None else wc * vis.astype(dtype)
         jd = jg = j[cols]
         if rec is not None:                      # VSGLs of objects hidden from diffuse/glossy rays
             jd, jg = jd * rec[cols, 0:1], jg * rec[cols, 1:2]

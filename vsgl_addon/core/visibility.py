@@ -8,7 +8,7 @@ large triangles need no tessellation):
   mean, which lies inside the object, sits on its surface (a buried centre would shadow
   everything). With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
   centres, each VSGL keeping its own σ and adding its distance to the shared centre to it.
-* **Maps.** Six R×R faces per centre hold the radial distance to the nearest surface
+* **Maps.** Six R×R faces per centre hold the depth of the nearest surface along the face's axis
   (gpu/visibility.py rasterizes them in one instanced draw into an atlas). A fragment behind the
   centre's tangent plane, ``(p − c)·ξ ≤ 0``, on a surface facing along ξ (``|n_p·ξ| > ½``) is the
   emitter's own surface (or one parallel to it behind it) and is not drawn: it can only block
@@ -18,10 +18,10 @@ large triangles need no tessellation):
   if any blocks, the PCSS kernel ``σ_sm = σ·(r − z̄_b)/(r·z̄_b)`` (visibility.md §2: a straight
   edge gives ``V = Φ(θ/σ_sm)``) with :data:`PCF_TAPS` equal-weight samples of a 2D Gaussian of
   that angular std. V is the share of unblocked taps.
-* **Comparison.** A tap compares the stored distance of its texel with the receiver's tangent
-  plane along the *texel's centre* direction (receiver-plane depth, Isidoro 2006): exact for a
-  planar receiver whatever the texel size or the slope, so no slope bias is needed; a small
-  relative margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding.
+* **Comparison.** A tap compares the stored depth of its texel with the receiver's tangent
+  plane along the *texel's centre* ray (receiver-plane depth, Isidoro 2006): exact for a planar
+  receiver whatever the texel size or the slope, so no slope bias is needed; a small relative
+  margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding.
 
 Everything here is the float64 reference of ``gpu/shaders/visibility.glsl``: same taps, same
 texels, same comparisons.
@@ -88,24 +88,28 @@ class Maps:
         return int(self.centre.shape[0])
 
     @property
-    def tiles_x(self):
-        return atlas_layout(self.count, self.resolution)[0]
-
-    @property
     def shape(self):
         """(height, width) of the atlas in texels."""
-        tx, ty = atlas_layout(self.count, self.resolution)
-        return ty * self.resolution, tx * self.resolution
+        per_row, rows = atlas_layout(self.count, self.resolution)
+        return rows * self.resolution, per_row * 6 * self.resolution
+
+    def tile_origins(self):
+        """(M, 2) atlas (column, row) of each map's first face (:func:`atlas_layout`)."""
+        per_row, _ = atlas_layout(self.count, self.resolution)
+        m = np.arange(self.count)
+        return np.stack([(m % per_row) * 6 * self.resolution, (m // per_row) * self.resolution], -1)
 
 
 def atlas_layout(count, resolution, max_side=16384):
-    """(tiles per row, tile rows) of ``6·count`` faces of ``resolution²`` in one texture."""
-    tiles = 6 * max(int(count), 1)
-    tx = max(1, min(tiles, max_side // int(resolution)))
-    ty = -(-tiles // tx)
-    if ty * resolution > max_side:
-        raise ValueError(f"{count} maps of {resolution}² exceed a {max_side}² atlas")
-    return tx, ty
+    """(maps per row, rows) of the atlas: map m's six faces side by side in one row of tiles at
+    ``((m mod per_row)·6R, (m div per_row)·R)`` — the lookup adds ``face·R`` to a per-map origin,
+    no division per tap."""
+    r = int(resolution)
+    per_row = max(1, min(max(int(count), 1), max_side // (6 * r)))
+    rows = -(-max(int(count), 1) // per_row)
+    if rows * r > max_side:
+        raise ValueError(f"{count} maps of {r}² exceed a {max_side}² atlas")
+    return per_row, rows
 
 
 def centres(vsgls, eps):
@@ -147,74 +151,64 @@ def build_maps(vsgls, resolution=32, max_maps=64, eps=None, iterations=8):
 
 
 def _face(w):
-    """Cube face, (u, v) ∈ [−1, 1]² of directions ``w`` (…, 3)."""
+    """Cube face and its axis of directions ``w`` (…, 3), unit or not."""
     a = np.abs(w)
     axis = np.argmax(a, -1)          # ties: x before y before z (GLSL does the same)
-    major = np.take_along_axis(a, axis[..., None], -1)[..., 0]
     neg = np.take_along_axis(w, axis[..., None], -1)[..., 0] < 0
-    u = dot(w, _U[axis]) / major
-    v = dot(w, _V[axis]) / major
-    return 2 * axis + neg, u, v
+    return 2 * axis + neg, axis, np.where(neg, -1.0, 1.0)
 
 
-def _texel(maps, m, w):
-    """Atlas (row, column) and the centre direction of the texel of map ``m`` seen along ``w``."""
+def _tap(maps, m, w, rel, num, n):
+    """One tap of map ``m`` along (unnormalised) ``w`` for the receiver at ``rel`` from the centre
+    (``num = rel·n``): ``(blocked, stored axial depth, |texel ray|)``.
+
+    The atlas holds depths along each face's axis, and a texel's ray ``c + t·(D + u_c U + v_c V)``
+    has axial depth t, so the receiver plane's depth at the texel centre is ``num / (ray·n)``
+    with no normalisation anywhere; it is clamped to [½, 2] of the receiver's own axial depth
+    (a texel ray that misses the plane, or meets it far behind the receiver at grazing angles,
+    compares with twice the receiver's depth)."""
     r = maps.resolution
-    face, u, v = _face(w)
-    i = np.clip(np.floor((u * 0.5 + 0.5) * r), 0, r - 1)
-    j = np.clip(np.floor((v * 0.5 + 0.5) * r), 0, r - 1)
-    axis = face // 2
-    sign = np.where(face % 2 == 1, -1.0, 1.0)
+    face, axis, sign = _face(w)
+    major = np.take_along_axis(np.abs(w), axis[..., None], -1)[..., 0]
+    uu, vv = _U[axis], _V[axis]
+    i = np.clip(np.floor((dot(w, uu) / major * 0.5 + 0.5) * r), 0, r - 1)
+    j = np.clip(np.floor((dot(w, vv) / major * 0.5 + 0.5) * r), 0, r - 1)
     d = np.zeros(w.shape)
     np.put_along_axis(d, axis[..., None], sign[..., None], -1)
-    uc = (i + 0.5) / r * 2.0 - 1.0
-    vc = (j + 0.5) / r * 2.0 - 1.0
-    wc = normalize(d + uc[..., None] * _U[axis] + vc[..., None] * _V[axis])
-    tile = 6 * m + face
-    tx = maps.tiles_x
-    row = (tile // tx) * r + j.astype(np.int64)
-    col = (tile % tx) * r + i.astype(np.int64)
-    return row, col, wc
-
-
-def _blocked(maps, m, c, w, x, n):
-    """Whether the tap of map ``m`` along direction ``w`` is blocked for the receiver at ``x``
-    with normal ``n``, and the blocker's distance (module docstring: receiver-plane depth at the
-    texel centre; taps whose texel ray misses the plane compare with twice the receiver's
-    distance)."""
-    row, col, wc = _texel(maps, m, w)
-    stored = maps.atlas[row, col].astype(np.float64)
-    rel = x - c
-    r = np.sqrt(dot(rel, rel))
-    den = dot(wc, n)
-    num = dot(rel, n)
-    plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r)
-    plane = np.clip(plane, 0.5 * r, 2.0 * r)
-    return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps, stored
+    ray = d + ((i + 0.5) / r * 2.0 - 1.0)[..., None] * uu + ((j + 0.5) / r * 2.0 - 1.0)[..., None] * vv
+    org = maps.tile_origins()[m]
+    stored = maps.atlas[org[..., 1] + j.astype(np.int64), org[..., 0] + face * r + i.astype(np.int64)]
+    stored = stored.astype(np.float64)
+    r_f = dot(rel, d)
+    den = dot(ray, n)
+    plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r_f)
+    plane = np.clip(plane, 0.5 * r_f, 2.0 * r_f)
+    return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps, stored, ray
 
 
 def pair_visibility(maps, vsgl_idx, x, n):
     """V ∈ [0, 1] of VSGLs ``vsgl_idx`` (K,) at receivers ``x`` (relative to ``maps.origin``) with
-    unit normals ``n`` (C, 3) — (C, K), float64."""
+    unit normals ``n`` (C, 3) — (C, K), float64. Tap directions are ``w₀ + θ(a·t₁ + b·t₂)`` in
+    the tangent plane of the direction to the receiver (gnomonic offsets: no normalisation)."""
     m = maps.index[vsgl_idx][None, :]
     c = maps.centre[m]                                  # (1, K, 3)
     sig = np.sqrt(np.maximum(maps.variance[vsgl_idx], 0.0))[None, :]
-    x = x[:, None, :]
     n = n[:, None, :]
-    rel = x - c
+    rel = x[:, None, :] - c
     r = np.sqrt(np.maximum(dot(rel, rel), 1e-300))
     w0 = rel / r[..., None]
+    num = dot(rel, n)
     t1, t2 = onb_duff(w0)
     dtheta = 2.0 / maps.resolution                       # a texel's angle at a face centre
     theta_s = np.minimum(SEARCH_SIGMAS * sig / r + 2.0 * dtheta, SEARCH_MAX)
     shape = r.shape
+    mm = np.broadcast_to(m, shape)
     hits = np.zeros(shape)
     depth = np.zeros(shape)
     for du, dv in search_pattern(SEARCH_TAPS):
-        w = normalize(w0 + theta_s[..., None] * (du * t1 + dv * t2))
-        b, s = _blocked(maps, np.broadcast_to(m, shape), c, w, x, n)
+        b, s, ray = _tap(maps, mm, w0 + theta_s[..., None] * (du * t1 + dv * t2), rel, num, n)
         hits += b
-        depth += np.where(b, s, 0.0)
+        depth += np.where(b, s * np.sqrt(dot(ray, ray)), 0.0)     # radial blocker distance
     vis = np.ones(shape)
     some = hits > 0
     if not some.any():
@@ -223,7 +217,142 @@ def pair_visibility(maps, vsgl_idx, x, n):
     sigma_sm = np.clip(sig * np.maximum(r - zb, 0.0) / (r * zb), 0.5 * dtheta, SEARCH_MAX)
     lit = np.zeros(shape)
     for du, dv in tap_pattern(PCF_TAPS):
-        w = normalize(w0 + sigma_sm[..., None] * (du * t1 + dv * t2))
-        b, _ = _blocked(maps, np.broadcast_to(m, shape), c, w, x, n)
+        b, _, _ = _tap(maps, mm, w0 + sigma_sm[..., None] * (du * t1 + dv * t2), rel, num, n)
         lit += ~b
     return np.where(some, lit / PCF_TAPS, vis)
+
+
+# --- the visibility ratio (Heitz et al. 2018; visibility.md §3.1 step 4–5) ------------------------
+def ratio_weights(x, n, v, alpha, vsgls, floor):
+    """Per pair (C, K) how much VSGL k lights receiver x, diffuse and glossy, up to per-pixel
+    factors (they cancel in the ratio): the diffuse term of Eq. 3 with the cluster's
+    clamped-cosine emission (as ``pg2015`` shades it) and, for the glossy term, the SG product of
+    the reflection lobe as an isotropic SG (sharpness ``2√(λ_xλ_y)`` about its axis) with the
+    SG light (supplement Eq. 1) — the ``sg`` receiver without its BRDF factor, cheap, and only
+    used to weight visibilities. Both × luminance of J (mean of RGB), × 1/σ²."""
+    from .lobes import reflection_asg
+    from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
+                     sg_integral, sg_product)
+    from .vsgl import DIFFUSE
+    mu = vsgls.mean
+    axis_s = -vsgls.axis
+    eta = vsgls.sharpness
+    ell = mu[None] - x[:, None]
+    d2 = dot(ell, ell)
+    near = d2 <= floor
+    omega = np.where(near[..., None], np.broadcast_to(n[:, None], ell.shape),
+                     ell / np.sqrt(np.where(near, 1.0, d2))[..., None])
+    var_t = np.maximum(np.maximum(vsgls.variance[None], d2 * 2.0 ** -41), floor)
+    eta_v = np.minimum(d2 / var_t, 2.0 ** 41)
+    xi, kappa, log_a = sg_product(axis_s[None], eta[None], omega, eta_v)
+    diffuse = (vsgls.component == DIFFUSE)[None]
+    cos_e = dot(omega, axis_s[None])
+    cos_n = np.maximum(dot(n[:, None], omega), 0.0)
+    wd = np.where(diffuse, sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None]) * cos_n,
+                  np.exp(log_a) * sg_integral(kappa) * np.maximum(dot(n[:, None], xi), 0.0))
+    ratio = lambert_emission_ratio(cos_e, [c[None] for c in lambert_emission_constants(eta)])
+    with np.errstate(divide="ignore"):
+        log_a = log_a + np.where(diffuse, np.log(np.maximum(ratio, 1e-30)), 0.0)
+    (_, _, rz), (lx, ly) = reflection_asg(n, v, alpha)
+    _, k2, la2 = sg_product(rz[:, None], (2.0 * np.sqrt(lx * ly))[:, None], xi, kappa)
+    wg = np.exp(log_a + la2) * sg_integral(k2) * (dot(n, v) > 0)[:, None]
+    lum = vsgls.intensity.mean(-1)[None] / var_t
+    return np.nan_to_num(wd * lum, nan=0.0, posinf=0.0), np.nan_to_num(wg * lum, nan=0.0, posinf=0.0)
+
+
+def block_representatives(valid, width, height, factor):
+    """The pixel each ``factor × factor`` block evaluates visibility at: its first covered pixel
+    in row-major order within the block (rows bottom-to-top), −1 for an empty block.
+    Returns ``(rep (bh·bw,), bw, bh)``."""
+    f = int(factor)
+    bw, bh = -(-width // f), -(-height // f)
+    rep = np.full(bw * bh, -1, np.int64)
+    ok = np.asarray(valid, bool).reshape(height, width)
+    for dy in reversed(range(f)):           # the last write wins: (0, 0) comes last
+        for dx in reversed(range(f)):
+            ys, xs = np.arange(dy, height, f), np.arange(dx, width, f)
+            if ys.size == 0 or xs.size == 0:
+                continue
+            sub = ok[np.ix_(ys, xs)]
+            idx = (ys[:, None] * width + xs[None, :])
+            blocks = (ys[:, None] // f) * bw + xs[None, :] // f
+            rep[blocks[sub]] = idx[sub]
+    return rep, bw, bh
+
+
+def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
+    """``R = Σ_k V_k w_k / Σ_k w_k`` per component (:func:`ratio_weights`) at G-buffer
+    ``pixels`` — (len(pixels), 2), 1 where nothing lights the pixel."""
+    out = np.ones((len(pixels), 2))
+    if len(vsgls) == 0:
+        return out
+    k = np.arange(len(vsgls))
+    chunk = max(1, 32768 // len(vsgls))
+    for a in range(0, len(pixels), chunk):
+        sel = pixels[a:a + chunk]
+        x = gbuffer.position[sel] - vsgls.origin
+        n = normalize(gbuffer.normal[sel])
+        v = normalize(gbuffer.view[sel])
+        al = np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0)
+        wd, wg = ratio_weights(x, n, v, al, vsgls, floor)
+        carry = (wd > 0) | (wg > 0)
+        vis = np.ones(wd.shape)
+        rows = np.flatnonzero(carry.any(1))
+        if rows.size:
+            vis[rows] = pair_visibility(maps, k, gbuffer.position[sel[rows]] - maps.origin, n[rows])
+        for c, wc in enumerate((wd, wg)):
+            tot = wc.sum(1)
+            out[a:a + len(sel), c] = np.where(tot > 0, (wc * vis).sum(1) / np.where(tot > 0, tot, 1.0), 1.0)
+    return np.clip(out, 0.0, 1.0)
+
+
+def upsample_ratio(ratio, rep, bw, bh, factor, position, normal, valid, width, height):
+    """Full-resolution R from the blocks' (joint bilateral, Kopf et al. 2007): each pixel takes
+    the 3 × 3 blocks around its own, weighted by a spatial Gaussian of the pixel distance to each
+    block's representative (std = factor), ``max(0, n·n_q)⁸`` and how far the representative
+    lies off the pixel's tangent plane (``exp(−(s/0.1)²)``, s the sine of its elevation); a pixel
+    no block matches keeps its own block's value. ``ratio`` (bh·bw, 2). Returns (w·h, 2)."""
+    f = int(factor)
+    out = np.ones((width * height, 2))
+    pix = np.flatnonzero(valid)
+    if pix.size == 0:
+        return out
+    px, py = pix % width, pix // width
+    bx, by = px // f, py // f
+    own = by * bw + bx
+    acc = np.zeros((pix.size, 2))
+    wsum = np.zeros(pix.size)
+    p = position[pix]
+    nn = normalize(normal[pix])
+    for oy in (-1, 0, 1):
+        for ox in (-1, 0, 1):
+            qx, qy = bx + ox, by + oy
+            inside = (qx >= 0) & (qx < bw) & (qy >= 0) & (qy < bh)
+            q = np.where(inside, qy * bw + qx, 0)
+            r = np.where(inside, rep[q], -1)
+            ok = r >= 0
+            rr = np.maximum(r, 0)
+            dpx = (rr % width - px) ** 2 + (rr // width - py) ** 2
+            dp = position[rr] - p
+            dist = np.sqrt(dot(dp, dp))
+            s = np.abs(dot(dp, nn)) / np.maximum(dist, 1e-30)
+            wq = np.exp(-dpx / (2.0 * f * f)) * np.maximum(dot(nn, normalize(normal[rr])), 0.0) ** 8 \
+                * np.exp(-(s / 0.1) ** 2)
+            wq = np.where(ok, wq, 0.0)
+            acc += wq[:, None] * ratio[q]
+            wsum += wq
+    mine = np.where(rep[own][:, None] >= 0, ratio[own], 1.0)
+    out[pix] = np.where((wsum > 1e-6)[:, None], acc / np.maximum(wsum, 1e-30)[:, None], mine)
+    return out
+
+
+def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor):
+    """The full-resolution visibility ratio (w·h, 2) of a camera G-buffer: per block of
+    ``factor²`` pixels at its representative (:func:`block_representatives`,
+    :func:`visibility_ratio`), then :func:`upsample_ratio`. The product's composition is
+    ``L = R_d·L_diffuse + R_g·L_glossy`` over the unshadowed terms (Heitz et al. 2018)."""
+    rep, bw, bh = block_representatives(gbuffer.valid, width, height, factor)
+    ratio = np.ones((rep.size, 2))
+    ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0])
+    return upsample_ratio(ratio, rep, bw, bh, factor, gbuffer.position, gbuffer.normal, gbuffer.valid,
+                          width, height)

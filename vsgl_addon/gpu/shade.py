@@ -14,7 +14,6 @@ from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
 from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
-from ..core import visibility as cvis
 from . import cull as gpu_cull
 from . import textures
 
@@ -25,24 +24,13 @@ BAND_PAIRS = 1 << 24
 LOCAL = 8
 
 
-def _vis_constants():
-    """The visibility lookup's constants as GLSL, from core/visibility.py (one source of truth)."""
-    def arr(name, pts):
-        body = ", ".join(f"vec2({x!r}, {y!r})" for x, y in pts.tolist())
-        return f"const vec2 {name}[{len(pts)}] = vec2[]({body});\n"
-    return (arr("VIS_SEARCH", cvis.search_pattern(cvis.SEARCH_TAPS)) + arr("VIS_PCF", cvis.tap_pattern(cvis.PCF_TAPS))
-            + f"#define VIS_SEARCH_N {cvis.SEARCH_TAPS}\n#define VIS_PCF_N {cvis.PCF_TAPS}\n"
-            + f"#define VIS_MARGIN {cvis.DEPTH_MARGIN!r}\n#define VIS_SEARCH_MAX {cvis.SEARCH_MAX!r}\n"
-            + f"#define VIS_SEARCH_SIGMAS {cvis.SEARCH_SIGMAS!r}\n")
-
-
-def _shader(model, view_from_eye=True, cull=False, visibility=False):
-    key = (model, bool(view_from_eye), bool(cull), bool(visibility))
+def _shader(model, view_from_eye=True, cull=False):
+    key = (model, bool(view_from_eye), bool(cull))
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
         names = ["g_pos", "g_nor", "g_albedo", "g_spec", "g_fres", "vsgl_tab"] + ([] if view_from_eye else ["g_view"]) \
-            + (["cull_mask"] if cull else []) + (["vis_atlas", "vis_tab"] if visibility else [])
+            + (["cull_mask"] if cull else [])
         for slot, name in enumerate(names):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "out_diffuse", qualifiers={"WRITE"})
@@ -60,19 +48,13 @@ def _shader(model, view_from_eye=True, cull=False, visibility=False):
         if cull:
             for name in ("mask_w", "q_count", "tiles_x"):   # mask layout (cull.py)
                 info.push_constant("INT", name)
-        if visibility:
-            for name in ("vis_res", "vis_tiles_x", "vis_tab_w"):   # atlas and map-table layout
-                info.push_constant("INT", name)
-        info.define("VISIBILITY", "1" if visibility else "0")
         info.define("MODEL", str(MODEL_IDS[model]))
         info.define("CULL", "1" if cull else "0")
         info.define("TILE", str(TILE))
         info.define("LOCAL_SIZE", str(LOCAL))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
-        vis = _vis_constants() + textures.shader_source("visibility.glsl") if visibility else ""
-        info.compute_source(textures.shader_source("sg_lib.glsl", "fresnel.glsl", "receiver.glsl") + "\n" + vis
-                            + textures.shader_source("shade.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "fresnel.glsl", "receiver.glsl", "shade.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 
@@ -102,22 +84,20 @@ def vsgl_table(vsgls, maps=None):
 
 
 def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
-                   eye=None, rough_cutoff=None, cull=None, visibility=None):
+                   eye=None, rough_cutoff=None, cull=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
     ``table`` is :func:`vsgl_table`; ``cull`` (optional) is a :class:`.cull.Mask` (the tiles'
     keep bits on the GPU). ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``,
     ``spec`` (rgb, w = GGX α) and optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
-    raster sees it (one full-frame texture less). ``visibility``: ``(maps, atlas texture, map
-    table)`` (gpu/visibility.py; ``table`` built with the same maps) multiplies every pair by its
-    VSGL's visibility. Returns the (diffuse, glossy) output textures.
+    raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
     """
     import gpu
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
     from_eye = "view" not in gtex
-    shader = _shader(model, from_eye, cull is not None, visibility is not None)
+    shader = _shader(model, from_eye, cull is not None)
     out_d = textures.empty(width, height)
     out_g = textures.empty(width, height)
     band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
@@ -139,13 +119,6 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
             for name, value in (("mask_w", cull.width), ("q_count", cull.words),
                                 ("tiles_x", cull.tiles_x)):
                 shader.uniform_int(name, int(value))
-        if visibility is not None:
-            maps, atlas, vtab = visibility
-            shader.uniform_sampler("vis_atlas", atlas)
-            shader.uniform_sampler("vis_tab", vtab[0])
-            shader.uniform_int("vis_res", int(maps.resolution))
-            shader.uniform_int("vis_tiles_x", int(maps.tiles_x))
-            shader.uniform_int("vis_tab_w", int(vtab[1]))
         shader.uniform_int("tab_w", table[1])
         shader.uniform_int("tab_h", table[2])
         shader.image("out_diffuse", out_d)
@@ -188,7 +161,8 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
     Positions are uploaded relative to ``vsgls.origin`` like the numpy path (H8). With ``cull``
     (a :class:`core.culling.TileCulling` built for this ``width``) the G-buffer is an image
     ``width`` pixels wide. ``visibility``: :class:`core.visibility.Maps` with its atlas array,
-    uploaded as it is — the numpy path's exact input.
+    uploaded as it is (the numpy path's exact input), and the ratio's block ``scale``:
+    ``(maps, scale)``; the ratio is applied on the GPU (gpu/visibility.py).
     """
     n = len(gbuffer)
     w = max(1, min(width, n))
@@ -198,13 +172,17 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
     if k == 0 or not gbuffer.valid.any():
         z = np.zeros((n, 3), np.float32)
         return Indirect(z, z.copy())
-    vis = None
-    if visibility is not None:
-        from . import visibility as gvis
-        vis = (visibility, gvis.upload_atlas(visibility.atlas), gvis.map_table(visibility, vsgls.origin))
-    out_d, out_g = shade_textures(gtex, w, h, vsgl_table(vsgls, visibility), k, variance_floor(vsgls), model,
+    maps = None if visibility is None else visibility[0]
+    table = vsgl_table(vsgls, maps)
+    out_d, out_g = shade_textures(gtex, w, h, table, k, variance_floor(vsgls), model,
                                   should_stop, progress, rough_cutoff=rough_cutoff,
-                                  cull=None if cull is None else gpu_cull.mask_texture(cull), visibility=vis)
+                                  cull=None if cull is None else gpu_cull.mask_texture(cull))
+    if maps is not None:
+        from . import visibility as gvis
+        atlas = gvis.upload_atlas(maps.atlas)
+        ratio, bw, bh = gvis.ratio_textures(gtex, w, h, table, k, variance_floor(vsgls), maps, atlas,
+                                            visibility[1], frame_origin=vsgls.origin)
+        gvis.apply_ratio(gtex, w, h, ratio, bw, bh, visibility[1], out_d, out_g)
     d = textures.download(out_d)[:n, :3]
     g = textures.download(out_g)[:n, :3]
     return Indirect(finite_or_zero(d), finite_or_zero(g))

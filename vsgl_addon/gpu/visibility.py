@@ -1,5 +1,5 @@
 """The visibility maps on the GPU: every cube face of every map in one instanced draw into an
-R32F atlas of radial distances (core/visibility.py has the design and the numpy lookup), and the
+R32F atlas of depths along each face's axis (core/visibility.py has the design and the numpy lookup), and the
 map table the shading kernel reads.
 
 Instance ``i`` draws face ``i mod 6`` of map ``i div 6``: the vertex shader projects the scene
@@ -38,13 +38,15 @@ void main()
   gl_ClipDistance[1] = wq + xq;
   gl_ClipDistance[2] = wq - yq;
   gl_ClipDistance[3] = wq + yq;
-  int tx = tile % tiles.x;
-  int ty = tile / tiles.x;
-  /* perspective depth between near and far (depth.x, depth.y); the colour holds |p − c| */
+  /* map m's faces side by side from its origin (core/visibility.atlas_layout) */
+  int tx = (m % tiles.x) * 6 + f;
+  int ty = m / tiles.x;
+  /* perspective depth between near and far (depth.x, depth.y); the colour holds the axial depth */
   float zc = wq * (depth.y + depth.x) / (depth.y - depth.x) - 2.0 * depth.y * depth.x / (depth.y - depth.x);
-  gl_Position = vec4(((xq + wq) * 0.5 + float(tx) * wq) * (2.0 / float(tiles.x)) - wq,
+  gl_Position = vec4(((xq + wq) * 0.5 + float(tx) * wq) * (2.0 / float(6 * tiles.x)) - wq,
                      ((yq + wq) * 0.5 + float(ty) * wq) * (2.0 / float(tiles.y)) - wq, zc, wq);
   v_rel = p;
+  v_depth = wq;
   v_nor = nor;
   v_axis = ax.xyz;
 }
@@ -59,7 +61,7 @@ void main()
   if (dot(v_rel, v_axis) <= 0.0 && n2 > 0.0 && abs(dot(v_nor, v_axis)) > SELF_COS * sqrt(n2)) {
     discard;
   }
-  out_dist = vec4(length(v_rel), 0.0, 0.0, 0.0);
+  out_dist = vec4(v_depth, 0.0, 0.0, 0.0);     /* depth along the face's axis */
 }
 """
 
@@ -70,6 +72,7 @@ def _shader():
         iface = gpu.types.GPUStageInterfaceInfo("vsgl_vis_iface")
         iface.smooth("VEC3", "v_rel")
         iface.smooth("VEC3", "v_nor")
+        iface.smooth("FLOAT", "v_depth")
         iface.flat("VEC3", "v_axis")
         info = gpu.types.GPUShaderCreateInfo()
         info.push_constant("IVEC2", "tiles")
@@ -97,12 +100,123 @@ def upload_atlas(atlas):
     return gpu.types.GPUTexture((data.shape[1], data.shape[0]), format="R32F", data=buf)
 
 
+def _vis_constants():
+    """The visibility lookup's constants as GLSL, from core/visibility.py (one source of truth)."""
+    def arr(name, pts):
+        body = ", ".join(f"vec2({x!r}, {y!r})" for x, y in pts.tolist())
+        return f"const vec2 {name}[{len(pts)}] = vec2[]({body});\n"
+    return (arr("VIS_SEARCH", cvis.search_pattern(cvis.SEARCH_TAPS)) + arr("VIS_PCF", cvis.tap_pattern(cvis.PCF_TAPS))
+            + f"#define VIS_SEARCH_N {cvis.SEARCH_TAPS}\n#define VIS_PCF_N {cvis.PCF_TAPS}\n"
+            + f"#define VIS_MARGIN {cvis.DEPTH_MARGIN!r}\n#define VIS_SEARCH_MAX {cvis.SEARCH_MAX!r}\n"
+            + f"#define VIS_SEARCH_SIGMAS {cvis.SEARCH_SIGMAS!r}\n")
+
+
+def _ratio_shader(factor, view_from_eye):
+    key = ("ratio", int(factor), bool(view_from_eye))
+    if key not in _SHADERS:
+        import gpu
+        info = gpu.types.GPUShaderCreateInfo()
+        names = ["g_pos", "g_nor", "g_spec", "vsgl_tab", "vis_atlas", "vis_tab"] + ([] if view_from_eye else ["g_view"])
+        for slot, name in enumerate(names):
+            info.sampler(slot, "FLOAT_2D", name)
+        info.image(0, "RGBA32F", "FLOAT_2D", "out_ratio", qualifiers={"WRITE"})
+        for name in ("k_count", "row0", "tab_w", "tab_h", "vis_res", "vis_tab_w", "vis_tab_h"):
+            info.push_constant("INT", name)
+        info.push_constant("IVEC2", "size")
+        info.push_constant("IVEC2", "bsize")
+        info.push_constant("FLOAT", "var_floor")
+        if view_from_eye:
+            info.push_constant("VEC4", "eye")
+            info.push_constant("VEC4", "eye_axis")
+        info.define("FACTOR", str(int(factor)))
+        info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
+        info.local_group_size(8, 8)
+        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl") + "\n" + _vis_constants()
+                            + textures.shader_source("visibility.glsl", "vis_ratio.glsl"))
+        _SHADERS[key] = gpu.shader.create_from_info(info)
+    return _SHADERS[key]
+
+
+def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, eye=None, should_stop=None,
+                   frame_origin=(0.0, 0.0, 0.0)):
+    """The visibility ratio per block (``shaders/vis_ratio.glsl``) over a G-buffer on the GPU
+    (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = its VSGL table built with
+    ``maps``; positions about ``frame_origin``): the texture of (R_d, R_g, representative
+    pixel x, y) per block, and (bw, bh)."""
+    import gpu
+    from ..core.shading import Cancelled
+    f = int(factor)
+    bw, bh = -(-width // f), -(-height // f)
+    from_eye = "view" not in gtex
+    shader = _ratio_shader(f, from_eye)
+    out = textures.empty(bw, bh)
+    vtab = map_table(maps, frame_origin)
+    band = max(8, ((1 << 23) // max(1, bw * max(k, 1))) // 8 * 8)
+    for row0 in range(0, bh, band):
+        if should_stop is not None and should_stop():
+            raise Cancelled()
+        rows = min(band, bh - row0)
+        shader.bind()
+        for name, tex in (("g_pos", gtex["pos"]), ("g_nor", gtex["nor"]), ("g_spec", gtex["spec"]),
+                          ("vsgl_tab", table[0]), ("vis_atlas", atlas), ("vis_tab", vtab[0])) \
+                + (() if from_eye else (("g_view", gtex["view"]),)):
+            shader.uniform_sampler(name, tex)
+        if from_eye:
+            shader.uniform_float("eye", (*map(float, eye[0]), 1.0 if eye[2] else 0.0))
+            shader.uniform_float("eye_axis", (*map(float, eye[1]), 0.0))
+        shader.image("out_ratio", out)
+        for name, value in (("k_count", k), ("row0", row0), ("tab_w", table[1]), ("tab_h", table[2]),
+                            ("vis_res", maps.resolution), ("vis_tab_w", vtab[1]), ("vis_tab_h", vtab[2])):
+            shader.uniform_int(name, int(value))
+        shader.uniform_int("size", (int(width), int(height)))
+        shader.uniform_int("bsize", (int(bw), int(bh)))
+        shader.uniform_float("var_floor", float(floor))
+        gpu.compute.dispatch(shader, -(-bw // 8), -(-rows // 8), 1)
+    return out, bw, bh
+
+
+def _upsample_shader(factor):
+    key = ("upsample", int(factor))
+    if key not in _SHADERS:
+        import gpu
+        info = gpu.types.GPUShaderCreateInfo()
+        for slot, name in enumerate(("g_pos", "g_nor", "ratio")):
+            info.sampler(slot, "FLOAT_2D", name)
+        info.image(0, "RGBA32F", "FLOAT_2D", "out_diffuse", qualifiers={"READ", "WRITE"})
+        info.image(1, "RGBA32F", "FLOAT_2D", "out_glossy", qualifiers={"READ", "WRITE"})
+        info.push_constant("IVEC2", "size")
+        info.push_constant("IVEC2", "bsize")
+        info.define("FACTOR", str(int(factor)))
+        info.local_group_size(8, 8)
+        info.compute_source(textures.shader_source("sg_lib.glsl", "vis_upsample.glsl"))
+        _SHADERS[key] = gpu.shader.create_from_info(info)
+    return _SHADERS[key]
+
+
+def apply_ratio(gtex, width, height, ratio, bw, bh, factor, out_d, out_g):
+    """Multiply the shading outputs by the ratio upsampled to full resolution
+    (``shaders/vis_upsample.glsl``), in place on the GPU."""
+    import gpu
+    shader = _upsample_shader(factor)
+    shader.bind()
+    shader.uniform_sampler("g_pos", gtex["pos"])
+    shader.uniform_sampler("g_nor", gtex["nor"])
+    shader.uniform_sampler("ratio", ratio)
+    shader.image("out_diffuse", out_d)
+    shader.image("out_glossy", out_g)
+    shader.uniform_int("size", (int(width), int(height)))
+    shader.uniform_int("bsize", (int(bw), int(bh)))
+    gpu.compute.dispatch(shader, -(-width // 8), -(-height // 8), 1)
+
+
 def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
-    """Rows (c, ε), (ξ, R) per map in the :func:`textures.pack_table` layout, the centres
-    re-expressed about ``frame_origin`` (that of the geometry or G-buffer they meet)."""
+    """Rows (c, ε), (ξ, R), (atlas origin of its first face) per map in the
+    :func:`textures.pack_table` layout, the centres re-expressed about ``frame_origin`` (that of
+    the geometry or G-buffer they meet)."""
     m = max(maps.count, 1)
-    tab = np.zeros((2, m, 4), np.float32)
+    tab = np.zeros((3, m, 4), np.float32)
     if maps.count:
+        tab[2, :, :2] = maps.tile_origins()
         tab[0, :, :3] = maps.centre + (maps.origin - np.asarray(frame_origin, float))
         tab[0, :, 3] = maps.eps
         tab[1, :, :3] = maps.axis
@@ -120,7 +234,7 @@ def render_maps(geometry, maps, far, should_stop=None):
     dtex = gpu.types.GPUTexture((w, h), format="DEPTH_COMPONENT32F")
     fb = gpu.types.GPUFrameBuffer(color_slots=(atlas,), depth_slot=dtex)
     tab, tab_w, tab_h = map_table(maps)
-    tx, ty = cvis.atlas_layout(maps.count, maps.resolution)
+    tx, ty = cvis.atlas_layout(maps.count, maps.resolution)     # maps per row, rows
     near = max(0.5 * maps.eps, 1e-7 * far)
     with fb.bind():
         fb.clear(color=(cvis.FAR, 0.0, 0.0, 0.0), depth=1.0)

@@ -102,6 +102,9 @@ float sg_eval(vec3 w, vec3 axis, float eta)
 }
 
 /* I(eta) = 4π E(-2 eta), exact as eta → 0 (H4). */
+/* a pair weight that is not a finite non-negative number adds nothing (H: no NaN or Inf in a pass) */
+float finite_weight(float w) { return (w >= 0.0 && w <= FLT_MAX) ? w : 0.0; }
+
 float sg_integral(float eta) { return FOUR_PI_F * expm1_over_x(-2.0 * clamp_sharp(eta)); }
 
 /* Product of two SGs (supplement Eq. 1) with the cancellation-free log amplitude (H3). */

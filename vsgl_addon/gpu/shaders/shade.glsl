@@ -2,9 +2,8 @@
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
- * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'), 4 (map, σ²_vis). A coated
- * pixel adds a second GGX lobe (core/principled.py: the coat). With VISIBILITY = 1 each pair is
- * multiplied by its VSGL's visibility (visibility.glsl). */
+ * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'), 4 (visibility map, σ²_vis: read
+ * by vis_ratio.glsl). A coated pixel adds a second GGX lobe (core/principled.py: the coat). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -92,7 +91,6 @@ float glossy_2024(Pixel2024 P, vec3 n, float alpha, vec3 xi, float kappa, float 
   return exp(log_a) * vis * p * sg_integral(kappa) * g_ratio;
 }
 
-float finite_weight(float w) { return (w >= 0.0 && w <= FLT_MAX) ? w : 0.0; }
 
 /* One GGX lobe of the receiver (the base, or the coat), set up once per pixel. */
 struct Lobe {
@@ -221,17 +219,6 @@ void shade_pair(ivec2 tp)
       wc = finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var);
     }
   }
-#if VISIBILITY
-  /* the VSGL's visibility from its map (row 4: map index, filter variance), only where the pair
-   * carries light (visibility.glsl) */
-  if (wd > 0.0 || wg > 0.0 || wc > 0.0) {
-    vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
-    float vis = pair_visibility(int(t4.x + 0.5), t4.y, x, n);
-    wd *= vis;
-    wg *= vis;
-    wc *= vis;
-  }
-#endif
   acc_d += wd * t2.rgb;
   acc_g += wg * t2.rgb;
   acc_c += wc * t2.rgb;

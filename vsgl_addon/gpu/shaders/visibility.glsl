@@ -1,37 +1,29 @@
 /* VSGL → receiver visibility from the cube distance atlas: the GLSL twin of
  * core/visibility.pair_visibility (same taps, texels and comparisons; the tap constants VIS_SEARCH
  * and VIS_PCF are written into the source by gpu/shade.py from core/visibility.py).
- * vis_atlas: R32F radial distances; vis_tab rows (c, ε), (ξ, R) per map (gpu/visibility.map_table). */
+ * vis_atlas: R32F depths along each face's axis; vis_tab rows (c, ε), (ξ, R), (atlas origin of the map's
+ * first face, 0, 0) per map (gpu/visibility.map_table). */
 
-/* The atlas texel of map m seen along w, and the texel centre's direction. */
-ivec2 vis_texel(int m, vec3 w, out vec3 wc)
+/* One tap of map m along (unnormalised) w for the receiver at rel from the centre (num = rel·n):
+ * blocked or not, the stored axial depth and the texel's ray (core/visibility._tap). */
+bool vis_tap(ivec2 org, vec3 w, vec3 rel, float num, vec3 n, float eps, out float stored, out vec3 ray)
 {
   vec3 aw = abs(w);
+  /* the face's (u, v, axis) components by swizzle: x → (y, z, x), y → (z, x, y), z → (x, y, z) */
+  vec3 q = (aw.x >= aw.y && aw.x >= aw.z) ? w.yzx : (aw.y >= aw.z ? w.zxy : w.xyz);
   int a = (aw.x >= aw.y && aw.x >= aw.z) ? 0 : (aw.y >= aw.z ? 1 : 2);
-  float major = a == 0 ? aw.x : (a == 1 ? aw.y : aw.z);
-  float comp = a == 0 ? w.x : (a == 1 ? w.y : w.z);
-  int face = 2 * a + (comp < 0.0 ? 1 : 0);
-  vec3 U = a == 0 ? vec3(0.0, 1.0, 0.0) : (a == 1 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0));
-  vec3 V = a == 0 ? vec3(0.0, 0.0, 1.0) : (a == 1 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0));
-  vec3 D = vec3(0.0);
-  D[a] = comp < 0.0 ? -1.0 : 1.0;
+  float major = abs(q.z);
+  float sgn = q.z < 0.0 ? -1.0 : 1.0;
   float r = float(vis_res);
-  float i = clamp(floor((dot(w, U) / major * 0.5 + 0.5) * r), 0.0, r - 1.0);
-  float j = clamp(floor((dot(w, V) / major * 0.5 + 0.5) * r), 0.0, r - 1.0);
-  wc = normalize(D + ((i + 0.5) / r * 2.0 - 1.0) * U + ((j + 0.5) / r * 2.0 - 1.0) * V);
-  int tile = 6 * m + face;
-  return ivec2((tile % vis_tiles_x) * vis_res + int(i), (tile / vis_tiles_x) * vis_res + int(j));
-}
-
-/* Whether the tap along w blocks the receiver (x, n) at distance r from the centre c: the stored
- * distance against the receiver's tangent plane along the texel centre's direction. */
-bool vis_blocked(int m, vec3 c, float eps, vec3 w, vec3 x, vec3 n, float r, out float stored)
-{
-  vec3 wc;
-  stored = texelFetch(vis_atlas, vis_texel(m, w, wc), 0).r;
-  float den = dot(wc, n);
-  float plane = den < -1e-6 ? dot(x - c, n) / den : 2.0 * r;
-  plane = clamp(plane, 0.5 * r, 2.0 * r);
+  float i = clamp(floor((q.x / major * 0.5 + 0.5) * r), 0.0, r - 1.0);
+  float j = clamp(floor((q.y / major * 0.5 + 0.5) * r), 0.0, r - 1.0);
+  vec3 lr = vec3((i + 0.5) / r * 2.0 - 1.0, (j + 0.5) / r * 2.0 - 1.0, sgn);   /* the ray, face frame */
+  ray = a == 0 ? lr.zxy : (a == 1 ? lr.yzx : lr);
+  stored = texelFetch(vis_atlas, org + ivec2((2 * a + (q.z < 0.0 ? 1 : 0)) * vis_res + int(i), int(j)), 0).r;
+  float r_f = sgn * (a == 0 ? rel.x : (a == 1 ? rel.y : rel.z));
+  float den = dot(ray, n);
+  float plane = den < -1e-6 ? num / den : 2.0 * r_f;
+  plane = clamp(plane, 0.5 * r_f, 2.0 * r_f);
   return stored < plane * (1.0 - VIS_MARGIN) - eps;
 }
 
@@ -40,9 +32,11 @@ float pair_visibility(int m, float var, vec3 x, vec3 n)
 {
   ivec2 tp = ivec2(m % vis_tab_w, m / vis_tab_w);
   vec4 c4 = texelFetch(vis_tab, tp, 0);
+  ivec2 org = ivec2(texelFetch(vis_tab, tp + ivec2(0, 2 * vis_tab_h), 0).xy + 0.5);
   vec3 rel = x - c4.xyz;
   float r = sqrt(max(dot(rel, rel), 1e-30));
   vec3 w0 = rel / r;
+  float num = dot(rel, n);
   vec3 t1, t2;
   onb_duff(w0, t1, t2);
   float sig = sqrt(max(var, 0.0));
@@ -50,12 +44,12 @@ float pair_visibility(int m, float var, vec3 x, vec3 n)
   float theta_s = min(VIS_SEARCH_SIGMAS * sig / r + 2.0 * dtheta, VIS_SEARCH_MAX);
   float hits = 0.0;
   float depth = 0.0;
+  float s;
+  vec3 ray;
   for (int k = 0; k < VIS_SEARCH_N; k++) {
-    vec3 w = normalize(w0 + theta_s * (VIS_SEARCH[k].x * t1 + VIS_SEARCH[k].y * t2));
-    float s;
-    if (vis_blocked(m, c4.xyz, c4.w, w, x, n, r, s)) {
+    if (vis_tap(org, w0 + theta_s * (VIS_SEARCH[k].x * t1 + VIS_SEARCH[k].y * t2), rel, num, n, c4.w, s, ray)) {
       hits += 1.0;
-      depth += s;
+      depth += s * length(ray);            /* radial blocker distance */
     }
   }
   if (hits == 0.0) {
@@ -65,9 +59,7 @@ float pair_visibility(int m, float var, vec3 x, vec3 n)
   float sigma_sm = clamp(sig * max(r - zb, 0.0) / (r * zb), 0.5 * dtheta, VIS_SEARCH_MAX);
   float lit = 0.0;
   for (int k = 0; k < VIS_PCF_N; k++) {
-    vec3 w = normalize(w0 + sigma_sm * (VIS_PCF[k].x * t1 + VIS_PCF[k].y * t2));
-    float s;
-    if (!vis_blocked(m, c4.xyz, c4.w, w, x, n, r, s)) {
+    if (!vis_tap(org, w0 + sigma_sm * (VIS_PCF[k].x * t1 + VIS_PCF[k].y * t2), rel, num, n, c4.w, s, ray)) {
       lit += 1.0;
     }
   }

@@ -1,0 +1,84 @@
+/* The visibility ratio per block of FACTOR × FACTOR pixels: the GLSL twin of
+ * core/visibility.visibility_ratio at core/visibility.block_representatives' pixel. One
+ * invocation per block loops over every VSGL; out (R_d, R_g, representative pixel x, y), or
+ * (1, 1, −1, −1) for an empty block. VSGL table rows as shade.glsl (gpu/shade.vsgl_table). */
+
+void main()
+{
+  ivec2 b = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, row0);
+  if (b.x >= bsize.x || b.y >= bsize.y) {
+    return;
+  }
+  bool found = false;
+  ivec2 px = ivec2(0);
+  for (int dy = 0; dy < FACTOR && !found; dy++) {
+    for (int dx = 0; dx < FACTOR && !found; dx++) {
+      ivec2 p = b * FACTOR + ivec2(dx, dy);
+      if (p.x < size.x && p.y < size.y && texelFetch(g_pos, p, 0).w > 0.5) {
+        found = true;
+        px = p;
+      }
+    }
+  }
+  if (!found) {
+    imageStore(out_ratio, b, vec4(1.0, 1.0, -1.0, -1.0));
+    return;
+  }
+  vec3 x, n, v;
+  load_receiver(px, x, n, v);
+  float alpha = clamp(texelFetch(g_spec, px, 0).w, ALPHA_MIN, 1.0);
+  vec3 rx, ry, rz;
+  float lx, ly;
+  reflection_asg(n, v, alpha, rx, ry, rz, lx, ly);
+  float eta_r = 2.0 * sqrt(lx * ly);
+  bool front = dot(n, v) > 0.0;
+  float nd = 0.0, dd = 0.0, ng = 0.0, dg = 0.0;
+  ivec2 tp = ivec2(0, 0);
+  for (int k = 0; k < k_count; k++) {
+    vec4 t0 = texelFetch(vsgl_tab, tp, 0);
+    vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
+    vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+    vec3 ell = t0.xyz - x;
+    float d2 = dot(ell, ell);
+    bool near_ = d2 <= var_floor;
+    vec3 omega = near_ ? n : ell * inversesqrt(d2);
+    float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);
+    float eta_v = min(d2 / var_t, SHARPNESS_MAX);
+    vec3 xi;
+    float kappa, log_a;
+    sg_product(t1.xyz, t1.w, omega, eta_v, xi, kappa, log_a);
+    int code = int(t2.w + 0.5);
+    float cos_e = dot(omega, t1.xyz);
+    float wd;
+    if ((code & 1) == 0) {
+      wd = sg_integral(eta_v) * lambert_cluster_emission(cos_e, t1.w) * max(dot(n, omega), 0.0);
+      vec4 t3 = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0);
+      float ratio = t3.y * max(cos_e, 0.0) * exp(t3.z * (1.0 - cos_e)) + (1.0 - t3.x);
+      log_a += log(max(ratio, 1e-30));
+    }
+    else {
+      wd = exp(log_a) * sg_integral(kappa) * max(dot(n, xi), 0.0);
+    }
+    vec3 xi2;
+    float k2, la2;
+    sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
+    float wg = front ? exp(log_a + la2) * sg_integral(k2) : 0.0;
+    float lum = (t2.r + t2.g + t2.b) / (3.0 * var_t);
+    wd = finite_weight(wd * lum);
+    wg = finite_weight(wg * lum);
+    if (wd > 0.0 || wg > 0.0) {
+      vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
+      float vis = pair_visibility(int(t4.x + 0.5), t4.y, x, n);
+      nd += vis * wd;
+      dd += wd;
+      ng += vis * wg;
+      dg += wg;
+    }
+    tp.x += 1;
+    if (tp.x == tab_w) {
+      tp = ivec2(0, tp.y + 1);
+    }
+  }
+  imageStore(out_ratio, b, vec4(dd > 0.0 ? clamp(nd / dd, 0.0, 1.0) : 1.0,
+                                dg > 0.0 ? clamp(ng / dg, 0.0, 1.0) : 1.0, vec2(px)));
+}
