@@ -6,9 +6,13 @@ for what the method can and cannot model).
 * ``glossy_glossy``  near-mirror floor (roughness 0.05) facing a glossy copper wall, plus an
                      off-screen bounce source behind the camera (a white panel under its own spot).
 * ``occluded``       the open room with a large box between the lit wall and half of the floor —
-                     the honest failure case (VSGLs have no indirect visibility).
+                     indirect shadows (bench/visibility.py).
 * ``grazing``        grazing views over a Phong-1000-like metal floor (GGX α = 0.0447, the Phong
                      exponent ↔ α map of core.brdf) towards a lit wall 8 m away.
+* ``two_rooms``      two 4 × 4 m rooms without a ceiling, seen from above, a 10 cm wall between
+                     them; a spot lights room A's far wall: room B (right half) gets no bounce
+                     light at all in Cycles — the leak test (bench/visibility.py).
+* ``doorway``        the same with a 1 × 2 m door in the wall: room B is lit through it only.
 World strength 0 everywhere: the indirect term is all one-bounce light from the spots.
 """
 import math
@@ -18,7 +22,33 @@ from mathutils import Vector
 
 from vsgl_addon.demo import _box, _material, _plane, still_settings
 
-SCENES = ("open_room", "glossy_glossy", "occluded", "grazing")
+SCENES = ("open_room", "glossy_glossy", "occluded", "grazing", "two_rooms", "doorway")
+
+
+def _slab(name, lo, hi, material, col):
+    """An axis-aligned box from corner ``lo`` to ``hi``."""
+    ob = _box(name, 1.0, tuple(0.5 * (a + b) for a, b in zip(lo, hi)), material, col)
+    ob.scale = tuple(b - a for a, b in zip(lo, hi))
+    return ob
+
+
+def _two_rooms(col, door, wall=0.1):
+    """Rooms A (x < 0) and B (x > 0), 4 × 4 × 2.5 m, a middle wall ``wall`` m thick, no ceiling."""
+    white = _material("White", (0.8, 0.8, 0.8), roughness=0.9)
+    floor = _glossy("Floor", (0.5, 0.45, 0.4), 0.35)
+    _slab("Floor", (-4.1, -2.1, -0.1), (4.1, 2.1, 0.0), floor, col)
+    h = 2.5
+    for name, lo, hi in (("Wall A", (-4.1, -2.1, 0), (-4.0, 2.1, h)), ("Wall B", (4.0, -2.1, 0), (4.1, 2.1, h)),
+                         ("Wall S", (-4.1, -2.1, 0), (4.1, -2.0, h)), ("Wall N", (-4.1, 2.0, 0), (4.1, 2.1, h))):
+        _slab(name, lo, hi, white, col)
+    t = 0.5 * wall
+    if door:      # a 1 m × 2 m door at y ∈ [−0.5, 0.5]
+        _slab("Middle S", (-t, -2.0, 0), (t, -0.5, h), white, col)
+        _slab("Middle N", (-t, 0.5, 0), (t, 2.0, h), white, col)
+        _slab("Lintel", (-t, -0.5, 2.0), (t, 0.5, h), white, col)
+    else:
+        _slab("Middle", (-t, -2.0, 0), (t, 2.0, h), white, col)
+    _spot(col, "Spot", (-1.0, 0.0, 2.2), (-4.0, 0.0, 1.0), 3000.0, 70.0)
 
 
 def _aim(obj, target):
@@ -56,9 +86,10 @@ def _glossy(name, base, roughness, metallic=0.0, level=1.0):
     return m
 
 
-def build(name, width, height):
+def build(name, width, height, wall=0.1):
     """Create scene ``name`` at ``width × height`` and return it (the benchmark drives the
-    pipeline directly, so the extension need not be installed)."""
+    pipeline directly, so the extension need not be installed); ``wall``: the middle wall's
+    thickness of ``two_rooms`` and ``doorway``."""
     scene = bpy.data.scenes.new(f"bench {name}")
     col = scene.collection
     world = bpy.data.worlds.new("Black")
@@ -86,6 +117,9 @@ def build(name, width, height):
         _plane("Lit Wall", 6.0, (0, 10.0, 3.0), (math.pi / 2, 0, 0), _material("White", (0.85, 0.85, 0.85), roughness=1.0), col)
         _spot(col, "Spot", (0.0, 6.0, 3.5), (0.0, 10.0, 2.0), 6000.0, 60.0)
         _camera(scene, (0.0, -2.0, 0.35), (0.0, 8.0, 0.0), lens=35.0)
+    elif name in ("two_rooms", "doorway"):
+        _two_rooms(col, door=name == "doorway", wall=wall)
+        _camera(scene, (0.0, 0.0, 11.0), (0.0, 0.0, 0.0), lens=30.0)
     else:
         raise ValueError(f"unknown bench scene {name!r}; expected one of {SCENES}")
     still_settings(scene, width, height)

@@ -30,7 +30,7 @@ class FrameSettings:
     rough_cutoff: float | None = 0.2025  # GGX α (roughness 0.45) from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
-    visibility: str = "off"         # indirect shadows: "maps" (core/visibility.py) or "off"
+    visibility: str = "maps"        # indirect shadows: "maps" (core/visibility.py) or "off"
     visibility_scale: int = 2       # the visibility ratio per block of scale × scale pixels
     visibility_resolution: int = 32  # cube-face side of each visibility map
     visibility_maps: int = 64       # maps at most; more VSGLs share them (core.visibility.build_maps)

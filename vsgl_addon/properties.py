@@ -63,6 +63,19 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     cull_tolerance: FloatProperty(name="Cull Tolerance", default=0.01, min=0.0, max=1.0, precision=4,
                                   description="Largest error tile culling may add at any pixel, as a "
                                               "fraction of the frame's mean indirect radiance")
+    indirect_shadows: BoolProperty(name="Indirect Shadows", default=True,
+                                   description="Bounce light stops at walls and casts soft shadows: "
+                                               "a cube distance map per VSGL, filtered by its spread")
+    shadow_resolution: IntProperty(name="Shadow Map Size", default=32, min=8, max=256,
+                                   description="Side of each cube face of a VSGL's visibility map")
+    shadow_maps: IntProperty(name="Shadow Maps", default=64, min=1, max=1024,
+                             description="Visibility maps at most; more VSGLs share them (nearest "
+                                         "centres, power-weighted)")
+    shadow_scale: EnumProperty(name="Shadow Resolution", items=[
+        ("1", "Full", "Visibility at every pixel"),
+        ("2", "Half", "Per 2×2 block, upsampled along depth and normals"),
+        ("4", "Quarter", "Per 4×4 block, upsampled along depth and normals"),
+    ], default="2")
     indirect: EnumProperty(name="Indirect", items=[
         ("VSGL", "VSGLs", "The VSGL approximation"),
         ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
@@ -111,4 +124,7 @@ def frame_settings(scene):
                          vsgl_count=count, model=s.model, precision=s.precision,
                          backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
                          rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2,
-                         cull_tolerance=s.cull_tolerance if s.tile_culling else None)
+                         cull_tolerance=s.cull_tolerance if s.tile_culling else None,
+                         visibility="maps" if s.indirect_shadows else "off",
+                         visibility_resolution=s.shadow_resolution, visibility_maps=s.shadow_maps,
+                         visibility_scale=int(s.shadow_scale))

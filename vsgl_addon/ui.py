@@ -64,6 +64,11 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
         lay.prop(s, "tile_culling")
         if s.tile_culling:
             lay.prop(s, "cull_tolerance")
+        lay.prop(s, "indirect_shadows")
+        if s.indirect_shadows:
+            lay.prop(s, "shadow_scale")
+            lay.prop(s, "shadow_resolution")
+            lay.prop(s, "shadow_maps")
         lay.prop(s, "model")
         lay.prop(s, "precision")
         lay.prop(s, "backend")

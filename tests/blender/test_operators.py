@@ -11,7 +11,7 @@ def core_mods():
     import importlib
     base = "bl_ext.user_default.vsgl.vsgl_addon"
     return {n: importlib.import_module(f"{base}.{n}") for n in
-            ("buffers_exr", "core.shading", "core.vsgl", "core.reference")}
+            ("buffers_exr", "core.shading", "core.vsgl", "core.reference", "pipeline", "scene.export")}
 
 
 def exported(scene, tmp_path):
@@ -42,6 +42,7 @@ def test_vsgl_indirect_equals_core_shading_of_exported_arrays(demo_scene, tmp_pa
     s = demo_scene.vsgl
     s.direct_source, s.backend, s.clustering, s.level = "NONE", backend, "tiles", 3
     s.tile_culling = False          # exact equality; culling's own bound: test_savings.py
+    s.indirect_shadows = False      # the unshadowed terms; visibility's own tests: test_visibility.py
     _, gbuf, rsms = exported(demo_scene, tmp_path)
     sets = [m["core.vsgl"].generate(r, "tiles", level=3, extent=None) for r in rsms]
     # the engine's σ² floor uses the scene extent; it binds only for receivers on a cluster mean
@@ -56,8 +57,12 @@ def test_reference_render_is_the_brute_force_sum(demo_scene, tmp_path):
     m = core_mods()
     s = demo_scene.vsgl
     s.direct_source = "NONE"
-    _, gbuf, rsms = exported(demo_scene, tmp_path)
-    want = sum(m["core.reference"].vpl_brute_force(gbuf, r).total for r in rsms)
+    origin, gbuf, rsms = exported(demo_scene, tmp_path)
+    # with indirect shadows on (the default) the reference ray casts every pair against the scene
+    with bpy.context.temp_override(scene=demo_scene, view_layer=demo_scene.view_layers[0]):
+        snap = m["scene.export"].export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
+    occ = m["pipeline"].occluders(snap, origin)
+    want = sum(m["core.reference"].vpl_brute_force(gbuf, r, occluders=occ).total for r in rsms)
     s.indirect = "REFERENCE"
     got = rendered_indirect(demo_scene, tmp_path / "ref.exr")
     assert np.abs(want).max() > 0

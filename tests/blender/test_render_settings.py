@@ -16,6 +16,7 @@ NO_HIT = 1e9          # Depth above this: background (VSGL writes 1e10, Cycles 1
 def vsgl_only(scene):
     scene.vsgl.direct_source = "NONE"
     scene.vsgl.tile_culling = False   # border tiles differ from the full frame's (culling is within ε)
+    scene.vsgl.shadow_scale = "1"     # and so do visibility blocks of 2 or 4 at the border's edge
     return scene
 
 
@@ -110,6 +111,7 @@ def test_border_rasterizes_only_the_border(demo_scene):
 
 def test_border_composite_with_eevee_direct(demo_scene, tmp_path):
     demo_scene.vsgl.tile_culling = False
+    demo_scene.vsgl.shadow_scale = "1"      # blocks of 2 or 4 straddle the border (README)
     with bpy.context.temp_override(scene=demo_scene):
         bpy.ops.vsgl.setup_direct()
     render_exr(demo_scene, tmp_path / "full.exr")

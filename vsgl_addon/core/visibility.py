@@ -38,7 +38,7 @@ from .numerics import dot, normalize, onb_duff
 FAR = 1e30
 #: blocker-search and PCF taps (visibility.md §3.1 step 4)
 SEARCH_TAPS = 8
-PCF_TAPS = 12
+PCF_TAPS = 16
 #: the search radius's ceiling (rad) and its σ/r multiple
 SEARCH_MAX = 0.45
 SEARCH_SIGMAS = 4.0
@@ -51,14 +51,17 @@ _U = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 _V = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def tap_pattern(n, offset=0.5):
-    """``n`` equal-weight samples of the 2D standard normal: radii ``√(−2 ln(1 − u))`` at
-    ``u = (i + offset)/n`` on a golden-angle spiral — a deterministic, well spread Gaussian
-    quadrature (the same constants in GLSL)."""
-    i = np.arange(n, dtype=np.float64)
-    r = np.sqrt(-2.0 * np.log(1.0 - (i + offset) / n))
+def tap_pattern(n):
+    """``n`` (even) equal-weight samples of the 2D standard normal: ``n/2`` at radii
+    ``√(−2 ln(1 − u))``, ``u = (i + ½)/(n/2)``, on a golden-angle spiral, and their mirror
+    images — deterministic, well spread, and with mean exactly 0, so a penumbra is not shifted
+    (the same constants in GLSL)."""
+    m = n // 2
+    i = np.arange(m, dtype=np.float64)
+    r = np.sqrt(-2.0 * np.log(1.0 - (i + 0.5) / m))
     phi = i * 2.399963229728653
-    return np.stack([r * np.cos(phi), r * np.sin(phi)], -1)
+    half = np.stack([r * np.cos(phi), r * np.sin(phi)], -1)
+    return np.concatenate([half, -half])
 
 
 def search_pattern(n):
@@ -311,11 +314,16 @@ def upsample_ratio(ratio, rep, bw, bh, factor, position, normal, valid, width, h
     the 3 × 3 blocks around its own, weighted by a spatial Gaussian of the pixel distance to each
     block's representative (std = factor), ``max(0, n·n_q)⁸`` and how far the representative
     lies off the pixel's tangent plane (``exp(−(s/0.1)²)``, s the sine of its elevation); a pixel
-    no block matches keeps its own block's value. ``ratio`` (bh·bw, 2). Returns (w·h, 2)."""
+    no block matches keeps its own block's value; ``factor`` 1 takes each pixel's own.
+    ``ratio`` (bh·bw, 2). Returns (w·h, 2)."""
     f = int(factor)
     out = np.ones((width * height, 2))
     pix = np.flatnonzero(valid)
     if pix.size == 0:
+        return out
+    if f == 1:                  # every pixel its own block: nothing to upsample
+        ok = rep >= 0
+        out[rep[ok]] = ratio[ok]
         return out
     px, py = pix % width, pix // width
     bx, by = px // f, py // f

@@ -17,8 +17,10 @@ void main()
   ivec2 b = px / FACTOR;
   vec2 acc = vec2(0.0);
   float wsum = 0.0;
-  for (int oy = -1; oy <= 1; oy++) {
-    for (int ox = -1; ox <= 1; ox++) {
+  /* FACTOR 1: every pixel its own block, nothing to upsample */
+  int reach = FACTOR == 1 ? 0 : 1;
+  for (int oy = -reach; oy <= reach; oy++) {
+    for (int ox = -reach; ox <= reach; ox++) {
       ivec2 q = b + ivec2(ox, oy);
       if (q.x < 0 || q.y < 0 || q.x >= bsize.x || q.y >= bsize.y) {
         continue;

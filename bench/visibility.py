@@ -1,0 +1,179 @@
+"""Indirect visibility against Cycles one bounce and the ray-cast brute force, with its cost.
+
+    .venv/bin/python bench/visibility.py [--scenes …] [--size 96x54] [--no-brute]
+
+Per scene: Cycles one bounce (2 × 128 spp), the brute-force VPL sum over the same RSMs with
+every pair ray cast (Embree), and VSGL (GLSL, 128 VSGLs, RSM 128²) with indirect shadows off and
+on at block scales 1, 2 and 4 — relMSE against both references, the frame's stage times (median
+of 3 after a warm-up), and for ``two_rooms``/``doorway`` the leak: room B's mean indirect over
+room A's (the image's right and left halves, the wall's columns left out). Writes
+``docs/visibility.md``, ``docs/visibility.json`` and ``docs/visibility.png``.
+"""
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+CONFIGS = [("off", 1), ("maps", 4), ("maps", 2), ("maps", 1)]
+
+
+def leak(img, w, h):
+    """Room B's mean indirect over room A's (columns right and left of the middle 10 %)."""
+    lum = np.asarray(img, np.float64).reshape(h, w, 3).mean(-1)
+    gap = max(1, w // 20)
+    a = lum[:, :w // 2 - gap].mean()
+    b = lum[:, w // 2 + gap:].mean()
+    return float(b / max(a, 1e-30))
+
+
+def run_scene(name, w, h, brute, tmp):
+    import bpy
+    import run as bench_run
+    import scenes
+    from vsgl_addon.core import reference
+    from vsgl_addon.core.metrics import relmse
+    from vsgl_addon.pipeline import FrameSettings, occluders
+    from vsgl_addon.scene.export import export_scene
+    scene = scenes.build(name, w, h)
+    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        snapshot = export_scene(bpy.context.evaluated_depsgraph_get(), w, h)
+    frames, buffers = bench_run.frame_runner(snapshot)
+    cyc, _, noise, cyc_secs = bench_run.cycles_reference(scene, tmp, 128)
+    out = {"scene": name, "size": [w, h], "cycles": {"seconds": cyc_secs, "noise_relmse": noise}, "configs": []}
+    images = {"Cycles one bounce": cyc}
+    bf = None
+    if brute:
+        import time
+        origin, gbuf, rsms = buffers(FrameSettings(rsm_resolution=64))
+        occ = occluders(snapshot, origin)
+        t = time.perf_counter()
+        bf = bench_run.to_image_rows(sum(reference.vpl_brute_force(gbuf, r, occluders=occ).total for r in rsms), w, h)
+        out["brute_force"] = {"rsm": 64, "seconds": time.perf_counter() - t, "vs_cycles": relmse(bf, cyc),
+                              "engine": occ.engine}
+        images["brute force, ray cast"] = bf
+    if name in ("two_rooms", "doorway"):
+        out["cycles"]["leak"] = leak(cyc, w, h)
+        if bf is not None:
+            out["brute_force"]["leak"] = leak(bf, w, h)
+    for vis, scale in CONFIGS:
+        st = FrameSettings(rsm_resolution=128, clustering="importance", vsgl_count=128, backend="glsl",
+                           visibility=vis, visibility_scale=scale)
+        img, stages = frames(st, 3)
+        img = bench_run.to_image_rows(img, w, h)
+        row = {"visibility": vis, "scale": scale, "stage_ms": {k: 1e3 * v for k, v in stages.items()},
+               "ms": 1e3 * sum(stages.values()), "vs_cycles": relmse(img, cyc),
+               "mean_vs_cycles": float(img.mean() / max(cyc.mean(), 1e-30))}
+        if bf is not None:
+            row["vs_brute_force"] = relmse(img, bf)
+        if name in ("two_rooms", "doorway"):
+            row["leak"] = leak(img, w, h)
+        out["configs"].append(row)
+        print(f"  {name} {vis:4s} ×{scale}: {row['ms']:7.1f} ms, relMSE vs Cycles {row['vs_cycles']:.4f}"
+              + (f", vs brute {row['vs_brute_force']:.4f}" if bf is not None else "")
+              + (f", leak {row['leak']:.4f}" if "leak" in row else ""), flush=True)
+        if scale in (1, 2) and (vis == "off" or scale == 2):
+            images[f"VSGL, shadows {vis}" + (f" ×{scale}" if vis == "maps" else "")] = img
+    bpy.data.scenes.remove(scene)
+    return out, images
+
+
+def figure(all_images, w, h, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(all_images)
+    cols = max(len(v) for v in all_images.values())
+    fig, axes = plt.subplots(len(names), cols, figsize=(2.4 * cols, 1.5 * len(names)), squeeze=False)
+    for r, scene in enumerate(names):
+        imgs = all_images[scene]
+        top = max(float(np.percentile(imgs["Cycles one bounce"], 99.5)), 1e-6)
+        for c, ax in enumerate(axes[r]):
+            ax.axis("off")
+            if c < len(imgs):
+                label, img = list(imgs.items())[c]
+                ax.imshow(np.clip(img.reshape(h, w, 3) / top, 0, 1) ** (1 / 2.2))
+                ax.set_title(f"{scene}: {label}" if c == 0 else label, fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+
+
+def markdown(results, command):
+    lines = ["# Indirect visibility: measurements", "",
+             f"Command: `{command}` (2-core CI machine, Mesa llvmpipe; GLSL backend, 128 VSGLs, RSM 128², "
+             "shadow maps 32² per cube face, at most 64 maps). relMSE against Cycles one bounce (2 × 128 spp) "
+             "and against the brute-force VPL sum over RSM 64² with every pair ray cast (Embree). "
+             "*Leak*: room B's mean indirect over room A's. Times: median frame stages in ms.", "",
+             "| scene | shadows | block | relMSE vs Cycles | vs brute force | mean / Cycles | leak | visibility ms | shading ms | frame ms |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for res in results:
+        bf = res.get("brute_force")
+        lines.append(f"| {res['scene']} | brute force (ray cast) | — | {bf['vs_cycles']:.4f} | — | — | "
+                     f"{bf.get('leak', float('nan')):.4f} | — | — | {1e3 * bf['seconds']:.0f} |" if bf else
+                     f"| {res['scene']} | — | — | — | — | — | — | — | — | — |")
+        for c in res["configs"]:
+            st = c["stage_ms"]
+            vis_ms = st.get("visibility maps", 0.0) + st.get("visibility", 0.0)
+            lines.append(f"| {res['scene']} | {c['visibility']} | {c['scale'] if c['visibility'] != 'off' else '—'} | "
+                         f"{c['vs_cycles']:.4f} | {c.get('vs_brute_force', float('nan')):.4f} | "
+                         f"{c['mean_vs_cycles']:.3f} | {c.get('leak', float('nan')):.4f} | {vis_ms:.1f} | "
+                         f"{st.get('shade', 0.0):.1f} | {c['ms']:.1f} |")
+        if "leak" in res["cycles"]:
+            lines.append(f"| {res['scene']} | Cycles | — | {res['cycles']['noise_relmse']:.4f} (noise) | — | 1 | "
+                         f"{res['cycles']['leak']:.4f} | — | — | {1e3 * res['cycles']['seconds']:.0f} |")
+    lines += ["", "![visibility](visibility.png)", "",
+              "## Limits", "",
+              "* **Glossy VSGLs over-darken next to their surface.** A glossy floor's VSGLs have the tilted "
+              "mirror direction as axis, so the self-surface rule (fragments behind the centre's plane, facing "
+              "along ξ) keeps the floor in front of that tilted plane; the PCF kernel, as wide as the cluster "
+              "seen from the blocker, then counts floor below the rays to a wall's foot. On the synthetic "
+              "wall-and-floor scene, where the oracle has V ≡ 1, the ratio's mean is 0.977 (diffuse) / 0.983 "
+              "(glossy), its minimum 0.81 (`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`). "
+              "What would fix it: the cluster's mean geometric normal (a spare channel of the VSGL table's "
+              "row 4) as the plane of the self-surface rule.",
+              "* **16 taps.** V is resolved in steps of 1/16; a penumbra tail under two taps' worth reads 0 "
+              "(edge test: max |error| 0.12, mean 0.037 against float64 quadrature).",
+              "* **Single centre.** A VSGL whose spread is comparable to its distance to the blocker is "
+              "shadowed as a point (visibility.md §2: σ = 0.3 m, blocker 0.1 m away).",
+              "* **Cost grows with triangles × maps.** The atlas draws the scene 6 × maps times; llvmpipe "
+              "rasterizes about 10 M triangles/s, so 64 maps of a 100 k-triangle scene take about 4 s. "
+              "Caster culling and simplified proxies belong to the scene-cache issue.", ""]
+    return "\n".join(lines)
+
+
+def main():
+    import scenes
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenes", nargs="*", default=["two_rooms", "doorway", "occluded", "open_room",
+                                                     "glossy_glossy", "grazing"])
+    ap.add_argument("--size", default="96x54")
+    ap.add_argument("--no-brute", action="store_true")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
+    args = ap.parse_args()
+    w, h = map(int, args.size.split("x"))
+    results, images = [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.scenes:
+            if name not in scenes.SCENES:
+                raise SystemExit(f"unknown scene {name}")
+            res, imgs = run_scene(name, w, h, not args.no_brute, tmp)
+            results.append(res)
+            images[name] = imgs
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "visibility.json"), "w") as fh:
+        json.dump(results, fh, indent=1)
+    figure(images, w, h, os.path.join(args.out, "visibility.png"))
+    command = "python bench/visibility.py " + " ".join(sys.argv[1:])
+    with open(os.path.join(args.out, "visibility.md"), "w") as fh:
+        fh.write(markdown(results, command.strip()))
+    print(markdown(results, command.strip()))
+
+
+if __name__ == "__main__":
+    main()

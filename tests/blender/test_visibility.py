@@ -1,0 +1,200 @@
+"""Indirect visibility (core/visibility.py, gpu/visibility.py) against what must hold: no light
+through a closed wall of any thickness, the brute force's ray-cast shadows on a real scene, an
+edge's penumbra against float64 quadrature, no self-shadowing on open geometry, and the GLSL
+kernels in parity with the numpy reference."""
+import importlib
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+pytest.importorskip("embreex")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "core"))
+import scenes  # noqa: E402
+import visibility as bench_vis  # noqa: E402
+from test_visibility_oracle import penumbra_quadrature  # noqa: E402
+
+W, H = 64, 36
+
+
+@pytest.fixture(scope="module")
+def pkg(vsgl_module):
+    return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon")
+
+
+def gpu_call(fn):
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
+    return call_with_gpu_context(fn)
+
+
+def snapshot_of(pkg, name, wall=0.1):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = scenes.build(name, W, H, wall=wall)
+    export = importlib.import_module(f"{pkg.__name__}.scene.export")
+    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return export.export_scene(bpy.context.evaluated_depsgraph_get(), W, H)
+
+
+def frame(pkg, snap, **kw):
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
+    st = pkg.pipeline.FrameSettings(rsm_resolution=64, clustering="importance", vsgl_count=64, **kw)
+    img = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
+    assert np.isfinite(img).all() and (img >= 0).all()
+    return np.asarray(img, np.float64).reshape(H, W, 3)[::-1].reshape(-1, 3)
+
+
+@pytest.mark.parametrize("backend", ["glsl", "numpy"])
+def test_closed_wall_does_not_leak(pkg, backend):
+    """Room B behind a closed 10 cm wall: ≤ 2 % of room A's bounce light with shadows (Cycles:
+    0), and well over that without them — the test can fail."""
+    snap = snapshot_of(pkg, "two_rooms")
+    on = bench_vis.leak(frame(pkg, snap, backend=backend), W, H)
+    off = bench_vis.leak(frame(pkg, snap, backend=backend, visibility="off"), W, H)
+    assert off > 0.1
+    assert on <= 0.02
+
+
+@pytest.mark.parametrize("wall", [0.01, 0.2])
+def test_thin_and_thick_walls(pkg, wall):
+    snap = snapshot_of(pkg, "two_rooms", wall=wall)
+    assert bench_vis.leak(frame(pkg, snap, backend="glsl"), W, H) <= 0.02
+
+
+def test_shadows_follow_the_ray_cast_brute_force(pkg):
+    """The bench's ``occluded`` room: against the brute force with every pair ray cast, VSGL with
+    shadows is far closer than without, and its mean within 10 %."""
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
+    metrics = importlib.import_module(f"{pkg.__name__}.core.metrics")
+    snap = snapshot_of(pkg, "occluded")
+    st = pkg.pipeline.FrameSettings(rsm_resolution=32, indirect="reference")
+    ref = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
+    ref = np.asarray(ref, np.float64).reshape(H, W, 3)[::-1].reshape(-1, 3)
+    on = frame(pkg, snap, backend="glsl")
+    off = frame(pkg, snap, backend="glsl", visibility="off")
+    assert metrics.relmse(on, ref) < 0.25 * metrics.relmse(off, ref)
+    assert abs(on.mean() / ref.mean() - 1.0) < 0.1
+
+
+def _penumbra_setup(core, sigma, t_b):
+    vs = core.vsgl.VSGLSet(np.zeros(3), np.zeros((1, 3)), np.array([sigma ** 2]), np.array([[0.0, 0.0, 1.0]]),
+                           np.array([2.29]), np.ones((1, 3)), np.zeros(1, np.int8), np.ones(1, np.int64))
+    maps = core.visibility.build_maps(vs, resolution=64)
+    quad = np.array([[-20, -20, t_b], [0, -20, t_b], [0, 20, t_b], [-20, -20, t_b], [0, 20, t_b], [-20, 20, t_b]],
+                    np.float32)
+    return vs, maps, {"pos": quad, "nor": np.tile(np.float32([0, 0, 1]), (6, 1))}
+
+
+def test_edge_penumbra_matches_quadrature(pkg):
+    """A Gaussian emitter (σ = 0.2) half behind a straight edge 0.6 from it; receivers 2.0 away
+    across the shadow line: V within 0.13 of float64 quadrature, mean |error| ≤ 0.04 — the PCF's
+    16 equal-weight taps resolve V in steps of 1/16, and where a tail holds under two taps'
+    worth (V < 0.12) it can read 0 (measured: max 0.119, mean 0.037)."""
+    core = type("C", (), {n: importlib.import_module(f"{pkg.__name__}.core.{n}") for n in ("vsgl", "visibility")})
+    gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
+    sigma, d, t_b = 0.2, 2.0, 0.6
+    vs, maps, geom = _penumbra_setup(core, sigma, t_b)
+    maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, maps, far=100.0)))
+    a = np.linspace(-1.0, 1.0, 41)
+    x = np.stack([a, np.zeros_like(a), np.full_like(a, d)], -1)
+    n = np.tile([0.0, 0.0, -1.0], (a.size, 1))
+    v = core.visibility.pair_visibility(maps, np.array([0]), x, n)[:, 0]
+    expect = penumbra_quadrature(a, sigma, d, t_b)
+    err = np.abs(v - expect)
+    assert err.max() <= 0.13 and err.mean() <= 0.04, (v, expect)
+
+
+def _synthetic(pkg, quads, light, cam, w=40, h=24):
+    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
+    vsgl = importlib.import_module(f"{pkg.__name__}.core.vsgl")
+    rsm = syn.spot_rsm(quads, light[0], light[1], light[2], 32, light[3])
+    gb = syn.camera_gbuffer(quads, cam[0], cam[1], cam[2], w, h)
+    vs = vsgl.generate(rsm, "importance", count=32)
+    tris = syn.quad_triangles(quads)
+    geom = {"pos": tris.reshape(-1, 3).astype(np.float32),      # world = the maps' frame + origin
+            "nor": np.repeat([q.normal for q in quads], 6, 0).astype(np.float32)}
+    return rsm, gb, vs, geom
+
+
+def _maps(pkg, vs, geom):
+    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
+    gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
+    maps = cvis.build_maps(vs, resolution=32)
+    maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, maps, far=100.0)))
+    return maps
+
+
+def test_open_room_is_not_shadowed(pkg):
+    """Wall and floor meeting at a corner, nothing between them (the ray-cast oracle: V ≡ 1): the
+    ratio stays near 1, also at the wall's foot where every VSGL's own surface and the receiver's
+    meet (the self-shadowing and contact traps). Measured: mean 0.977 / 0.983 (diffuse/glossy),
+    1st percentile 0.86, minimum 0.81 — on the wall, lit by the glossy floor's VSGLs: their axis
+    is the tilted mirror direction, so the self-surface rule keeps the floor in front of their
+    tilted plane, and the PCF kernel counts it below the rays (docs/visibility.md, limits)."""
+    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
+    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
+    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
+    quads, light, cam = syn.wall_and_floor()
+    rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
+    maps = _maps(pkg, vs, geom)
+    r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), 40, 24, 1)[gb.valid]
+    assert r.mean() >= 0.97 and np.percentile(r, 1) >= 0.8
+
+
+def test_convex_emitter_does_not_shadow_itself(pkg):
+    """A lit box on a floor: its VSGLs' means lie inside it; lifted (VSGLSet.lift) they light the
+    floor around it as the ray-cast brute force does (ratio of shadowed to unshadowed)."""
+    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
+    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
+    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
+    reference = importlib.import_module(f"{pkg.__name__}.core.reference")
+    raycast = importlib.import_module(f"{pkg.__name__}.core.raycast")
+    Q = syn.Quad
+    box = [Q((-0.5, -0.5, 1.0), (1, 0, 0), (0, 1, 0)), Q((-0.5, -0.5, 0), (0, 0, 1), (0, 1, 0)),
+           Q((0.5, -0.5, 0), (0, 1, 0), (0, 0, 1)), Q((-0.5, -0.5, 0), (1, 0, 0), (0, 0, 1)),
+           Q((-0.5, 0.5, 0), (0, 0, 1), (1, 0, 0))]          # one-sided quads facing out
+    floor = Q((-3, -3, 0), (6, 0, 0), (0, 6, 0), albedo=(0.5, 0.5, 0.5))
+    quads = [floor] + box
+    light = ((-1.5, -1.2, 2.5), np.array([1.5, 1.2, -1.8]) / np.linalg.norm([1.5, 1.2, -1.8]), math.radians(50),
+             np.array([30.0, 30.0, 30.0]))
+    cam = ((-3.0, -2.5, 2.5), np.array([3.0, 2.5, -2.3]) / np.linalg.norm([3.0, 2.5, -2.3]), math.radians(60))
+    rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
+    assert vs.lift.max() > 0.05            # some clusters wrap the box's edge
+    maps = _maps(pkg, vs, geom)
+    occ = raycast.Occluders(syn.quad_triangles(quads), engine="embree")
+    free = reference.vpl_brute_force(gb, rsm).total.sum(1)
+    shad = reference.vpl_brute_force(gb, rsm, occluders=occ).total.sum(1)
+    floor_px = gb.valid & (gb.position[:, 2] < 1e-6) & (free > 0)
+    r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), 40, 24, 1)
+    ratio_vsgl = r[floor_px].mean(1)
+    ratio_ref = shad[floor_px] / free[floor_px]
+    assert abs(ratio_vsgl.mean() - ratio_ref.mean()) < 0.1
+
+
+def test_ratio_parity_numpy_glsl(pkg):
+    """The GLSL ratio and upsampling against the numpy reference on the same maps."""
+    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
+    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
+    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
+    gshade = importlib.import_module(f"{pkg.__name__}.gpu.shade")
+    quads, light, cam = syn.wall_and_floor()
+    quads.append(syn.Quad((0.3, -1.2, 0.0), (0, 0, 1.2), (0, 1.5, 0)))      # a blocker
+    rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
+    maps = _maps(pkg, vs, geom)
+    w, h = 40, 24
+    for scale in (1, 2):
+        ref = shading.shade(gb, vs, dtype=np.float64)
+        r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale)
+        assert r.min() < 0.5                  # the blocker casts a shadow
+        ref_d, ref_g = ref.diffuse * r[:, :1], ref.glossy * r[:, 1:]
+        out = gpu_call(lambda: gshade.shade(gb, vs, model="pg2015", width=w, visibility=(maps, scale)))
+        for a, b in ((out.diffuse, ref_d), (out.glossy, ref_g)):
+            err = np.abs(np.asarray(a, np.float64) - b)
+            # float32 tap directions may fall in the neighbouring texel: a few pixels differ by a tap
+            assert np.mean(err) <= 2e-3 * np.abs(b).max()
+            assert np.percentile(err, 95) <= 1e-2 * np.abs(b).max()
