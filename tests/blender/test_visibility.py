@@ -143,6 +143,7 @@ def test_open_room_is_not_shadowed(pkg):
     rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
     maps = _maps(pkg, vs, geom)
     r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), 40, 24, 1)[gb.valid]
+    print("open room ratio: mean", r.mean(0), "p1", np.percentile(r, 1, axis=0), "min", r.min(0))
     assert r.mean() >= 0.97 and np.percentile(r, 1) >= 0.8
 
 

@@ -3,19 +3,21 @@
 The design (visibility.md §2–§3, its option 1, with cube maps in place of paraboloids so that
 large triangles need no tessellation):
 
-* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε)·ξ``: the VSGL mean lifted along its
-  emission axis ξ by ``δ = max_texels (y − μ)·ξ`` (:func:`vsgl.generate`), so a convex cluster's
-  mean, which lies inside the object, sits on its surface (a buried centre would shadow
-  everything). With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
+* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε)·n̄``: the VSGL mean lifted along the
+  cluster's mean surface normal n̄ by ``δ = max_texels (y − μ)·n̄`` (:func:`vsgl.generate`), so a
+  convex cluster's mean, which lies inside the object, sits on its surface (a buried centre would
+  shadow everything). With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
   centres, each VSGL keeping its own σ and adding its distance to the shared centre to it.
 * **Maps.** Six R×R faces per centre hold the depth of the nearest surface along the face's axis
   (gpu/visibility.py rasterizes them in one instanced draw into an atlas). A fragment behind the
-  centre's tangent plane, ``(p − c)·ξ ≤ 0``, on a surface facing along ξ (``|n_p·ξ| > ½``) is the
+  centre's tangent plane, ``(p − c)·n̄ ≤ 0``, on a surface facing along n̄ (``|n_p·n̄| > ½``) is the
   emitter's own surface (or one parallel to it behind it) and is not drawn: it can only block
-  light sent behind the emitter, and drawn it would shadow the emitter's neighbourhood.
+  light sent behind the emitter, and drawn it would shadow the emitter's neighbourhood. The
+  surface normal, not the emission axis: a glossy VSGL's axis is its tilted mirror direction,
+  whose plane would keep half of its own floor.
 * **Lookup** (:func:`pair_visibility`). For receiver x at distance r from c: a blocker search over
-  :data:`SEARCH_TAPS` directions within ``θ_s = min(4σ/r + 2Δθ, 0.45)`` of the direction to x, then,
-  if any blocks, the PCSS kernel ``σ_sm = σ·(r − z̄_b)/(r·z̄_b)`` (visibility.md §2: a straight
+  :data:`SEARCH_TAPS` directions within ``θ_s = min(4σ/r + 2Δθ, 0.45)`` of the direction to x
+  (none blocked: V = 1; all blocked: V = 0, the umbra), then the PCSS kernel ``σ_sm = σ·(r − z̄_b)/(r·z̄_b)`` (visibility.md §2: a straight
   edge gives ``V = Φ(θ/σ_sm)``) with :data:`PCF_TAPS` equal-weight samples of a 2D Gaussian of
   that angular std. V is the share of unblocked taps.
 * **Comparison.** A tap compares the stored depth of its texel with the receiver's tangent
@@ -37,8 +39,8 @@ from .numerics import dot, normalize, onb_duff
 #: stored distance of a texel that sees no surface
 FAR = 1e30
 #: blocker-search and PCF taps (visibility.md §3.1 step 4)
-SEARCH_TAPS = 8
-PCF_TAPS = 16
+SEARCH_TAPS = 6
+PCF_TAPS = 12
 #: the search radius's ceiling (rad) and its σ/r multiple
 SEARCH_MAX = 0.45
 SEARCH_SIGMAS = 4.0
@@ -73,10 +75,10 @@ def search_pattern(n):
 @dataclass
 class Maps:
     """Cube distance maps: ``centre`` (M, 3) relative to ``origin`` (that of the VSGLs they
-    were built from), ``axis`` (M, 3) the
-    emitter's ξ (the self-surface rule), ``resolution`` R per face side, ``tiles_x`` faces per
-    atlas row, ``atlas`` the (rows·R, tiles_x·R) float32 distances once rasterized (row 0 at the
-    bottom); per VSGL its map ``index`` (K,) and the σ² it filters with, ``variance`` (K,)."""
+    were built from), ``axis`` (M, 3) the emitter's mean surface normal n̄ (the self-surface
+    rule), ``resolution`` R per face side, ``eps`` the lift's and the comparisons' margin,
+    ``atlas`` the :func:`atlas_layout` array of axial depths once rasterized (row 0 at the bottom);
+    per VSGL its map ``index`` (K,) and the σ² it filters with, ``variance`` (K,)."""
     centre: np.ndarray
     axis: np.ndarray
     index: np.ndarray
@@ -118,7 +120,12 @@ def atlas_layout(count, resolution, max_side=16384):
 def centres(vsgls, eps):
     """Lifted centres ``c = μ + (δ + ε)ξ`` of every VSGL (module docstring)."""
     lift = np.zeros(len(vsgls)) if vsgls.lift is None else np.maximum(vsgls.lift, 0.0)
-    return vsgls.mean + (lift + eps)[:, None] * vsgls.axis
+    return vsgls.mean + (lift + eps)[:, None] * surface_normals(vsgls)
+
+
+def surface_normals(vsgls):
+    """Each VSGL's mean surface normal n̄ (its axis where the set has none)."""
+    return vsgls.axis if vsgls.normal is None else normalize(vsgls.normal, fallback=(0.0, 0.0, 1.0))
 
 
 def build_maps(vsgls, resolution=32, max_maps=64, eps=None, iterations=8):
@@ -133,7 +140,7 @@ def build_maps(vsgls, resolution=32, max_maps=64, eps=None, iterations=8):
     c = centres(vsgls, eps)
     var = np.asarray(vsgls.variance, float).copy()
     if k <= max_maps:
-        return Maps(c, vsgls.axis.copy(), np.arange(k), var, int(resolution), float(eps),
+        return Maps(c, surface_normals(vsgls).copy(), np.arange(k), var, int(resolution), float(eps),
                     np.asarray(vsgls.origin, float))
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     seeds = np.argsort(-w, kind="stable")[:max_maps]
@@ -146,7 +153,7 @@ def build_maps(vsgls, resolution=32, max_maps=64, eps=None, iterations=8):
             mc[:, i] = np.where(ws > 0, s / np.where(ws > 0, ws, 1.0), mc[:, i])
     label = np.argmin(((c[:, None, :] - mc[None]) ** 2).sum(-1), 1)
     ax = np.zeros_like(mc)
-    np.add.at(ax, label, w[:, None] * vsgls.axis)
+    np.add.at(ax, label, w[:, None] * surface_normals(vsgls))
     ax = normalize(ax, fallback=(0.0, 0.0, 1.0))
     # a VSGL seen from its cluster's centre: its spread grows by its offset (visibility.md §3.1)
     var = var + 0.5 * ((c - mc[label]) ** 2).sum(-1)
@@ -191,13 +198,18 @@ def _tap(maps, m, w, rel, num, n):
 
 def pair_visibility(maps, vsgl_idx, x, n):
     """V ∈ [0, 1] of VSGLs ``vsgl_idx`` (K,) at receivers ``x`` (relative to ``maps.origin``) with
-    unit normals ``n`` (C, 3) — (C, K), float64. Tap directions are ``w₀ + θ(a·t₁ + b·t₂)`` in
-    the tangent plane of the direction to the receiver (gnomonic offsets: no normalisation)."""
-    m = maps.index[vsgl_idx][None, :]
-    c = maps.centre[m]                                  # (1, K, 3)
-    sig = np.sqrt(np.maximum(maps.variance[vsgl_idx], 0.0))[None, :]
-    n = n[:, None, :]
-    rel = x[:, None, :] - c
+    unit normals ``n`` (C, 3) — (C, K), float64."""
+    return pairwise_visibility(maps, np.asarray(vsgl_idx)[None, :], x[:, None, :], n[:, None, :])
+
+
+def pairwise_visibility(maps, vsgl_idx, x, n):
+    """V of VSGL ``vsgl_idx[…]`` at receiver ``x[…]``, ``n[…]`` (broadcast together; x relative to
+    ``maps.origin``). Tap directions are ``w₀ + θ(a·t₁ + b·t₂)`` in the tangent plane of the
+    direction to the receiver (gnomonic offsets: no normalisation)."""
+    m = maps.index[vsgl_idx]
+    c = maps.centre[m]
+    sig = np.sqrt(np.maximum(maps.variance[vsgl_idx], 0.0))
+    rel = x - c
     r = np.sqrt(np.maximum(dot(rel, rel), 1e-300))
     w0 = rel / r[..., None]
     num = dot(rel, n)
@@ -213,7 +225,8 @@ def pair_visibility(maps, vsgl_idx, x, n):
         hits += b
         depth += np.where(b, s * np.sqrt(dot(ray, ray)), 0.0)     # radial blocker distance
     vis = np.ones(shape)
-    some = hits > 0
+    some = (hits > 0) & (hits < SEARCH_TAPS)     # none blocked: lit; all blocked: umbra (PCSS)
+    vis[hits == SEARCH_TAPS] = 0.0
     if not some.any():
         return vis
     zb = np.maximum(depth / np.maximum(hits, 1.0), 1e-9)
@@ -289,7 +302,6 @@ def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
     out = np.ones((len(pixels), 2))
     if len(vsgls) == 0:
         return out
-    k = np.arange(len(vsgls))
     chunk = max(1, 32768 // len(vsgls))
     for a in range(0, len(pixels), chunk):
         sel = pixels[a:a + chunk]
@@ -298,11 +310,10 @@ def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
         v = normalize(gbuffer.view[sel])
         al = np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0)
         wd, wg = ratio_weights(x, n, v, al, vsgls, floor)
-        carry = (wd > 0) | (wg > 0)
-        vis = np.ones(wd.shape)
-        rows = np.flatnonzero(carry.any(1))
-        if rows.size:
-            vis[rows] = pair_visibility(maps, k, gbuffer.position[sel[rows]] - maps.origin, n[rows])
+        pi, ki = np.nonzero((wd > 0) | (wg > 0))       # only pairs that carry light
+        vis = np.zeros(wd.shape)
+        if pi.size:
+            vis[pi, ki] = pairwise_visibility(maps, ki, gbuffer.position[sel[pi]] - maps.origin, n[pi])
         for c, wc in enumerate((wd, wg)):
             tot = wc.sum(1)
             out[a:a + len(sel), c] = np.where(tot > 0, (wc * vis).sum(1) / np.where(tot > 0, tot, 1.0), 1.0)

@@ -98,10 +98,13 @@ class VSGLSet:
     #: (K, 2) factors on the receivers' diffuse and glossy terms (0 where the texels' objects are
     #: hidden from those rays, pipeline.receiver_faces); None: 1
     receivers: np.ndarray | None = None
-    #: (K,) ``δ = max over the cluster's texels of (y − μ)·ξ_e`` ≥ 0: how far the mean lies below
-    #: the cluster's outermost texel along its axis (convex clusters: inside the object), where
-    #: the visibility maps lift their centre (core/visibility.py); None: 0
+    #: (K,) ``δ = max over the cluster's texels of (y − μ)·n̄`` ≥ 0: how far the mean lies below
+    #: the cluster's outermost texel along its mean surface normal (convex clusters: inside the
+    #: object), where the visibility maps lift their centre (core/visibility.py); None: 0
     lift: np.ndarray | None = None
+    #: (K, 3) ``n̄``: the power-weighted mean of the cluster's surface normals, normalised (for a
+    #: diffuse VSGL its axis ξ_e; for a glossy one the surface, not the reflection lobe); None: ξ_e
+    normal: np.ndarray | None = None
 
     def __len__(self):
         return int(self.mean.shape[0])
@@ -120,14 +123,14 @@ class VSGLSet:
         """A copy with every power multiplied by ``factor`` (linearity tests)."""
         return VSGLSet(self.origin, self.mean, self.variance, self.axis, self.sharpness,
                        self.power * factor, self.component, self.texels, self.variance_floor,
-                       dict(self.stats), self.receivers, self.lift)
+                       dict(self.stats), self.receivers, self.lift, self.normal)
 
     def about(self, origin):
         """The same VSGLs with their means re-expressed relative to ``origin``."""
         origin = np.asarray(origin, dtype=np.float64)
         return VSGLSet(origin, self.mean + (self.origin - origin), self.variance, self.axis,
                        self.sharpness, self.power, self.component, self.texels, self.variance_floor,
-                       dict(self.stats), self.receivers, self.lift)
+                       dict(self.stats), self.receivers, self.lift, self.normal)
 
     @staticmethod
     def concatenate(sets):
@@ -150,7 +153,9 @@ class VSGLSet:
             receivers=None if all(s.receivers is None for s in sets)
             else np.concatenate([s.receiver_factors for s in sets]),
             lift=None if all(s.lift is None for s in sets)
-            else np.concatenate([np.zeros(len(s)) if s.lift is None else s.lift for s in sets]))
+            else np.concatenate([np.zeros(len(s)) if s.lift is None else s.lift for s in sets]),
+            normal=None if all(s.normal is None for s in sets)
+            else np.concatenate([s.axis if s.normal is None else s.normal for s in sets]))
 
 
 def empty_set(origin=(0.0, 0.0, 0.0)):
@@ -361,16 +366,20 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
         r = np.linalg.norm(res, axis=-1)
         ax = np.where((r > 0)[:, None], res / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
         eta = np.minimum(to_eta(np.clip(r, 0.0, 1.0)), SHARPNESS_MAX)
-        lift = np.zeros(n)
         on = weight > 0
-        np.maximum.at(lift, labels[on], np.einsum("ij,ij->i", rel[on] - mean[labels[on]], ax[labels[on]]))
+        nrm = np.stack([np.bincount(labels[on], weights=weight[on] * rsm.normal[on, i], minlength=n)
+                        for i in range(3)], -1)
+        nl = np.linalg.norm(nrm, axis=-1)
+        nrm = np.where((nl > 0)[:, None], nrm / np.where(nl > 0, nl, 1.0)[:, None], ax)
+        lift = np.zeros(n)
+        np.maximum.at(lift, labels[on], np.einsum("ij,ij->i", rel[on] - mean[labels[on]], nrm[labels[on]]))
         parts.append((mean[keep], var[keep], ax[keep], eta[keep], pw[keep],
-                      np.full(int(keep.sum()), comp, np.int8), cnt[keep], lift[keep]))
+                      np.full(int(keep.sum()), comp, np.int8), cnt[keep], lift[keep], nrm[keep]))
     if not parts:
         out = empty_set(origin)
     else:
         cols = [np.concatenate(c) for c in zip(*parts)]
-        out = VSGLSet(origin, *cols[:7], lift=cols[7])
+        out = VSGLSet(origin, *cols[:7], lift=cols[7], normal=cols[8])
     out.variance_floor = variance_floor(extent)
     out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
     return out

@@ -140,7 +140,7 @@ def _table_to_set(tab, rects, extent):
     size = (rects[keep, 1] - rects[keep, 0]) * (rects[keep, 3] - rects[keep, 2])
     return VSGLSet(np.zeros(3), t[0, :, :3], t[0, :, 3], -t[1, :, :3], t[1, :, 3], t[3, :, :3],
                    t[2, :, 3].round().astype(np.int8), size.astype(np.int64), variance_floor(extent),
-                   lift=t[4, :, 0])
+                   lift=t[4, :, 0], normal=t[4, :, 1:4])
 
 
 def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=None):

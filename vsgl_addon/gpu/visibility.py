@@ -55,7 +55,7 @@ void main()
 _FRAG = """
 void main()
 {
-  /* the emitter's own surface: behind the centre's tangent plane and facing along ξ
+  /* the emitter's own surface: behind the centre's tangent plane and facing along n̄
    * (core/visibility.py); it can only block light sent behind the emitter */
   float n2 = dot(v_nor, v_nor);
   if (dot(v_rel, v_axis) <= 0.0 && n2 > 0.0 && abs(dot(v_nor, v_axis)) > SELF_COS * sqrt(n2)) {
@@ -141,8 +141,8 @@ def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, ey
                    frame_origin=(0.0, 0.0, 0.0)):
     """The visibility ratio per block (``shaders/vis_ratio.glsl``) over a G-buffer on the GPU
     (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = its VSGL table built with
-    ``maps``; positions about ``frame_origin``): the texture of (R_d, R_g, representative
-    pixel x, y) per block, and (bw, bh)."""
+    ``maps``; positions about ``frame_origin``):
+    the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh)."""
     import gpu
     from ..core.shading import Cancelled
     f = int(factor)
@@ -210,7 +210,7 @@ def apply_ratio(gtex, width, height, ratio, bw, bh, factor, out_d, out_g):
 
 
 def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
-    """Rows (c, ε), (ξ, R), (atlas origin of its first face) per map in the
+    """Rows (c, ε), (n̄, R), (atlas origin of its first face) per map in the
     :func:`textures.pack_table` layout, the centres re-expressed about ``frame_origin`` (that of
     the geometry or G-buffer they meet)."""
     m = max(maps.count, 1)

@@ -4,14 +4,16 @@
  * Each of the GROUP threads sums a strided subset, then a shared-memory tree adds the partial sums
  * (pairwise summation: error O(ε log n) instead of O(ε n)). The variance is a second pass about μ,
  * exact where E|y|² − |μ|² would cancel (H7). Positions are relative to the frame's local origin
- * (H8). Output rows: 0 (μ, σ²), 1 (−ξ_e, η), 2 (J, component), 3 (Φ, W), 4 (δ, 0, 0, 0) with
- * δ = max (y − μ)·ξ_e ≥ 0, where the visibility maps lift their centre (core/vsgl.VSGLSet.lift). */
+ * (H8). Output rows: 0 (μ, σ²), 1 (−ξ_e, η), 2 (J, component), 3 (Φ, W), 4 (δ, n̄) with n̄ the
+ * power-weighted mean surface normal and δ = max (y − μ)·n̄ ≥ 0, where the visibility maps lift
+ * their centre (core/vsgl.VSGLSet.lift, .normal). */
 #define GROUP 256
 #define LAMBERT_MEAN_LENGTH 0.5749255543539332
 shared float s_w[GROUP];
 shared vec3 s_y[GROUP];
 shared vec3 s_r[GROUP];
 shared vec3 s_p[GROUP];
+shared vec3 s_n[GROUP];
 
 void reduce_shared(uint lid)
 {
@@ -21,6 +23,7 @@ void reduce_shared(uint lid)
       s_y[lid] += s_y[lid + stride];
       s_r[lid] += s_r[lid + stride];
       s_p[lid] += s_p[lid + stride];
+      s_n[lid] += s_n[lid + stride];
     }
     barrier();
   }
@@ -37,16 +40,18 @@ void main()
   int count = max(y1 - y0, 0) * max(x1 - x0, 0);
 
   float w_acc = 0.0;
-  vec3 y_acc = vec3(0.0), r_acc = vec3(0.0), p_acc = vec3(0.0);
+  vec3 y_acc = vec3(0.0), r_acc = vec3(0.0), p_acc = vec3(0.0), n_acc = vec3(0.0);
   for (int i = int(lid); i < count; i += GROUP) {
     ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
     vec4 pw = comp == 0 ? texelFetch(vpl_d, px, 0) : texelFetch(vpl_s, px, 0);
     if (pw.w > 0.0) {
       vec3 pos = texelFetch(r_pos, px, 0).xyz;
+      vec3 nrm = safe_normalize(texelFetch(r_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+      n_acc += pw.w * nrm;
       vec3 axis;
       float ml;
       if (comp == 0) {
-        axis = safe_normalize(texelFetch(r_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
+        axis = nrm;
         ml = LAMBERT_MEAN_LENGTH;
       }
       else {
@@ -64,6 +69,7 @@ void main()
   s_y[lid] = y_acc;
   s_r[lid] = r_acc;
   s_p[lid] = p_acc;
+  s_n[lid] = n_acc;
   barrier();
   reduce_shared(lid);
   float W = s_w[0];
@@ -72,9 +78,10 @@ void main()
   vec3 power = s_p[0];
   barrier();
 
-  /* second pass: Σ w |y − μ|² and max (y − μ)·ξ_e */
+  /* second pass: Σ w |y − μ|² and max (y − μ)·n̄ */
   float r_len = length(res);
   vec3 xi = r_len > 0.0 ? res / r_len : vec3(0.0, 0.0, 1.0);
+  vec3 nbar = safe_normalize(s_n[0], xi);
   float v_acc = 0.0;
   float lift = 0.0;
   for (int i = int(lid); i < count; i += GROUP) {
@@ -83,7 +90,7 @@ void main()
     if (w > 0.0) {
       vec3 d = texelFetch(r_pos, px, 0).xyz - mu;
       v_acc += w * dot(d, d);
-      lift = max(lift, dot(d, xi));
+      lift = max(lift, dot(d, nbar));
     }
   }
   s_w[lid] = v_acc;
@@ -104,6 +111,6 @@ void main()
     imageStore(vsgl_out, TAB_AT(cid, 1, tab_w, tab_h), vec4(-xi, eta));
     imageStore(vsgl_out, TAB_AT(cid, 2, tab_w, tab_h), vec4(W > 0.0 ? j : vec3(0.0), float(comp)));
     imageStore(vsgl_out, TAB_AT(cid, 3, tab_w, tab_h), vec4(power, W));
-    imageStore(vsgl_out, TAB_AT(cid, 4, tab_w, tab_h), vec4(s_r[0].x, 0.0, 0.0, 0.0));
+    imageStore(vsgl_out, TAB_AT(cid, 4, tab_w, tab_h), vec4(s_r[0].x, nbar));
   }
 }

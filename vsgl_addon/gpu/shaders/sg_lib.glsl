@@ -235,6 +235,21 @@ float lambert_coherence(float eta)
   return clamp(banerjee_mean_length(eta) / LAMBERT_MEAN_LENGTH, 0.0, 1.0);
 }
 
+/* The SG light of the VSGL with table rows t0 (μ, σ²), t1 (−ξ_e, η) at the receiver (x, n)
+ * (core/shading._chunk_kernel, §4.1): the direction to its mean ω_c (n when within the σ² floor),
+ * σ̃² = max(σ², d²/2^41, floor), η_V = d²/σ̃², and the product of its emission lobe with the cap,
+ * a·G(ω; ξ_m, κ). */
+void vsgl_incident(vec4 t0, vec4 t1, vec3 x, vec3 n, float floor_, out vec3 omega_c, out float var_t,
+                   out float eta_v, out vec3 xi, out float kappa, out float log_a)
+{
+  vec3 ell = t0.xyz - x;
+  float d2 = dot(ell, ell);
+  omega_c = d2 <= floor_ ? n : ell * inversesqrt(d2);
+  var_t = max(max(t0.w, d2 * 4.547473508864641e-13), floor_);  /* d²/2^41 */
+  eta_v = min(d2 / var_t, SHARPNESS_MAX);
+  sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
+}
+
 /* core/sg.lambert_cluster_emission: a diffuse VSGL's emission in Eq. 3, the clamped cosine of a
  * coherent cluster blended back to the vMF as its normals spread */
 float lambert_cluster_emission(float cos_e, float eta)

@@ -168,16 +168,10 @@ void shade_pair(ivec2 tp)
   vec4 t0 = texelFetch(vsgl_tab, tp, 0);
   vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
   vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
-  vec3 ell = t0.xyz - x;
-  float d2 = dot(ell, ell);
-  bool near_ = d2 <= var_floor;
-  vec3 omega_c = near_ ? n : ell * inversesqrt(d2);
-  float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);  /* d²/2^41 */
-  float eta_v = min(d2 / var_t, SHARPNESS_MAX);
+  vec3 omega_c, xi;
+  float var_t, eta_v, kappa, log_a;
+  vsgl_incident(t0, t1, x, n, var_floor, omega_c, var_t, eta_v, xi, kappa, log_a);
   float inv_var = 1.0 / var_t;
-  vec3 xi;
-  float kappa, log_a;
-  sg_product(t1.xyz, t1.w, omega_c, eta_v, xi, kappa, log_a);
   /* t2.w = component + 2 (hidden from diffuse receivers) + 4 (from glossy ones), gpu/shade.py */
   int code = int(t2.w + 0.5);
   float a = exp(log_a);

@@ -3,6 +3,36 @@
  * invocation per block loops over every VSGL; out (R_d, R_g, representative pixel x, y), or
  * (1, 1, −1, −1) for an empty block. VSGL table rows as shade.glsl (gpu/shade.vsgl_table). */
 
+/* The ratio's weights of the VSGL at table position tp for the receiver (x, n), reflection SG
+ * (rz, eta_r) (core/visibility.ratio_weights). */
+void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, out float wd, out float wg)
+{
+  vec4 t0 = texelFetch(vsgl_tab, tp, 0);
+  vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
+  vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
+  vec3 omega, xi;
+  float var_t, eta_v, kappa, log_a;
+  vsgl_incident(t0, t1, x, n, var_floor, omega, var_t, eta_v, xi, kappa, log_a);
+  int code = int(t2.w + 0.5);
+  float cos_e = dot(omega, t1.xyz);
+  if ((code & 1) == 0) {
+    wd = sg_integral(eta_v) * lambert_cluster_emission(cos_e, t1.w) * max(dot(n, omega), 0.0);
+    vec4 t3 = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0);
+    float ratio = t3.y * max(cos_e, 0.0) * exp(t3.z * (1.0 - cos_e)) + (1.0 - t3.x);
+    log_a += log(max(ratio, 1e-30));
+  }
+  else {
+    wd = exp(log_a) * sg_integral(kappa) * max(dot(n, xi), 0.0);
+  }
+  vec3 xi2;
+  float k2, la2;
+  sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
+  wg = front ? exp(log_a + la2) * sg_integral(k2) : 0.0;
+  float lum = (t2.r + t2.g + t2.b) / (3.0 * var_t);
+  wd = finite_weight(wd * lum);
+  wg = finite_weight(wg * lum);
+}
+
 void main()
 {
   ivec2 b = ivec2(gl_GlobalInvocationID.xy) + ivec2(0, row0);
@@ -32,40 +62,11 @@ void main()
   reflection_asg(n, v, alpha, rx, ry, rz, lx, ly);
   float eta_r = 2.0 * sqrt(lx * ly);
   bool front = dot(n, v) > 0.0;
-  float nd = 0.0, dd = 0.0, ng = 0.0, dg = 0.0;
+  float wd, wg;
   ivec2 tp = ivec2(0, 0);
+  float nd = 0.0, dd = 0.0, ng = 0.0, dg = 0.0;
   for (int k = 0; k < k_count; k++) {
-    vec4 t0 = texelFetch(vsgl_tab, tp, 0);
-    vec4 t1 = texelFetch(vsgl_tab, tp + ivec2(0, tab_h), 0);
-    vec4 t2 = texelFetch(vsgl_tab, tp + ivec2(0, 2 * tab_h), 0);
-    vec3 ell = t0.xyz - x;
-    float d2 = dot(ell, ell);
-    bool near_ = d2 <= var_floor;
-    vec3 omega = near_ ? n : ell * inversesqrt(d2);
-    float var_t = max(max(t0.w, d2 * 4.547473508864641e-13), var_floor);
-    float eta_v = min(d2 / var_t, SHARPNESS_MAX);
-    vec3 xi;
-    float kappa, log_a;
-    sg_product(t1.xyz, t1.w, omega, eta_v, xi, kappa, log_a);
-    int code = int(t2.w + 0.5);
-    float cos_e = dot(omega, t1.xyz);
-    float wd;
-    if ((code & 1) == 0) {
-      wd = sg_integral(eta_v) * lambert_cluster_emission(cos_e, t1.w) * max(dot(n, omega), 0.0);
-      vec4 t3 = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0);
-      float ratio = t3.y * max(cos_e, 0.0) * exp(t3.z * (1.0 - cos_e)) + (1.0 - t3.x);
-      log_a += log(max(ratio, 1e-30));
-    }
-    else {
-      wd = exp(log_a) * sg_integral(kappa) * max(dot(n, xi), 0.0);
-    }
-    vec3 xi2;
-    float k2, la2;
-    sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
-    float wg = front ? exp(log_a + la2) * sg_integral(k2) : 0.0;
-    float lum = (t2.r + t2.g + t2.b) / (3.0 * var_t);
-    wd = finite_weight(wd * lum);
-    wg = finite_weight(wg * lum);
+    ratio_weights(tp, x, n, rz, eta_r, front, wd, wg);
     if (wd > 0.0 || wg > 0.0) {
       vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
       float vis = pair_visibility(int(t4.x + 0.5), t4.y, x, n);

@@ -52,8 +52,9 @@ float pair_visibility(int m, float var, vec3 x, vec3 n)
       depth += s * length(ray);            /* radial blocker distance */
     }
   }
-  if (hits == 0.0) {
-    return 1.0;
+  /* none blocked: lit; all blocked: the umbra (PCSS) */
+  if (hits == 0.0 || hits == float(VIS_SEARCH_N)) {
+    return hits == 0.0 ? 1.0 : 0.0;
   }
   float zb = max(depth / hits, 1e-9);
   float sigma_sm = clamp(sig * max(r - zb, 0.0) / (r * zb), 0.5 * dtheta, VIS_SEARCH_MAX);
