@@ -7,7 +7,9 @@ every pair ray cast (Embree), and VSGL (GLSL, 128 VSGLs, RSM 128²) with indirec
 on at block scales 1, 2 and 4 — relMSE against both references, the frame's stage times (median
 of 3 after a warm-up), and for ``two_rooms``/``doorway`` the leak: room B's mean indirect over
 room A's (the image's right and left halves, the wall's columns left out). Writes
-``docs/visibility.md``, ``docs/visibility.json`` and ``docs/visibility.png``.
+``docs/visibility.md`` (with the cost table of ``docs/visibility_cost.json``, written by
+``bench/visibility_cost.py --json docs/visibility_cost.json``), ``docs/visibility.json`` and
+``docs/visibility.png``.
 """
 import argparse
 import json
@@ -21,7 +23,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-CONFIGS = [("off", 1), ("maps", 4), ("maps", 2), ("maps", 1)]
+#: (shadows, block scale, maps at most): the default is ("maps", 2, 32)
+CONFIGS = [("off", 1, 32), ("maps", 4, 32), ("maps", 2, 32), ("maps", 1, 32), ("maps", 2, 16), ("maps", 2, 64)]
 
 
 def leak(img, w, h):
@@ -62,12 +65,12 @@ def run_scene(name, w, h, brute, tmp):
         out["cycles"]["leak"] = leak(cyc, w, h)
         if bf is not None:
             out["brute_force"]["leak"] = leak(bf, w, h)
-    for vis, scale in CONFIGS:
+    for vis, scale, maps in CONFIGS:
         st = FrameSettings(rsm_resolution=128, clustering="importance", vsgl_count=128, backend="glsl",
-                           visibility=vis, visibility_scale=scale)
+                           visibility=vis, visibility_scale=scale, visibility_maps=maps)
         img, stages = frames(st, 3)
         img = bench_run.to_image_rows(img, w, h)
-        row = {"visibility": vis, "scale": scale, "stage_ms": {k: 1e3 * v for k, v in stages.items()},
+        row = {"visibility": vis, "scale": scale, "maps": maps, "stage_ms": {k: 1e3 * v for k, v in stages.items()},
                "ms": 1e3 * sum(stages.values()), "vs_cycles": relmse(img, cyc),
                "mean_vs_cycles": float(img.mean() / max(cyc.mean(), 1e-30))}
         if bf is not None:
@@ -75,10 +78,10 @@ def run_scene(name, w, h, brute, tmp):
         if name in ("two_rooms", "doorway"):
             row["leak"] = leak(img, w, h)
         out["configs"].append(row)
-        print(f"  {name} {vis:4s} ×{scale}: {row['ms']:7.1f} ms, relMSE vs Cycles {row['vs_cycles']:.4f}"
+        print(f"  {name} {vis:4s} ×{scale} {maps:3d} maps: {row['ms']:7.1f} ms, relMSE vs Cycles {row['vs_cycles']:.4f}"
               + (f", vs brute {row['vs_brute_force']:.4f}" if bf is not None else "")
               + (f", leak {row['leak']:.4f}" if "leak" in row else ""), flush=True)
-        if scale in (1, 2) and (vis == "off" or scale == 2):
+        if maps == 32 and scale in (1, 2) and (vis == "off" or scale == 2):
             images[f"VSGL, shadows {vis}" + (f" ×{scale}" if vis == "maps" else "")] = img
     bpy.data.scenes.remove(scene)
     return out, images
@@ -104,41 +107,60 @@ def figure(all_images, w, h, path):
     fig.savefig(path, dpi=150)
 
 
-def markdown(results, command):
+def cost_table(path):
+    """The rows of ``bench/visibility_cost.py --json path`` as a markdown table (or a note)."""
+    if not os.path.exists(path):
+        return [f"(run `python bench/visibility_cost.py --json {os.path.relpath(path, ROOT)}` first)"]
+    rows = json.load(open(path))
+    out = ["| scene | size | shadows | frame ms | visibility ms | × shading |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['scene']} | {r['size'][0]}×{r['size'][1]} | {r['config']} | {r['frame_ms']:.0f} | "
+                   f"{r['visibility_ms']:.0f} | {r['over_shading']:.2f} |")
+    return out
+
+
+def markdown(results, command, cost_path):
     lines = ["# Indirect visibility: measurements", "",
              f"Command: `{command}` (2-core CI machine, Mesa llvmpipe; GLSL backend, 128 VSGLs, RSM 128², "
-             "shadow maps 32² per cube face, at most 64 maps). relMSE against Cycles one bounce (2 × 128 spp) "
+             "shadow maps 32² per cube face, at most 32 maps unless the row says otherwise; the default is "
+             "Half, 32 maps). relMSE against Cycles one bounce (2 × 128 spp) "
              "and against the brute-force VPL sum over RSM 64² with every pair ray cast (Embree). "
-             "*Leak*: room B's mean indirect over room A's. Times: median frame stages in ms.", "",
-             "| scene | shadows | block | relMSE vs Cycles | vs brute force | mean / Cycles | leak | visibility ms | shading ms | frame ms |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "*Leak*: room B's mean indirect over room A's. Times: median frame stages in ms at 96×54 (small "
+             "and noisy; the cost at 480×270 is `python bench/visibility_cost.py`, in the table below it).", "",
+             "| scene | shadows | block | maps | relMSE vs Cycles | vs brute force | mean / Cycles | leak | visibility ms | shading ms | frame ms |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for res in results:
         bf = res.get("brute_force")
-        lines.append(f"| {res['scene']} | brute force (ray cast) | — | {bf['vs_cycles']:.4f} | — | — | "
+        lines.append(f"| {res['scene']} | brute force (ray cast) | — | — | {bf['vs_cycles']:.4f} | — | — | "
                      f"{bf.get('leak', float('nan')):.4f} | — | — | {1e3 * bf['seconds']:.0f} |" if bf else
-                     f"| {res['scene']} | — | — | — | — | — | — | — | — | — |")
+                     f"| {res['scene']} | — | — | — | — | — | — | — | — | — | — |")
         for c in res["configs"]:
             st = c["stage_ms"]
             vis_ms = st.get("visibility maps", 0.0) + st.get("visibility", 0.0)
-            lines.append(f"| {res['scene']} | {c['visibility']} | {c['scale'] if c['visibility'] != 'off' else '—'} | "
+            on = c['visibility'] != 'off'
+            lines.append(f"| {res['scene']} | {c['visibility']} | {c['scale'] if on else '—'} | {c['maps'] if on else '—'} | "
                          f"{c['vs_cycles']:.4f} | {c.get('vs_brute_force', float('nan')):.4f} | "
                          f"{c['mean_vs_cycles']:.3f} | {c.get('leak', float('nan')):.4f} | {vis_ms:.1f} | "
                          f"{st.get('shade', 0.0):.1f} | {c['ms']:.1f} |")
         if "leak" in res["cycles"]:
-            lines.append(f"| {res['scene']} | Cycles | — | {res['cycles']['noise_relmse']:.4f} (noise) | — | 1 | "
+            lines.append(f"| {res['scene']} | Cycles | — | — | {res['cycles']['noise_relmse']:.4f} (noise) | — | 1 | "
                          f"{res['cycles']['leak']:.4f} | — | — | {1e3 * res['cycles']['seconds']:.0f} |")
-    lines += ["", "![visibility](visibility.png)", "",
+    lines += ["", "## Cost at 480×270", "",
+              "`python bench/visibility_cost.py` (GLSL, 128 VSGLs, median of 5 interleaved frames, llvmpipe): the "
+              "visibility's cost is the frame's excess over shadows off, as a multiple of the shading's own time.", "",
+              *cost_table(cost_path), "", "![visibility](visibility.png)", "",
               "## Limits", "",
-              "* **Glossy VSGLs over-darken next to their surface.** A glossy floor's VSGLs have the tilted "
-              "mirror direction as axis, so the self-surface rule (fragments behind the centre's plane, facing "
-              "along ξ) keeps the floor in front of that tilted plane; the PCF kernel, as wide as the cluster "
-              "seen from the blocker, then counts floor below the rays to a wall's foot. On the synthetic "
-              "wall-and-floor scene, where the oracle has V ≡ 1, the ratio's mean is 0.977 (diffuse) / 0.983 "
-              "(glossy), its minimum 0.81 (`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`). "
-              "What would fix it: the cluster's mean geometric normal (a spare channel of the VSGL table's "
-              "row 4) as the plane of the self-surface rule.",
-              "* **16 taps.** V is resolved in steps of 1/16; a penumbra tail under two taps' worth reads 0 "
-              "(edge test: max |error| 0.12, mean 0.037 against float64 quadrature).",
+              "* **Clusters that wrap a corner over-darken beside it.** A cluster of floor and wall texels has "
+              "its mean in the air and its n̄ at 45°; the self-surface rule drops only what lies behind its "
+              "tilted plane, and the PCF kernel, as wide as the cluster seen from the blocker, counts the "
+              "floor in front of it below the rays to the wall (the isotropic Gaussian extends below the floor). "
+              "On the synthetic wall-and-floor scene, where the oracle has V ≡ 1, the ratio's mean is 0.980 "
+              "(diffuse) / 0.984 (glossy), its minimum 0.84 "
+              "(`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`); on `open_room` it adds "
+              "4 % to the relMSE. What would reach V = 1: an anisotropic (planar) spread per cluster, or "
+              "splitting clusters at normal discontinuities (visibility.md §2).",
+              "* **12 taps.** V is resolved in steps of 1/12; a penumbra tail under two taps' worth reads 0 "
+              "(edge test: max |error| 0.12, mean 0.034 against float64 quadrature).",
               "* **Single centre.** A VSGL whose spread is comparable to its distance to the blocker is "
               "shadowed as a point (visibility.md §2: σ = 0.3 m, blocker 0.1 m away).",
               "* **Cost grows with triangles × maps.** The atlas draws the scene 6 × maps times; llvmpipe "
@@ -170,9 +192,10 @@ def main():
         json.dump(results, fh, indent=1)
     figure(images, w, h, os.path.join(args.out, "visibility.png"))
     command = "python bench/visibility.py " + " ".join(sys.argv[1:])
+    text = markdown(results, command.strip(), os.path.join(args.out, "visibility_cost.json"))
     with open(os.path.join(args.out, "visibility.md"), "w") as fh:
-        fh.write(markdown(results, command.strip()))
-    print(markdown(results, command.strip()))
+        fh.write(text)
+    print(text)
 
 
 if __name__ == "__main__":

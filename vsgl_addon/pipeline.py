@@ -33,7 +33,7 @@ class FrameSettings:
     visibility: str = "maps"        # indirect shadows: "maps" (core/visibility.py) or "off"
     visibility_scale: int = 2       # the visibility ratio per block of scale × scale pixels
     visibility_resolution: int = 32  # cube-face side of each visibility map
-    visibility_maps: int = 64       # maps at most; more VSGLs share them (core.visibility.build_maps)
+    visibility_maps: int = 32       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
 
 

@@ -68,7 +68,7 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                                "a cube distance map per VSGL, filtered by its spread")
     shadow_resolution: IntProperty(name="Shadow Map Size", default=32, min=8, max=256,
                                    description="Side of each cube face of a VSGL's visibility map")
-    shadow_maps: IntProperty(name="Shadow Maps", default=64, min=1, max=1024,
+    shadow_maps: IntProperty(name="Shadow Maps", default=32, min=1, max=1024,
                              description="Visibility maps at most; more VSGLs share them (nearest "
                                          "centres, power-weighted)")
     shadow_scale: EnumProperty(name="Shadow Resolution", items=[

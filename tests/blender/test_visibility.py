@@ -93,8 +93,8 @@ def _penumbra_setup(core, sigma, t_b):
 def test_edge_penumbra_matches_quadrature(pkg):
     """A Gaussian emitter (σ = 0.2) half behind a straight edge 0.6 from it; receivers 2.0 away
     across the shadow line: V within 0.13 of float64 quadrature, mean |error| ≤ 0.04 — the PCF's
-    16 equal-weight taps resolve V in steps of 1/16, and where a tail holds under two taps'
-    worth (V < 0.12) it can read 0 (measured: max 0.119, mean 0.037)."""
+    12 equal-weight taps resolve V in steps of 1/12, and where a tail holds under two taps'
+    worth it can read 0 (measured: max 0.116, mean 0.034)."""
     core = type("C", (), {n: importlib.import_module(f"{pkg.__name__}.core.{n}") for n in ("vsgl", "visibility")})
     gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
     sigma, d, t_b = 0.2, 2.0, 0.6
@@ -132,10 +132,9 @@ def _maps(pkg, vs, geom):
 def test_open_room_is_not_shadowed(pkg):
     """Wall and floor meeting at a corner, nothing between them (the ray-cast oracle: V ≡ 1): the
     ratio stays near 1, also at the wall's foot where every VSGL's own surface and the receiver's
-    meet (the self-shadowing and contact traps). Measured: mean 0.977 / 0.983 (diffuse/glossy),
-    1st percentile 0.86, minimum 0.81 — on the wall, lit by the glossy floor's VSGLs: their axis
-    is the tilted mirror direction, so the self-surface rule keeps the floor in front of their
-    tilted plane, and the PCF kernel counts it below the rays (docs/visibility.md, limits)."""
+    meet (the self-shadowing and contact traps). Measured: mean 0.980 / 0.984 (diffuse/glossy),
+    1st percentile 0.91 / 0.85, minimum 0.84 — on the wall, lit by clusters that wrap the corner
+    (docs/visibility.md, limits)."""
     syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
     cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
     shading = importlib.import_module(f"{pkg.__name__}.core.shading")
@@ -143,7 +142,6 @@ def test_open_room_is_not_shadowed(pkg):
     rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
     maps = _maps(pkg, vs, geom)
     r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), 40, 24, 1)[gb.valid]
-    print("open room ratio: mean", r.mean(0), "p1", np.percentile(r, 1, axis=0), "min", r.min(0))
     assert r.mean() >= 0.97 and np.percentile(r, 1) >= 0.8
 
 

@@ -128,7 +128,7 @@ def surface_normals(vsgls):
     return vsgls.axis if vsgls.normal is None else normalize(vsgls.normal, fallback=(0.0, 0.0, 1.0))
 
 
-def build_maps(vsgls, resolution=32, max_maps=64, eps=None, iterations=8):
+def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     """The maps' centres and each VSGL's map (module docstring): one map per VSGL up to
     ``max_maps``, else a power-weighted k-means of the centres (deterministic: seeded with the
     most powerful VSGLs, ``iterations`` Lloyd steps). ``eps`` defaults to 10⁻⁴ of the VSGLs'
