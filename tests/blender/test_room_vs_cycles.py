@@ -16,17 +16,18 @@ mean (material_response.cycles_noise). Per component (diffuse, glossy), image me
 relMSE (core.metrics.relmse, ε = 1e-2) of each method's total indirect (diffuse + glossy) against
 Cycles' two-seed mean is printed, next to Cycles' own noise floor (relMSE(seed 1, seed 2)/4).
 
-Measured (2 cores, another benchmark running; ratio = mean / Cycles mean):
+Measured (2 cores; ratio = mean / Cycles mean), with indirect shadows (the default; the brute
+force ray casts every pair):
 
     component  Cycles (rse)        brute force RSM 64²   VSGL defaults
-    diffuse    0.03719 (0.21 %)    0.03851  1.036        0.03793  1.020
-    glossy     0.008549 (0.24 %)   0.008833 1.033        0.008223 0.962
-    relMSE of the total: brute force 8.0e-3, VSGL 1.08e-2 (Cycles noise floor 8.6e-4); ~23 s in all.
+    diffuse    0.03719 (0.21 %)    0.03747  1.008        0.03625  0.975
+    glossy     0.008549 (0.24 %)   0.008783 1.027        0.008152 0.954
+    relMSE of the total: brute force 5.0e-3, VSGL 8.1e-3 (Cycles noise floor 8.6e-4); ~17 s in all.
 
-The brute force's excess is the two known model limits, not the BSDF: with the block invisible to
-Cycles' indirect rays (no indirect occlusion, as in the VPL sum) Cycles gives 0.03821 / 0.008611,
-and the brute force on a 128² RSM 0.03827 / 0.00861 (on 32²: 0.03821 / 0.00816 — the floor's
-glossy reflection of the lit spot is not converged in RSM size at 32² or quite at 64²).
+Without them (issue 11's state) the brute force was at 1.036 / 1.033 and VSGL at 1.020 / 0.962,
+relMSE 8.0e-3 and 1.08e-2: 2.7 % of the brute force's excess was the block's indirect shadow.
+The glossy excess left is the floor's reflection of the lit spot, not converged in RSM size at
+64² (on 128² the unshadowed brute force's glossy was 0.00861, Cycles' without the block 0.008611).
 """
 import os
 import sys
