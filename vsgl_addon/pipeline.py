@@ -254,7 +254,9 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
     vis = None
-    if settings.visibility == "maps" and len(vs):
+    if settings.visibility == "maps" and len(vs) and not cvis.occlusion_possible(snapshot.positions):
+        stats["visibility"] = "skipped: nothing can occlude (convex scene)"
+    elif settings.visibility == "maps" and len(vs):
         t0 = time.perf_counter()
         vis = _visibility_maps(vs, geometry, extent, settings, should_stop, read=not glsl)
         timings["visibility maps"] = time.perf_counter() - t0

@@ -173,6 +173,12 @@ def test_convex_emitter_does_not_shadow_itself(pkg):
     ratio_vsgl = r[floor_px].mean(1)
     ratio_ref = shad[floor_px] / free[floor_px]
     assert abs(ratio_vsgl.mean() - ratio_ref.mean()) < 0.1
+    # and the answer does not hinge on the lift's ε (a centre on its faceted surface did)
+    cvis_maps = cvis.build_maps(vs, resolution=32, eps=4.0 * maps.eps)
+    gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
+    cvis_maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, cvis_maps, far=100.0)))
+    r4 = cvis.frame_ratio(gb, vs, cvis_maps, shading.variance_floor(vs, np.float64), 40, 24, 1)
+    assert np.abs(r4 - r)[gb.valid].mean() < 0.01
 
 
 def test_ratio_parity_numpy_glsl(pkg):
@@ -197,3 +203,17 @@ def test_ratio_parity_numpy_glsl(pkg):
             # float32 tap directions may fall in the neighbouring texel: a few pixels differ by a tap
             assert np.mean(err) <= 2e-3 * np.abs(b).max()
             assert np.percentile(err, 95) <= 1e-2 * np.abs(b).max()
+
+
+def test_convex_room_skips_visibility(pkg):
+    """The bench's ``open_room`` (floor and two walls, all facing in): nothing can occlude, so the
+    frame pays nothing for shadows and its image is the unshadowed one, bit for bit."""
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
+    snap = snapshot_of(pkg, "open_room")
+    st = pkg.pipeline.FrameSettings(rsm_resolution=32, clustering="importance", vsgl_count=32, backend="glsl")
+    on = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st))
+    assert on.stats["visibility"].startswith("skipped")
+    assert "visibility maps" not in on.timings
+    st.visibility = "off"
+    off = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st))
+    np.testing.assert_array_equal(on.passes["VSGL Indirect"], off.passes["VSGL Indirect"])

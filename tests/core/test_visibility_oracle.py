@@ -112,3 +112,21 @@ def test_edge_penumbra_matches_quadrature():
     phi = 0.5 * (1.0 + np.vectorize(math.erf)(a * t_b / ((d - t_b) * sigma) / math.sqrt(2.0)))
     np.testing.assert_allclose(expect, phi, atol=0.03)
     assert v[0] < 0.05 and v[-1] > 0.95
+
+
+def test_occlusion_possible_only_outside_convex_rooms():
+    """core.visibility.occlusion_possible: False (visibility skipped, exactly) only where every
+    vertex lies in front of every triangle's plane; the oracle agrees on those scenes."""
+    from vsgl_addon.core.visibility import occlusion_possible
+    quads, light, cam = synthetic.wall_and_floor()
+    assert not occlusion_possible(synthetic.quad_triangles(quads))
+    blocker = synthetic.Quad((0.3, -1.2, 0.0), (0, 0, 1.2), (0, 1.5, 0))
+    assert occlusion_possible(synthetic.quad_triangles(quads + [blocker]))
+    flipped = [synthetic.Quad(q.corner, q.edge_v, q.edge_u) for q in quads]      # normals outward
+    assert occlusion_possible(synthetic.quad_triangles(flipped))
+    Q = synthetic.Quad                                                     # normals inward
+    box = [Q((0, 0, 0), (4, 0, 0), (0, 4, 0)), Q((0, 0, 3), (0, 4, 0), (4, 0, 0)),
+           Q((0, 0, 0), (0, 0, 3), (4, 0, 0)), Q((0, 4, 0), (4, 0, 0), (0, 0, 3)),
+           Q((0, 0, 0), (0, 4, 0), (0, 0, 3)), Q((4, 0, 0), (0, 0, 3), (0, 4, 0))]
+    assert not occlusion_possible(synthetic.quad_triangles(box))          # inside a closed box
+    assert not occlusion_possible(np.zeros((0, 3, 3)))

@@ -3,10 +3,10 @@
 The design (visibility.md §2–§3, its option 1, with cube maps in place of paraboloids so that
 large triangles need no tessellation):
 
-* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε)·n̄``: the VSGL mean lifted along the
-  cluster's mean surface normal n̄ by ``δ = max_texels (y − μ)·n̄`` (:func:`vsgl.generate`), so a
-  convex cluster's mean, which lies inside the object, sits on its surface (a buried centre would
-  shadow everything). With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
+* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε + 0.1σ)·n̄``: the VSGL mean lifted
+  along the cluster's mean surface normal n̄ by ``δ = max_texels (y − μ)·n̄`` (:func:`vsgl.generate`),
+  so a convex cluster's mean, which lies inside the object, sits above its surface (a buried
+  centre would shadow everything), and 0.1σ more for the mesh between the texels. With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
   centres, each VSGL keeping its own σ and adding its distance to the shared centre to it.
 * **Maps.** Six R×R faces per centre hold the depth of the nearest surface along the face's axis
   (gpu/visibility.py rasterizes them in one instanced draw into an atlas). A fragment behind the
@@ -46,8 +46,10 @@ SEARCH_MAX = 0.45
 SEARCH_SIGMAS = 4.0
 #: a tap blocks where stored < plane depth · (1 − margin) − ε
 DEPTH_MARGIN = 2e-3
-#: surfaces at least this aligned with ξ behind the centre's plane are the emitter's own
+#: surfaces at least this aligned with n̄ behind the centre's plane are the emitter's own
 SELF_COS = 0.5
+#: the centre's lift beyond the highest texel, in cluster σ (:func:`centres`)
+LIFT_SIGMAS = 0.1
 #: |cube-face axis|, U, V of face f = 2·axis + (0: +, 1: −)
 _U = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 _V = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -118,9 +120,13 @@ def atlas_layout(count, resolution, max_side=16384):
 
 
 def centres(vsgls, eps):
-    """Lifted centres ``c = μ + (δ + ε)ξ`` of every VSGL (module docstring)."""
+    """Lifted centres ``c = μ + (δ + ε + γσ)n̄`` of every VSGL (module docstring): δ clears the
+    cluster's highest texel, γσ (:data:`LIFT_SIGMAS`) the mesh between texels — a faceted convex
+    cluster pokes above its highest RSM sample, and with only ε the facets at the centre blocked
+    it (measured on the demo sphere: 4ε instead of ε changed the image by 9 %)."""
     lift = np.zeros(len(vsgls)) if vsgls.lift is None else np.maximum(vsgls.lift, 0.0)
-    return vsgls.mean + (lift + eps)[:, None] * surface_normals(vsgls)
+    sigma = np.sqrt(np.maximum(vsgls.variance, 0.0))
+    return vsgls.mean + (lift + eps + LIFT_SIGMAS * sigma)[:, None] * surface_normals(vsgls)
 
 
 def surface_normals(vsgls):
@@ -132,11 +138,11 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     """The maps' centres and each VSGL's map (module docstring): one map per VSGL up to
     ``max_maps``, else a power-weighted k-means of the centres (deterministic: seeded with the
     most powerful VSGLs, ``iterations`` Lloyd steps). ``eps`` defaults to 10⁻⁴ of the VSGLs'
-    extent (never below 10⁻⁶ m)."""
+    extent (relative, so a scene's images do not depend on its units)."""
     k = len(vsgls)
     if eps is None:
         ext = float(np.ptp(vsgls.mean, axis=0).max()) if k else 0.0
-        eps = max(1e-4 * ext, 1e-6)
+        eps = max(1e-4 * ext, 1e-30)
     c = centres(vsgls, eps)
     var = np.asarray(vsgls.variance, float).copy()
     if k <= max_maps:
@@ -375,3 +381,45 @@ def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor):
     ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0])
     return upsample_ratio(ratio, rep, bw, bh, factor, gbuffer.position, gbuffer.normal, gbuffer.valid,
                           width, height)
+
+
+def occlusion_possible(triangles, max_triangles=20000, max_work=3e7, chunk=1 << 22):
+    """False only where no triangle can block any light path between two surface points: every
+    vertex lies on or in front of every triangle's plane (front: its geometric normal), so all
+    geometry lies on the boundary of the convex polytope those half-spaces bound — the inside of a
+    convex room. A segment between two points of it can only touch a supporting plane along its
+    whole length, and a pair on one plane exchanges no light (cos = 0); a pair with a point
+    behind the other's plane exchanges none either (exact, visibility skipped at no error).
+    A strided sample of planes and corners rejects most scenes at once; then coplanar triangles
+    share one plane and shared corners one vertex. Scenes of more than ``max_triangles``, or whose
+    distinct planes × vertices exceed ``max_work``, are not tested (True): at most about 0.2 s."""
+    tri = np.asarray(triangles, np.float64).reshape(-1, 3, 3)
+    if len(tri) == 0:
+        return False
+    if len(tri) > max_triangles:
+        return True
+    nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(nrm, axis=-1)
+    ok = length > 0
+    nrm, tri = nrm[ok] / length[ok, None], tri[ok]
+    if len(tri) == 0:
+        return False
+    corners = tri.reshape(-1, 3)
+    extent = max(float(np.ptp(corners, axis=0).max()), 1e-30)
+    # a quick rejection on a strided sample of planes and corners: most scenes stop here
+    sp = slice(None, None, max(1, len(tri) // 256))
+    sv = corners[::max(1, len(corners) // 4096)]
+    if (sv @ nrm[sp].T - np.einsum("ij,ij->i", nrm[sp], tri[sp, 0])[None] < -1e-5 * extent).any():
+        return True
+    verts = np.unique(corners, axis=0)
+    offset = np.einsum("ij,ij->i", nrm, tri[:, 0])
+    planes = np.unique(np.round(np.concatenate([nrm, offset[:, None] / extent], 1), 6), axis=0)
+    if len(planes) * len(verts) > max_work:
+        return True
+    tol = 1e-5
+    step = max(1, chunk // max(len(verts), 1))
+    for a in range(0, len(planes), step):
+        pl = planes[a:a + step]
+        if (verts @ pl[:, :3].T - extent * pl[None, :, 3] < -tol * extent).any():
+            return True
+    return False
