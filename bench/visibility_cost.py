@@ -8,6 +8,10 @@ Half / Full run interleaved ``repeats`` times (after a warm-up that compiles the
 row gives the median frame time and its stages, and the visibility's cost as the frame's excess
 over shadows off (the GPU runs asynchronously, so the stage clocks alone can shift work between
 stages; the difference of whole frames cannot). ``bench/gpu_check.sh`` runs it on a real GPU.
+
+``--proxy``: the caster proxy instead (core/visibility.caster_proxy): ``open_room`` with a
+102 k-triangle ball at 160×90, the maps drawn over the full geometry and over the proxy — their
+times and the relMSE between the two images.
 """
 import argparse
 import json
@@ -59,13 +63,44 @@ def measure(name, w, h, repeats):
     return rows
 
 
+def proxy_check():
+    import bpy
+    import scenes
+    from vsgl_addon.core import visibility as cvis
+    from vsgl_addon.core.metrics import relmse
+    from vsgl_addon.demo import _material, _sphere
+    from vsgl_addon.gpu.context import call_with_gpu_context
+    from vsgl_addon.gpu.raster import rasterize
+    from vsgl_addon.pipeline import FrameSettings, run_frame
+    from vsgl_addon.scene.export import export_scene
+    w, h = 160, 90
+    scene = scenes.build("open_room", w, h)
+    _sphere("Ball", 0.9, (1.2, 0.6, 0.9), _material("Grey", (0.5, 0.5, 0.5), roughness=0.8), scene.collection,
+            segments=320, rings=160)
+    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h)
+    st = FrameSettings(rsm_resolution=128, clustering="importance", vsgl_count=128, backend="glsl")
+    out, limit0 = {}, cvis.PROXY_TRIANGLES
+    for label, limit in (("proxy", limit0), ("full", 10 ** 12)):
+        cvis.PROXY_TRIANGLES = limit
+        rs = call_with_gpu_context(lambda: [run_frame(snap, rasterize, st) for _ in range(3)])[1:]
+        out[label] = (rs[-1].passes["VSGL Indirect"].astype(np.float64),
+                      1e3 * float(np.median([r.timings["visibility maps"] for r in rs])))
+    cvis.PROXY_TRIANGLES = limit0
+    print(f"{snap.n_triangles} triangles: visibility maps over the full geometry {out['full'][1]:.0f} ms, over the "
+          f"proxy {out['proxy'][1]:.0f} ms; relMSE proxy vs full {relmse(out['proxy'][0], out['full'][0]):.2e}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", nargs="*", default=["occluded", "two_rooms"])
     ap.add_argument("--sizes", nargs="*", default=["480x270"])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--proxy", action="store_true", help="the caster proxy's cost and error instead")
     args = ap.parse_args()
+    if args.proxy:
+        return proxy_check()
     from vsgl_addon.gpu.context import call_with_gpu_context
     import gpu
     print("GL renderer:", call_with_gpu_context(gpu.platform.renderer_get))

@@ -359,12 +359,20 @@ def _kernel_inputs(tex):
 
 
 def _visibility_maps(vs, geometry, extent, settings, should_stop, read):
-    """The frame's visibility maps (core/visibility.py) rasterized over its geometry:
+    """The frame's visibility maps (core/visibility.py) rasterized over its geometry — over
+    :func:`core.visibility.caster_proxy` of it above :data:`core.visibility.PROXY_TRIANGLES`
+    triangles, with a cell of :data:`~core.visibility.PROXY_SIGMAS` × the VSGLs' median σ:
     ``(Maps, atlas texture)``; with ``read`` the atlas is also read back into ``Maps.atlas``
     (the numpy backend's lookup)."""
     from .gpu import visibility as gpu_vis
     maps = cvis.build_maps(vs, settings.visibility_resolution, settings.visibility_maps)
-    atlas = gpu_vis.render_maps(geometry, maps, far=4.0 * max(extent, 1e-6), should_stop=should_stop)
+    casters = geometry
+    if len(geometry["pos"]) > 3 * cvis.PROXY_TRIANGLES:
+        # large scenes cast from a proxy: every map draws the casters six times
+        cell = cvis.PROXY_SIGMAS * float(np.median(np.sqrt(np.maximum(vs.variance, 0.0))))
+        tri, nrm = cvis.caster_proxy(geometry["pos"], cell)
+        casters = {"pos": tri.reshape(-1, 3).astype(np.float32), "nor": np.repeat(nrm, 3, 0).astype(np.float32)}
+    atlas = gpu_vis.render_maps(casters, maps, far=4.0 * max(extent, 1e-6), should_stop=should_stop)
     if read:
         maps.atlas = gpu_vis.download_atlas(atlas)
     return maps, atlas

@@ -130,3 +130,28 @@ def test_occlusion_possible_only_outside_convex_rooms():
            Q((0, 0, 0), (0, 4, 0), (0, 0, 3)), Q((4, 0, 0), (0, 0, 3), (0, 4, 0))]
     assert not occlusion_possible(synthetic.quad_triangles(box))          # inside a closed box
     assert not occlusion_possible(np.zeros((0, 3, 3)))
+
+
+def test_caster_proxy_keeps_walls_and_surfaces():
+    """core.visibility.caster_proxy: a finely meshed floor stays exactly on its plane, a thin
+    (1 cm) wall simplified at a 5 cm cell still blocks every segment through it (ray cast), and
+    the triangle count drops."""
+    from vsgl_addon.core.visibility import caster_proxy
+
+    def grid(n, o, u, v):
+        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        p = lambda a, b: o + np.multiply.outer(a / n, u) + np.multiply.outer(b / n, v)  # noqa: E731
+        a, b, c, d = p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)
+        return np.concatenate([np.stack([a, b, c], -2).reshape(-1, 3, 3), np.stack([a, c, d], -2).reshape(-1, 3, 3)])
+    floor = grid(64, np.array([-2.0, -2.0, 0.0]), np.array([4.0, 0, 0]), np.array([0, 4.0, 0]))
+    tri, nrm = caster_proxy(floor, 0.2)
+    assert len(tri) < len(floor) / 10 and np.all(tri[..., 2] == 0.0) and np.allclose(np.abs(nrm[:, 2]), 1.0)
+    wall = np.concatenate([grid(40, np.array([0.0, -2, 0]), np.array([0, 4.0, 0]), np.array([0, 0, 2.5])),
+                           grid(40, np.array([0.01, -2, 0]), np.array([0, 0, 2.5]), np.array([0, 4.0, 0]))])
+    tri, _ = caster_proxy(wall, 0.05)
+    assert len(tri) < len(wall)
+    rng = np.random.default_rng(1)
+    a = np.stack([np.full(500, -1.0), rng.uniform(-1.8, 1.8, 500), rng.uniform(0.1, 2.4, 500)], -1)
+    b = a * np.array([-1.0, 1.0, 1.0]) + rng.normal(0, 0.2, (500, 3)) * np.array([0, 1, 1])
+    b[:, 1:] = np.clip(b[:, 1:], [-1.8, 0.1], [1.8, 2.4])
+    assert raycast.Occluders(tri, engine="embree").blocked(a, b).all()

@@ -423,3 +423,37 @@ def occlusion_possible(triangles, max_triangles=20000, max_work=3e7, chunk=1 << 
         if (verts @ pl[:, :3].T - extent * pl[None, :, 3] < -tol * extent).any():
             return True
     return False
+
+
+#: scenes with more triangles than this cast indirect shadows from a proxy (:func:`caster_proxy`)
+PROXY_TRIANGLES = 20000
+#: the proxy's cell, in the VSGLs' median σ
+PROXY_SIGMAS = 0.25
+
+
+def caster_proxy(triangles, cell):
+    """A vertex-clustering simplification (Rossignac & Borrel 1993) of the casters for the
+    visibility maps: the corners in each cell of a grid of side ``cell`` merge into their mean,
+    triangles whose corners share a cell are dropped, duplicates merged. A vertex moves by at most
+    a cell's diagonal, a surface whose cells hold only its own vertices (a floor, a wall, a curved
+    surface, inwards) stays on itself — so the emitters' centres, lifted only a little above
+    their surfaces, still clear them — and a surface thinner than a cell stays a sheet (its large
+    triangles keep their extent), so walls still block. Returns ``(triangles (M, 3, 3), flat
+    normals (M, 3))``."""
+    tri = np.asarray(triangles, np.float64).reshape(-1, 3, 3)
+    if len(tri) == 0 or not cell > 0:
+        return tri, np.zeros((len(tri), 3))
+    corners = tri.reshape(-1, 3)
+    key = np.floor((corners - corners.min(0)) / cell).astype(np.int64)
+    _, cid = np.unique(key, axis=0, return_inverse=True)
+    cid = cid.reshape(-1)
+    count = np.bincount(cid)
+    mean = np.stack([np.bincount(cid, weights=corners[:, i]) for i in range(3)], -1) / count[:, None]
+    flat = cid.reshape(-1, 3)
+    keep = (flat[:, 0] != flat[:, 1]) & (flat[:, 1] != flat[:, 2]) & (flat[:, 0] != flat[:, 2])
+    flat = flat[keep]
+    # one triangle per set of three cells, whatever its winding or corner order
+    _, first = np.unique(np.sort(flat, 1), axis=0, return_index=True)
+    out = mean[flat[np.sort(first)]]
+    nrm = np.cross(out[:, 1] - out[:, 0], out[:, 2] - out[:, 0])
+    return out, nrm / np.maximum(np.linalg.norm(nrm, axis=-1, keepdims=True), 1e-300)
