@@ -55,13 +55,27 @@ def test_far_tiny_and_huge_scenes_give_the_canonical_image(demo_scene, tmp_path,
                                                            scale):
     """1e4 units from the origin, mm and km scale: the canonical image to 1e-3 (relative L2).
     (Without :func:`snap_locations` the far scene differs by 8.6e-3 — from Blender's float32
-    object transforms, not from VSGL: error ∝ offset, 3e-5 at 1e2, 5e-4 at 1e3.)"""
+    object transforms, not from VSGL: error ∝ offset, 3e-5 at 1e2, 5e-4 at 1e3.)
+    With indirect shadows the visibility maps' nearest-texel taps are step functions of the
+    direction, and Blender's float32 transforms move every surface by ~1e-7 of the scene: of
+    ~10⁶ taps a few land in the neighbouring texel, so a few pixels change by a tap's share, and
+    at the default Half resolution the upsampling spreads it to its neighbours (measured at mm
+    scale: 2.4e-3 relative L2, 5 % of the pixels moving by over 1e-3 of the image's peak; 4 of
+    576 pixels at Full); shadows on are held to 5e-3 and at most 10 % of the pixels."""
     snap_locations(demo_scene)
-    kw = {"backend": backend, "clustering": clustering, "level": 2}
-    ref = indirect(demo_scene, tmp_path / "ref.exr", **kw)
+    images = {}
+    for shadows in (False, True):
+        kw = {"backend": backend, "clustering": clustering, "level": 2, "indirect_shadows": shadows}
+        images[shadows] = [indirect(demo_scene, tmp_path / f"ref{shadows}.exr", **kw)]
     transform_scene(demo_scene, offset, scale)
-    got = indirect(demo_scene, tmp_path / "moved.exr", **kw)
+    for shadows in (False, True):
+        kw = {"backend": backend, "clustering": clustering, "level": 2, "indirect_shadows": shadows}
+        images[shadows].append(indirect(demo_scene, tmp_path / f"moved{shadows}.exr", **kw))
+    ref, got = images[False]
     assert ref.max() > 0 and rel_l2(got, ref) < 1e-3, rel_l2(got, ref)
+    ref, got = images[True]
+    moved = np.abs(got - ref).reshape(-1, 3).sum(1) > 1e-3 * ref.max()
+    assert rel_l2(got, ref) < 5e-3 and moved.mean() <= 0.1, (rel_l2(got, ref), moved.mean())
 
 
 @pytest.mark.parametrize("backend", ["GLSL", "NUMPY"])

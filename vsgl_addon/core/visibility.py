@@ -149,7 +149,9 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
         return Maps(c, surface_normals(vsgls).copy(), np.arange(k), var, int(resolution), float(eps),
                     np.asarray(vsgls.origin, float))
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
-    seeds = np.argsort(-w, kind="stable")[:max_maps]
+    # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
+    # (another unit scale, another backend) cannot swap near-equal VSGLs and move every map
+    seeds = np.argsort(-np.round(w / w.max(), 5), kind="stable")[:max_maps]
     mc = c[seeds].copy()
     for _ in range(iterations):
         label = np.argmin(((c[:, None, :] - mc[None]) ** 2).sum(-1), 1)
