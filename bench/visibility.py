@@ -150,15 +150,13 @@ def markdown(results, command, cost_path):
               "visibility's cost is the frame's excess over shadows off, as a multiple of the shading's own time.", "",
               *cost_table(cost_path), "", "![visibility](visibility.png)", "",
               "## Limits", "",
-              "* **Clusters that wrap a corner over-darken beside it.** A cluster of floor and wall texels has "
-              "its mean in the air and its n̄ at 45°; the self-surface rule drops only what lies behind its "
-              "tilted plane, and the PCF kernel, as wide as the cluster seen from the blocker, counts the "
-              "floor in front of it below the rays to the wall (the isotropic Gaussian extends below the floor). "
-              "On the synthetic wall-and-floor scene, where the oracle has V ≡ 1, the ratio's mean is 0.980 "
-              "(diffuse) / 0.984 (glossy), its minimum 0.84 "
-              "(`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`); on `open_room` it adds "
-              "4 % to the relMSE. What would reach V = 1: an anisotropic (planar) spread per cluster, or "
-              "splitting clusters at normal discontinuities (visibility.md §2).",
+              "* **Open scenes are not darkened.** On the synthetic wall-and-floor scene, where the oracle has "
+              "V ≡ 1, the ratio's mean is 0.99999 / 0.99996 (diffuse / glossy), its minimum 0.992 "
+              "(`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`). It was 0.98 with a "
+              "minimum of 0.84 while the receiver-plane depth of a tap was clamped to at least half the "
+              "receiver's: a receiver seen at a grazing angle meets its own plane nearer along the "
+              "kernel's lower taps, and the clamp made its own floor a blocker (`grazing` lost 3.9 % of its "
+              "light, 25 % of the glossy on the floor 4–8 m from the wall).",
               "* **12 taps.** V is resolved in steps of 1/12; a penumbra tail under two taps' worth reads 0 "
               "(edge test: max |error| 0.12, mean 0.034 against float64 quadrature).",
               "* **Single centre.** A VSGL whose spread is comparable to its distance to the blocker is "

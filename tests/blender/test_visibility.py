@@ -132,9 +132,9 @@ def _maps(pkg, vs, geom):
 def test_open_room_is_not_shadowed(pkg):
     """Wall and floor meeting at a corner, nothing between them (the ray-cast oracle: V ≡ 1): the
     ratio stays near 1, also at the wall's foot where every VSGL's own surface and the receiver's
-    meet (the self-shadowing and contact traps). Measured: mean 0.980 / 0.984 (diffuse/glossy),
-    1st percentile 0.91 / 0.85, minimum 0.84 — on the wall, lit by clusters that wrap the corner
-    (docs/visibility.md, limits)."""
+    meet (the self-shadowing and contact traps). Measured: mean 0.99999 / 0.99996
+    (diffuse/glossy), minimum 0.992 (0.98 and 0.84 while the receiver-plane depth was clamped to
+    half the receiver's, core/visibility._tap)."""
     syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
     cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
     shading = importlib.import_module(f"{pkg.__name__}.core.shading")
@@ -142,7 +142,7 @@ def test_open_room_is_not_shadowed(pkg):
     rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
     maps = _maps(pkg, vs, geom)
     r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), 40, 24, 1)[gb.valid]
-    assert r.mean() >= 0.97 and np.percentile(r, 1) >= 0.8
+    assert r.mean() >= 0.999 and r.min() >= 0.98
 
 
 def test_convex_emitter_does_not_shadow_itself(pkg):

@@ -182,9 +182,11 @@ def _tap(maps, m, w, rel, num, n):
 
     The atlas holds depths along each face's axis, and a texel's ray ``c + t·(D + u_c U + v_c V)``
     has axial depth t, so the receiver plane's depth at the texel centre is ``num / (ray·n)``
-    with no normalisation anywhere; it is clamped to [½, 2] of the receiver's own axial depth
-    (a texel ray that misses the plane, or meets it far behind the receiver at grazing angles,
-    compares with twice the receiver's depth)."""
+    with no normalisation anywhere; it is capped at twice the receiver's own axial depth (a
+    texel ray that misses the plane, or meets it far behind the receiver at grazing angles,
+    compares with that). A ray that meets the plane before the receiver keeps that depth: a
+    receiver seen at a grazing angle has its own plane nearer along the kernel's lower taps
+    (a floor 6 m from a wall's foot lost 25 % of its glossy light to a floor clamped to ½)."""
     r = maps.resolution
     face, axis, sign = _face(w)
     major = np.take_along_axis(np.abs(w), axis[..., None], -1)[..., 0]
@@ -200,7 +202,7 @@ def _tap(maps, m, w, rel, num, n):
     r_f = dot(rel, d)
     den = dot(ray, n)
     plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r_f)
-    plane = np.clip(plane, 0.5 * r_f, 2.0 * r_f)
+    plane = np.minimum(plane, 2.0 * r_f)
     return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps, stored, ray
 
 

@@ -23,7 +23,7 @@ bool vis_tap(ivec2 org, vec3 w, vec3 rel, float num, vec3 n, float eps, out floa
   float r_f = sgn * (a == 0 ? rel.x : (a == 1 ? rel.y : rel.z));
   float den = dot(ray, n);
   float plane = den < -1e-6 ? num / den : 2.0 * r_f;
-  plane = clamp(plane, 0.5 * r_f, 2.0 * r_f);
+  plane = min(plane, 2.0 * r_f);
   return stored < plane * (1.0 - VIS_MARGIN) - eps;
 }
 
