@@ -20,8 +20,8 @@ Measured (2 cores; ratio = mean / Cycles mean), with indirect shadows (the defau
 force ray casts every pair):
 
     component  Cycles (rse)        brute force RSM 64²   VSGL defaults
-    diffuse    0.03719 (0.21 %)    0.03747  1.008        0.03625  0.975
-    glossy     0.008549 (0.24 %)   0.008783 1.027        0.008152 0.954
+    diffuse    0.03719 (0.21 %)    0.03747  1.008        0.03632  0.977
+    glossy     0.008549 (0.24 %)   0.008783 1.027        0.008151 0.953
     relMSE of the total: brute force 5.0e-3, VSGL 8.1e-3 (Cycles noise floor 8.6e-4); ~17 s in all.
 
 Without them (issue 11's state) the brute force was at 1.036 / 1.033 and VSGL at 1.020 / 0.962,
