@@ -3,7 +3,8 @@
 The design (visibility.md §2–§3, its option 1, with cube maps in place of paraboloids so that
 large triangles need no tessellation):
 
-* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε + 0.1σ)·n̄``: the VSGL mean lifted
+* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε + 0.1σ)·n̄`` (a shared map from its
+  most powerful member's): the VSGL mean lifted
   along the cluster's mean surface normal n̄ by ``δ = max_texels (y − μ)·n̄`` (:func:`vsgl.generate`),
   so a convex cluster's mean, which lies inside the object, sits above its surface (a buried
   centre would shadow everything), and 0.1σ more for the mesh between the texels. With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
@@ -137,7 +138,8 @@ def surface_normals(vsgls):
 def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     """The maps' centres and each VSGL's map (module docstring): one map per VSGL up to
     ``max_maps``, else a power-weighted k-means of the centres (deterministic: seeded with the
-    most powerful VSGLs, ``iterations`` Lloyd steps). ``eps`` defaults to 10⁻⁴ of the VSGLs'
+    most powerful VSGLs, ``iterations`` Lloyd steps), each map seen from its most powerful
+    member's centre. ``eps`` defaults to 10⁻⁴ of the VSGLs'
     extent (relative, so a scene's images do not depend on its units)."""
     k = len(vsgls)
     if eps is None:
@@ -160,12 +162,23 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
             s = np.bincount(label, weights=w * c[:, i], minlength=max_maps)
             mc[:, i] = np.where(ws > 0, s / np.where(ws > 0, ws, 1.0), mc[:, i])
     label = np.argmin(((c[:, None, :] - mc[None]) ** 2).sum(-1), 1)
-    ax = np.zeros_like(mc)
-    np.add.at(ax, label, w[:, None] * surface_normals(vsgls))
-    ax = normalize(ax, fallback=(0.0, 0.0, 1.0))
-    # a VSGL seen from its cluster's centre: its spread grows by its offset (visibility.md §3.1)
-    var = var + 0.5 * ((c - mc[label]) ** 2).sum(-1)
-    return Maps(mc, ax, label, var, int(resolution), float(eps), np.asarray(vsgls.origin, float))
+    # each map is seen from its most powerful member's own lifted centre (a medoid): the mean of
+    # centres on different faces of an object lies inside it, and such maps shadowed everything
+    # (measured on `occluded`: shadowed/unshadowed energy 0.822 with means, 0.864 with the
+    # ray-cast brute force and with one map per VSGL)
+    order = np.lexsort((np.arange(k), -np.round(w / w.max(), 5), label))
+    first = order[np.r_[True, label[order][1:] != label[order][:-1]]]
+    med = np.full(max_maps, -1)
+    med[label[first]] = first
+    used = np.flatnonzero(med >= 0)
+    remap = np.full(max_maps, -1)
+    remap[used] = np.arange(used.size)
+    label = remap[label]
+    centre = c[med[used]]
+    ax = surface_normals(vsgls)[med[used]]
+    # a VSGL seen from its map's centre: its spread grows by its offset (visibility.md §3.1)
+    var = var + 0.5 * ((c - centre[label]) ** 2).sum(-1)
+    return Maps(centre, ax, label, var, int(resolution), float(eps), np.asarray(vsgls.origin, float))
 
 
 def _face(w):
