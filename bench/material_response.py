@@ -135,17 +135,12 @@ def install_vsgl(tmp, source="worktree"):
 
 
 def render_exr(scene, path):
-    """Render ``scene`` to a multilayer EXR; (seconds, captured stdout)."""
-    import bpy
-    im = scene.render.image_settings
-    im.media_type = "MULTI_LAYER_IMAGE"
-    im.color_depth = "32"
-    scene.render.filepath = str(path)
+    """Render ``scene`` to a multilayer EXR (bench/run.render_to_exr); (seconds, captured stdout)."""
+    from run import render_to_exr
     buf = io.StringIO()
-    t = time.perf_counter()
     with contextlib.redirect_stdout(buf):
-        bpy.ops.render.render(write_still=True, scene=scene.name)
-    return time.perf_counter() - t, buf.getvalue()
+        secs = render_to_exr(scene, path)
+    return secs, buf.getvalue()
 
 
 def layer(path, name):

@@ -283,7 +283,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
                             should_stop=should_stop, progress=progress, rough_cutoff=settings.rough_cutoff,
                             cull=tiles if used else None)
         timings["shade"] = time.perf_counter() - t0
-        if vis is not None and settings.visibility == "maps":
+        if vis is not None:
             t0 = time.perf_counter()
             full = cvis.frame_ratio(gbuf, vs, vis[0], shading.variance_floor(vs, np.float64), w, h,
                                     settings.visibility_scale)
@@ -406,7 +406,7 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
         mask = None
     out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, settings.model,
                                             should_stop, progress, eye, settings.rough_cutoff, mask)
-    if vis is not None and settings.visibility == "maps":
+    if vis is not None:
         t1 = time.perf_counter()
         from .gpu import visibility as gpu_vis
         ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],

@@ -257,14 +257,12 @@ def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
     return coef * a * integral, w_dom, kappa / np.maximum(kappa + eta_r, FLT_MIN)
 
 
-def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
-                  rough_cutoff=None, coat_alpha=None, fresnel=None):
-    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
-    and with ``coat_alpha`` (C,) those of the coat lobe too (else None). ``fresnel`` (C, 5):
-    the base lobe's Fresnel per pair (:func:`principled.fresnel_ratio`; None: its lobe average).
-
-    Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
-    dt = x.dtype
+def incident_sg(x, n, mu, var, floor, axis_s, eta):
+    """The SG light of VSGLs ``(mu, var, −ξ_e = axis_s, eta)`` (K,) at receivers ``x``, ``n``
+    (C,) (§4.1, module docstring): ``(ω_c, σ̃², η_V, ξ_m, κ, log a)``, each (C, K[, 3]) — the
+    direction to the mean (n within the σ² floor), σ̃² = max(σ², d²/2^41, floor), η_V = d²/σ̃²,
+    and the emission lobe × cap as ``a·G(ω; ξ_m, κ)``. gpu/shaders/sg_lib.glsl ``vsgl_incident``
+    is its twin."""
     ell = mu[None, :, :] - x[:, None, :]                        # (C, K, 3)
     d2 = dot(ell, ell)
     near = d2 <= floor
@@ -273,8 +271,20 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
                        ell * inv_d[..., None])
     var_t = np.maximum(np.maximum(var[None, :], d2 * (2.0 ** -41)), floor)
     eta_v = np.minimum(d2 / var_t, SHARPNESS_MAX)
-    inv_var = 1.0 / var_t
     xi_m, kappa, log_a = sg_product(axis_s[None, :, :], eta[None, :], omega_c, eta_v)
+    return omega_c, var_t, eta_v, xi_m, kappa, log_a
+
+
+def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
+                  rough_cutoff=None, coat_alpha=None, fresnel=None):
+    """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
+    and with ``coat_alpha`` (C,) those of the coat lobe too (else None). ``fresnel`` (C, 5):
+    the base lobe's Fresnel per pair (:func:`principled.fresnel_ratio`; None: its lobe average).
+
+    Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
+    dt = x.dtype
+    omega_c, var_t, eta_v, xi_m, kappa, log_a = incident_sg(x, n, mu, var, floor, axis_s, eta)
+    inv_var = 1.0 / var_t
     # a diffuse VSGL's clamped-cosine emission at the cap's axis (sg.lambert_cluster_emission)
     ratio = lambert_emission_ratio(dot(omega_c, axis_s[None, :, :]),
                                    [c[None, :] for c in lambert_emission_constants(eta)])

@@ -35,7 +35,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .lobes import reflection_asg
 from .numerics import dot, normalize, onb_duff
+from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
+                 sg_integral, sg_product)
+from .shading import incident_sg
+from .vsgl import DIFFUSE
 
 #: stored distance of a texel that sees no surface
 FAR = 1e30
@@ -153,7 +158,8 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
     # (another unit scale, another backend) cannot swap near-equal VSGLs and move every map
-    seeds = np.argsort(-np.round(w / w.max(), 5), kind="stable")[:max_maps]
+    rank = np.round(w / w.max(), 5)
+    seeds = np.argsort(-rank, kind="stable")[:max_maps]
     mc = c[seeds].copy()
     for _ in range(iterations):
         label = np.argmin(((c[:, None, :] - mc[None]) ** 2).sum(-1), 1)
@@ -166,7 +172,7 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     # centres on different faces of an object lies inside it, and such maps shadowed everything
     # (measured on `occluded`: shadowed/unshadowed energy 0.822 with means, 0.864 with the
     # ray-cast brute force and with one map per VSGL)
-    order = np.lexsort((np.arange(k), -np.round(w / w.max(), 5), label))
+    order = np.lexsort((np.arange(k), -rank, label))
     first = order[np.r_[True, label[order][1:] != label[order][:-1]]]
     med = np.full(max_maps, -1)
     med[label[first]] = first
@@ -189,9 +195,10 @@ def _face(w):
     return 2 * axis + neg, axis, np.where(neg, -1.0, 1.0)
 
 
-def _tap(maps, m, w, rel, num, n):
-    """One tap of map ``m`` along (unnormalised) ``w`` for the receiver at ``rel`` from the centre
-    (``num = rel·n``): ``(blocked, stored axial depth, |texel ray|)``.
+def _tap(maps, org, w, rel, num, n):
+    """One tap along (unnormalised) ``w`` of the map whose first face starts at atlas
+    (column, row) ``org`` (:meth:`Maps.tile_origins`), for the receiver at ``rel`` from the
+    centre (``num = rel·n``): ``(blocked, stored axial depth, texel ray)``.
 
     The atlas holds depths along each face's axis, and a texel's ray ``c + t·(D + u_c U + v_c V)``
     has axial depth t, so the receiver plane's depth at the texel centre is ``num / (ray·n)``
@@ -209,7 +216,6 @@ def _tap(maps, m, w, rel, num, n):
     d = np.zeros(w.shape)
     np.put_along_axis(d, axis[..., None], sign[..., None], -1)
     ray = d + ((i + 0.5) / r * 2.0 - 1.0)[..., None] * uu + ((j + 0.5) / r * 2.0 - 1.0)[..., None] * vv
-    org = maps.tile_origins()[m]
     stored = maps.atlas[org[..., 1] + j.astype(np.int64), org[..., 0] + face * r + i.astype(np.int64)]
     stored = stored.astype(np.float64)
     r_f = dot(rel, d)
@@ -240,11 +246,11 @@ def pairwise_visibility(maps, vsgl_idx, x, n):
     dtheta = 2.0 / maps.resolution                       # a texel's angle at a face centre
     theta_s = np.minimum(SEARCH_SIGMAS * sig / r + 2.0 * dtheta, SEARCH_MAX)
     shape = r.shape
-    mm = np.broadcast_to(m, shape)
+    org = np.broadcast_to(maps.tile_origins()[m], shape + (2,))
     hits = np.zeros(shape)
     depth = np.zeros(shape)
     for du, dv in search_pattern(SEARCH_TAPS):
-        b, s, ray = _tap(maps, mm, w0 + theta_s[..., None] * (du * t1 + dv * t2), rel, num, n)
+        b, s, ray = _tap(maps, org, w0 + theta_s[..., None] * (du * t1 + dv * t2), rel, num, n)
         hits += b
         depth += np.where(b, s * np.sqrt(dot(ray, ray)), 0.0)     # radial blocker distance
     vis = np.ones(shape)
@@ -256,7 +262,7 @@ def pairwise_visibility(maps, vsgl_idx, x, n):
     sigma_sm = np.clip(sig * np.maximum(r - zb, 0.0) / (r * zb), 0.5 * dtheta, SEARCH_MAX)
     lit = np.zeros(shape)
     for du, dv in tap_pattern(PCF_TAPS):
-        b, _, _ = _tap(maps, mm, w0 + sigma_sm[..., None] * (du * t1 + dv * t2), rel, num, n)
+        b, _, _ = _tap(maps, org, w0 + sigma_sm[..., None] * (du * t1 + dv * t2), rel, num, n)
         lit += ~b
     return np.where(some, lit / PCF_TAPS, vis)
 
@@ -269,21 +275,9 @@ def ratio_weights(x, n, v, alpha, vsgls, floor):
     the reflection lobe as an isotropic SG (sharpness ``2√(λ_xλ_y)`` about its axis) with the
     SG light (supplement Eq. 1) — the ``sg`` receiver without its BRDF factor, cheap, and only
     used to weight visibilities. Both × luminance of J (mean of RGB), × 1/σ²."""
-    from .lobes import reflection_asg
-    from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
-                     sg_integral, sg_product)
-    from .vsgl import DIFFUSE
-    mu = vsgls.mean
     axis_s = -vsgls.axis
     eta = vsgls.sharpness
-    ell = mu[None] - x[:, None]
-    d2 = dot(ell, ell)
-    near = d2 <= floor
-    omega = np.where(near[..., None], np.broadcast_to(n[:, None], ell.shape),
-                     ell / np.sqrt(np.where(near, 1.0, d2))[..., None])
-    var_t = np.maximum(np.maximum(vsgls.variance[None], d2 * 2.0 ** -41), floor)
-    eta_v = np.minimum(d2 / var_t, 2.0 ** 41)
-    xi, kappa, log_a = sg_product(axis_s[None], eta[None], omega, eta_v)
+    omega, var_t, eta_v, xi, kappa, log_a = incident_sg(x, n, vsgls.mean, vsgls.variance, floor, axis_s, eta)
     diffuse = (vsgls.component == DIFFUSE)[None]
     cos_e = dot(omega, axis_s[None])
     cos_n = np.maximum(dot(n[:, None], omega), 0.0)
