@@ -161,8 +161,8 @@ def markdown(results, command, cost_path):
               "(edge test: max |error| 0.12, mean 0.034 against float64 quadrature).",
               "* **Single centre.** A VSGL whose spread is comparable to its distance to the blocker is "
               "shadowed as a point (visibility.md §2: σ = 0.3 m, blocker 0.1 m away).",
-              "* **Cost grows with triangles × maps.** The atlas draws the casters 6 × maps times: 32 maps take "
-              "0.5 s over 10 k triangles on llvmpipe. Above 20 000 triangles the casters are a vertex-clustering "
+              "* **Cost grows with triangles × maps.** The atlas draws the casters 6 × maps times. "
+              "Above 20 000 triangles the casters are a vertex-clustering "
               "proxy (cell ¼ of the VSGLs' median σ): a 102 k-triangle scene's maps take 1.1 s instead of 2.6 s "
               "at relMSE 5·10⁻⁸ between the two images (`python bench/visibility_cost.py --proxy`). "
               "Culling casters per map, and caching the maps of lights that did not move, belong to the "
