@@ -63,40 +63,28 @@ class FrameResult:
 
 
 def _geometry(snapshot, origin):
-    """Per-corner float32 vertex arrays for the rasterizer (the packed Principled inputs of each
-    corner's material as four vec4 attributes), grouped into draw calls: one for every untextured
-    material, one per material with an Image Texture on Base Color or Roughness."""
+    """Per-corner float32 vertex arrays for the rasterizer (gpu/raster.ATTRIBUTES), grouped into
+    one draw call per material (its compiled shader), with the object table and the images."""
     n = snapshot.positions.shape[0]
-    uv = snapshot.uv if snapshot.uv is not None else np.zeros((n, 2))
     rows = snapshot.material_rows if snapshot.material_rows is not None else np.zeros(n, np.int64)
-    params = snapshot.material_params
-    textured = [r for r in range(len(params)) if params[r]["base_tex"] or params[r]["rough_tex"]]
-    group_of_row = np.zeros(max(len(params), 1), np.int64)
-    for g, r in enumerate(textured, start=1):
-        group_of_row[r] = g
-    group = group_of_row[rows[::3]] if n else np.zeros(0, np.int64)
-    perm = np.argsort(group, kind="stable")                  # triangles grouped by draw call
-    order = np.repeat(perm * 3, 3) + np.tile(np.arange(3), group.size)
-    bounds = np.searchsorted(group[perm], np.arange(len(textured) + 2)) * 3
-    groups = []
-    for g in range(len(textured) + 1):
-        start, end = int(bounds[g]), int(bounds[g + 1])
-        if end <= start:
-            continue
-        prm = params[textured[g - 1]] if g else None
-        groups.append({"start": start, "end": end,
-                       "base": prm["base_tex"].key if prm and prm["base_tex"] else None,
-                       "rough": prm["rough_tex"].key if prm and prm["rough_tex"] else None})
-    mats = np.asarray(snapshot.materials, np.float32).reshape(-1, 16)
-    packed = mats[rows[order]] if len(mats) else np.zeros((n, 16), np.float32)
+    tri_rows = rows[::3]
+    perm = np.argsort(tri_rows, kind="stable")                 # triangles grouped by material
+    order = np.repeat(perm * 3, 3) + np.tile(np.arange(3), tri_rows.size)
+    bounds = np.searchsorted(tri_rows[perm], np.arange(len(snapshot.materials) + 1)) * 3
+    groups = [{"start": int(bounds[r]), "end": int(bounds[r + 1]), "material": snapshot.materials[r]}
+              for r in range(len(snapshot.materials)) if bounds[r + 1] > bounds[r]]
+    obj = np.zeros((n, 2), np.float32)
+    if snapshot.object_rows is not None:
+        obj[:, 0] = snapshot.object_rows
     if snapshot.ray_class is not None:
-        packed[:, 15] = snapshot.ray_class[order]       # m3.w: the object's ray visibility bits
+        obj[:, 1] = snapshot.ray_class       # the object's ray visibility bits
     out = {"pos": (snapshot.positions - origin)[order].astype(np.float32),
-           "nor": snapshot.normals[order].astype(np.float32),
-           "uv": uv[order].astype(np.float32),
-           "groups": groups, "images": snapshot.images, "gpu_images": {}}
-    for i in range(4):
-        out[f"m{i}"] = np.ascontiguousarray(packed[:, 4 * i:4 * i + 4])
+           "nor": snapshot.normals[order].astype(np.float32), "obj": obj[order],
+           "groups": groups, "images": snapshot.images, "gpu_images": {},
+           "objects": snapshot.objects, "origin": np.asarray(origin, np.float64)}
+    for name, k in (("uv0", 2), ("uv1", 2), ("col0", 4), ("col1", 4), ("tan", 4)):
+        a = snapshot.attributes.get(name)
+        out[name] = a[order] if a is not None else np.zeros((n, k), np.float32)
     return out
 
 

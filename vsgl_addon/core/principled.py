@@ -37,7 +37,7 @@ from .numerics import ALPHA_MIN, dot, normalize
 from .principled_tables import fresnel_dielectric, lookup, tables
 
 __all__ = ["Principled", "adjusted_ior", "f0_of_ior", "fresnel_dielectric", "brdf",
-           "receiver_weights", "texel_weights"]
+           "receiver_weights", "texel_weights", "glossy_albedo"]
 
 #: Gauss–Legendre nodes on μ ∈ [0, 1] for the cosine-weighted average of a texel's diffuse
 #: weight over the directions it emits into (error < 4e-4 against 64 nodes, tests)
@@ -56,6 +56,8 @@ class Principled:
     coat_roughness: np.ndarray       # (n,)
     coat_ior: np.ndarray             # (n,)
     coat_tint: np.ndarray            # (n, 3)
+    #: (n,) what the whole closure is scaled by (a Mix Shader's reflecting part, scene/nodes)
+    weight: np.ndarray = 1.0
 
     def __post_init__(self):
         base = np.asarray(self.base, np.float64).reshape(-1, 3)
@@ -75,6 +77,7 @@ class Principled:
         self.coat_roughness = np.clip(sca(self.coat_roughness), 0.0, 1.0)
         self.coat_ior = np.maximum(sca(self.coat_ior), 1.0)
         self.coat_tint = col(self.coat_tint)
+        self.weight = np.maximum(sca(self.weight), 0.0)
 
     def __len__(self):
         return self.base.shape[0]
@@ -84,12 +87,12 @@ class Principled:
 
     def packed(self):
         """(n, 16) float32, the raster's four material attributes/targets: (base.rgb, metallic),
-        (tint.rgb, roughness), (ior', coat weight, coat roughness, coat ior), (coat tint.rgb, —)."""
+        (tint.rgb, roughness), (ior', coat weight, coat roughness, coat ior), (coat tint.rgb, weight)."""
         out = np.zeros((len(self), 16), np.float32)
         out[:, 0:3], out[:, 3] = self.base, self.metallic
         out[:, 4:7], out[:, 7] = self.tint, self.roughness
         out[:, 8], out[:, 9], out[:, 10], out[:, 11] = self.ior, self.coat_weight, self.coat_roughness, self.coat_ior
-        out[:, 12:15] = self.coat_tint
+        out[:, 12:15], out[:, 15] = self.coat_tint, self.weight
         return out
 
     @staticmethod
@@ -97,11 +100,11 @@ class Principled:
         """Inverse of :meth:`packed` for (n, 16) arrays (the raster read-back)."""
         a = np.asarray(arr, np.float64)
         return Principled(a[:, 0:3], a[:, 3], a[:, 7], a[:, 8], a[:, 4:7], a[:, 9], a[:, 10], a[:, 11],
-                          a[:, 12:15])
+                          a[:, 12:15], a[:, 15])
 
 
 FIELDS = ("base", "metallic", "roughness", "ior", "tint", "coat_weight", "coat_roughness", "coat_ior",
-          "coat_tint")
+          "coat_tint", "weight")
 def f0_of_ior(eta):
     """``F0 = ((η − 1)/(η + 1))²``."""
     eta = np.asarray(eta, np.float64)
@@ -233,7 +236,15 @@ def receiver_weights(p: Principled, mu_view):
     weights, the base lobe's ``W·[m k_m F̄_82 + (1 − m) k_d F̄_d]`` and the coat lobe's
     ``w_c k_c F̄_c`` (lobe-averaged Fresnel F̄ from the tables, principled.md §4)."""
     lay = _layers(p, mu_view)
-    return lay["diffuse"] * p.base, lay["metal"] + lay["dielectric"], lay["coat"]
+    w = p.weight
+    return lay["diffuse"] * (p.base * w[:, None]), (lay["metal"] + lay["dielectric"]) * w[:, None], lay["coat"] * w
+
+
+def glossy_albedo(p: Principled, mu_view):
+    """Cycles' Glossy Color pass of a point seen at cosine ``mu_view`` (principled.md §2.1): the
+    sum of its glossy closures' albedo estimates, coat included, times the closure weight (n, 3)."""
+    lay = _layers(p, mu_view)
+    return (lay["metal_albedo"] + lay["dielectric_albedo"] + lay["coat_albedo"][:, None]) * p.weight[:, None]
 
 
 #: max over c of c(1 − c)⁶ (at c = 1/7): bounds the F82 tint term of :func:`fresnel_ratio`
@@ -294,7 +305,8 @@ def texel_weights(p: Principled, mu_light):
     coat = lay["coat_albedo"]
     use_coat = coat > base.sum(-1) / 3.0
     alpha = np.where(use_coat, p.coat_roughness, p.roughness) ** 2
-    return diffuse * p.base, base + coat[:, None], np.clip(alpha, ALPHA_MIN, 1.0)
+    w = p.weight[:, None]
+    return diffuse * p.base * w, (base + coat[:, None]) * w, np.clip(alpha, ALPHA_MIN, 1.0)
 
 
 #: μ nodes on which a point's layer factors are tabulated when many directions share it (the
@@ -366,5 +378,6 @@ def brdf(p: Principled, n, v, l, table=None):
         glossy += (p.coat_weight[:, None] * per_pair(lay["k"][0]))[..., None] \
             * fresnel_dielectric(hv, p.coat_ior[:, None])[..., None] * specular_brdf(n, v, l, a_c, h=h)[..., None]
     front = (dot(n, l) > 0) & (dot(n, v) > 0)
-    diffuse = np.where(front[..., None], per_pair(lay["diffuse"]) * p.base[:, None] / np.pi, 0.0)
-    return diffuse, np.where(front[..., None], glossy, 0.0)
+    w = p.weight[:, None, None]
+    diffuse = np.where(front[..., None], per_pair(lay["diffuse"]) * p.base[:, None] * (w / np.pi), 0.0)
+    return diffuse, np.where(front[..., None], glossy * w, 0.0)

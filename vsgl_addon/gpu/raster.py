@@ -18,6 +18,8 @@ import numpy as np
 
 from .textures import download, upload
 
+#: compiled raster shaders by (material source hash, raw-input pass): a material whose node tree
+#: did not change is never compiled again (scene/nodes/compiler.py)
 _SHADERS = {}
 
 _VERT = """
@@ -25,15 +27,16 @@ void main()
 {
   v_pos = pos;
   v_nor = nor;
-  v_m0 = m0;
-  v_m1 = m1;
-  v_m2 = m2;
-  v_m3 = m3;
-  v_uv = uv;
+  v_uv0 = uv0;
+  v_uv1 = uv1;
+  v_col0 = col0;
+  v_col1 = col1;
+  v_tan = tan;
+  v_obj = obj;
   gl_Position = view_proj * vec4(pos, 1.0);
-  /* ray visibility (m3.w, scene/export.RAY_BITS): an object hidden from the camera is not in the
+  /* ray visibility (obj.y, scene/export.RAY_BITS): an object hidden from the camera is not in the
    * G-buffer (it still bounces light) */
-  if (flags.y < 0.5 && (int(m3.w + 0.5) & 4) != 0) {
+  if (flags.y < 0.5 && (int(obj.y + 0.5) & 4) != 0) {
     gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     /* outside the clip volume: the triangle is dropped */
   }
 }
@@ -42,32 +45,42 @@ void main()
 _FRAG = """
 void main()
 {
-  /* push constants (128-byte minimum): eye.w = orthographic; flags = (1 base colour texture +
-   * 2 roughness texture, 1 = RSM face, diffuse and glossy factors of the face's light) */
+  /* push constants (128-byte minimum): eye.w = orthographic; flags = (—, 1 + receiver class on an
+   * RSM face, diffuse and glossy factors of the face's light); origin = the frame's local origin */
   vec3 to_eye = eye.w > 0.5 ? -eye_axis.xyz : normalize(eye.xyz - v_pos);
-  float use_base = mod(flags.x, 2.0);
-  float use_rough = floor(flags.x / 2.0);
   float n2 = dot(v_nor, v_nor);
   vec3 n = n2 > 0.0 ? v_nor * inversesqrt(n2) : to_eye;
-  if (dot(n, to_eye) < 0.0) {
-    n = -n;
+  g_back = dot(n, to_eye) < 0.0 ? 1.0 : 0.0;
+  if (g_back > 0.5) {
+    n = -n;                 /* two-sided: the node tree sees the side facing the eye, as Cycles' */
   }
-  vec4 m0 = v_m0;
-  vec4 m1 = v_m1;
-  /* Image Textures (scene-linear, repeat) on Base Color and Roughness */
-  if (use_base > 0.5) {
-    m0.rgb = clamp(texture(base_tex, fract(v_uv)).rgb, 0.0, 1.0);
+  vec3 ng = cross(dFdx(v_pos), dFdy(v_pos));
+  ng = dot(ng, ng) > 0.0 ? normalize(ng) : n;
+  g_P = v_pos + origin.xyz;
+  g_N = n;
+  g_Ng = dot(ng, to_eye) < 0.0 ? -ng : ng;
+  g_I = to_eye;
+  g_obj = int(v_obj.x + 0.5);
+  Bsdf b = vsgl_material();
+  /* a perturbed normal facing away from the eye is bent back to the horizon's front side */
+  vec3 ns = b.normal;
+  float c = dot(ns, to_eye);
+  if (!(c > 1e-4)) {
+    ns = normalize(ns + (1e-4 - c) * to_eye);
   }
-  if (use_rough > 0.5) {
-    m1.w = clamp(texture(rough_tex, fract(v_uv)).r, 0.0, 1.0);
-  }
+  n = ns;
+  vec4 m0 = vec4(b.base, b.metallic);
+  vec4 m1 = vec4(b.tint, b.roughness);
+  vec4 m2 = vec4(b.ior, b.coat_weight, b.coat_roughness, b.coat_ior);
+  vec4 m3 = vec4(b.coat_tint, b.weight);
+  float w = max(b.weight, 0.0);
   float mu = clamp(dot(n, to_eye), 0.0, 1.0);
   out_pos = vec4(v_pos, 1.0);
 #if MATERIAL_TARGETS
   out_m0 = m0;
   out_m1 = m1;
-  out_m2 = v_m2;
-  out_m3 = v_m3;
+  out_m2 = m2;
+  out_m3 = m3;
 #else
   if (flags.y > 0.5) {
     /* an RSM texel: what it reflects per unit incident flux (core/principled.texel_weights); a
@@ -75,77 +88,119 @@ void main()
      * objects' ray visibility); texels of another class stay uncovered but still occlude */
     vec3 albedo, spec;
     float alpha;
-    principled_texel(m0, m1, v_m2, v_m3, mu, albedo, spec, alpha);
-    bool mine = (int(v_m3.w + 0.5) & 3) == int(flags.y - 0.5);
+    principled_texel(m0, m1, m2, m3, mu, albedo, spec, alpha);
+    bool mine = (int(v_obj.y + 0.5) & 3) == int(flags.y - 0.5);
     out_pos.w = mine ? 1.0 : 0.0;
     out_nor = vec4(n, 0.0);
-    out_albedo = vec4(mine ? albedo * flags.z : vec3(0.0), 0.0);
-    out_spec = vec4(mine ? spec * flags.w : vec3(0.0), alpha);
+    out_albedo = vec4(mine ? albedo * (w * flags.z) : vec3(0.0), 0.0);
+    out_spec = vec4(mine ? spec * (w * flags.w) : vec3(0.0), alpha);
     out_fres = vec4(1.0, 0.0, 0.0, 0.0);
   }
   else {
-    /* a camera receiver: the factors on the shading's lobe integrals (receiver_weights);
-     * normal.w = the coat's GGX alpha, albedo.w = the coat lobe's factor */
-    Layers o = principled_layers(m0, m1, v_m2, v_m3, mu);
-    float rc = clamp(v_m2.z, 0.0, 1.0);
+    /* a camera receiver: the factors on the shading's lobe integrals (receiver_weights) times
+     * the closure's weight; normal.w = the coat's GGX alpha, albedo.w = the coat lobe's factor */
+    Layers o = principled_layers(m0, m1, m2, m3, mu);
+    float rc = clamp(m2.z, 0.0, 1.0);
     out_nor = vec4(n, clamp(rc * rc, 4.656612873077393e-10, 1.0));
-    out_albedo = vec4(o.diffuse, o.coat);
+    out_albedo = vec4(o.diffuse * w, o.coat * w);
     /* the base lobe's Fresnel per light direction; position.w = its IOR (>= 1: still "covered") */
     out_fres = o.fresnel;
-    out_pos.w = max(v_m2.x, 1.0);
+    out_pos.w = max(m2.x, 1.0);
     /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
-    out_spec = vec4(o.base, clamp(m1.w * m1.w, 4.656612873077393e-10, 1.0));
+    out_spec = vec4(o.base * w, clamp(m1.w * m1.w, 4.656612873077393e-10, 1.0));
   }
 #endif
 }
 """
 TARGETS = ("position", "normal", "albedo", "spec", "fresnel")
-#: the raw Principled inputs (core.principled.Principled.packed), for the oracles' read-back
+#: the raw Principled inputs (core.principled.Principled.packed; m3.w the closure's weight), for
+#: the oracles' read-back
 MATERIAL_TARGETS = ("m0", "m1", "m2", "m3")
-ATTRIBUTES = ("pos", "nor", "m0", "m1", "m2", "m3", "uv")
+ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2"), ("col0", "VEC4"),
+              ("col1", "VEC4"), ("tan", "VEC4"), ("obj", "VEC2"))
 
 
-def _shader(material):
-    if material not in _SHADERS:
-        import gpu
-        from . import textures
-        iface = gpu.types.GPUStageInterfaceInfo(f"vsgl_raster_iface{int(material)}")
-        iface.smooth("VEC3", "v_pos")
-        iface.smooth("VEC3", "v_nor")
-        for name in ("v_m0", "v_m1", "v_m2", "v_m3"):
-            iface.flat("VEC4", name)
-        iface.smooth("VEC2", "v_uv")
-        info = gpu.types.GPUShaderCreateInfo()
-        info.push_constant("MAT4", "view_proj")
-        info.push_constant("VEC4", "eye")
-        info.push_constant("VEC4", "eye_axis")
-        info.push_constant("VEC4", "flags")
-        info.sampler(0, "FLOAT_2D", "base_tex")
-        info.sampler(1, "FLOAT_2D", "rough_tex")
-        info.sampler(2, "FLOAT_2D", "lut")
-        for i, (name, kind) in enumerate(zip(ATTRIBUTES, ("VEC3", "VEC3", "VEC4", "VEC4", "VEC4", "VEC4", "VEC2"))):
-            info.vertex_in(i, kind, name)
-        info.vertex_out(iface)
-        for i, name in enumerate(("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3") if material
-                                                 else ("out_nor", "out_albedo", "out_spec", "out_fres"))):
-            info.fragment_out(i, "VEC4", name)
-        info.define("MATERIAL_TARGETS", "1" if material else "0")
-        info.vertex_source(_VERT)
-        info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl") + _FRAG)
-        _SHADERS[material] = gpu.shader.create_from_info(info)
-    return _SHADERS[material]
+def _shader(compiled, raw):
+    """The raster shader of one compiled material (cached by its source's hash). A generated
+    source that does not compile falls back to the material's flat socket values, with a message
+    (a bug of ours, never the user's: the render goes on)."""
+    key = (compiled.key, raw)
+    if key not in _SHADERS:
+        try:
+            _SHADERS[key] = _create(compiled, raw)
+        except Exception as exc:          # noqa: BLE001  (gpu raises plain Exception)
+            from ..scene.nodes.compiler import compile_material
+            print(f"VSGL: the node tree of material {compiled.name!r} did not compile ({exc}); "
+                  "using its socket values")
+            _SHADERS[key] = _create(compile_material(None, compiled.fallback), raw)
+    return _SHADERS[key]
+
+
+def _create(compiled, raw):
+    """Compile the raster shader of one material (the toolbox, its generated function, main)."""
+    import gpu
+    from . import textures
+    iface = gpu.types.GPUStageInterfaceInfo(f"vsgl_raster_iface{int(raw)}")
+    iface.smooth("VEC3", "v_pos")
+    iface.smooth("VEC3", "v_nor")
+    iface.smooth("VEC2", "v_uv0")
+    iface.smooth("VEC2", "v_uv1")
+    iface.smooth("VEC4", "v_col0")
+    iface.smooth("VEC4", "v_col1")
+    iface.smooth("VEC4", "v_tan")
+    iface.flat("VEC2", "v_obj")
+    info = gpu.types.GPUShaderCreateInfo()
+    info.push_constant("MAT4", "view_proj")
+    info.push_constant("VEC4", "eye")
+    info.push_constant("VEC4", "eye_axis")
+    info.push_constant("VEC4", "flags")
+    info.push_constant("VEC4", "origin")
+    info.sampler(0, "FLOAT_2D", "lut")
+    info.sampler(1, "FLOAT_2D", "objects")
+    for i in range(len(compiled.needs.images)):
+        info.sampler(2 + i, "FLOAT_2D", f"img{i}")
+    for i, (name, kind) in enumerate(ATTRIBUTES):
+        info.vertex_in(i, kind, name)
+    info.vertex_out(iface)
+    outs = ("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3") if raw
+                           else ("out_nor", "out_albedo", "out_spec", "out_fres"))
+    for i, name in enumerate(outs):
+        info.fragment_out(i, "VEC4", name)
+    info.define("MATERIAL_TARGETS", "1" if raw else "0")
+    info.vertex_source(_VERT)
+    info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *NODE_LIBRARIES)
+                         + compiled.source + _FRAG)
+    return gpu.shader.create_from_info(info)
+
+
+#: the GLSL of every node handler (scene/nodes), in dependency order
+NODE_LIBRARIES = ("node_common.glsl", "node_color.glsl", "node_texture.glsl", "node_image.glsl", "node_vector.glsl")
 
 
 def _image_texture(geometry, key):
-    """The GPU texture of one material image, uploaded once per frame (a 1×1 white when None)."""
+    """The GPU texture of one material image, uploaded once per frame (a 1×1 white when absent)."""
     cache = geometry.setdefault("gpu_images", {})
     if key not in cache:
-        px = geometry.get("images", {}).get(key) if key is not None else None
+        px = geometry.get("images", {}).get(key)
         if px is None:
             px = np.ones((1, 1, 4), np.float32)
         h, w = px.shape[:2]
         cache[key] = upload(px, w, h)
     return cache[key]
+
+
+def _object_texture(geometry):
+    cache = geometry.setdefault("gpu_images", {})
+    if "__objects__" not in cache:
+        table = geometry.get("objects")
+        if table is None or not len(table):
+            table = np.zeros((1, OBJECT_TEXELS, 4), np.float32)
+        cache["__objects__"] = upload(table, OBJECT_TEXELS, table.shape[0])
+    return cache["__objects__"]
+
+
+#: texels per object row of the object table (scene/export.object_rows)
+OBJECT_TEXELS = 10
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
@@ -172,11 +227,10 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
         lut = geometry["gpu_images"]["__lut__"] = lut_texture()
     # a framebuffer takes at most 6 colour targets: the raw inputs are a second pass of their own
     passes = [(False, TARGETS)] + ([(True, MATERIAL_TARGETS)] if material else [])
+    objects = _object_texture(geometry)
+    origin = (*map(float, geometry.get("origin", (0.0, 0.0, 0.0))), 0.0)
     names, targets = [], []
     for raw, pass_names in passes:
-        shader = _shader(raw)
-        # the raw pass reads neither the normal nor the tables: the compiler drops what is unused
-        used = [name for name, _ in shader.attrs_info_get()]
         pass_targets = [gpu.types.GPUTexture((width, height), format="RGBA32F")
                         for _ in ((None,) if raw else ()) + pass_names]
         depth = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
@@ -187,18 +241,23 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                 gpu.state.depth_test_set("LESS")
                 gpu.state.depth_mask_set(True)
                 gpu.state.face_culling_set("NONE")
-                for grp in geometry.get("groups") or [{"start": 0, "end": len(geometry["pos"])}]:
+                for grp in geometry["groups"]:
+                    compiled = grp["material"]
+                    shader = _shader(compiled, raw)
+                    # the compiler drops the attributes a material does not read
+                    used = [name for name, _ in shader.attrs_info_get()]
                     sl = slice(grp["start"], grp["end"])
                     batch = batch_for_shader(shader, "TRIS", {name: geometry[name][sl] for name in used})
                     shader.bind()
-                    tex = (grp.get("base") is not None) + 2.0 * (grp.get("rough") is not None)
                     values = {"view_proj": Matrix(np.asarray(view_proj, np.float64).tolist()),
                               "eye": (*map(float, eye), 1.0 if ortho else 0.0),
                               "eye_axis": (*map(float, eye_axis), 0.0),
-                              "flags": (float(tex), 0.0 if rsm is None else 1.0 + receiver_class,
-                                        *map(float, rsm if rsm is not None else (1.0, 1.0)))}
-                    samplers = {"lut": lut, "base_tex": _image_texture(geometry, grp.get("base")),
-                                "rough_tex": _image_texture(geometry, grp.get("rough"))}
+                              "flags": (0.0, 0.0 if rsm is None else 1.0 + receiver_class,
+                                        *map(float, rsm if rsm is not None else (1.0, 1.0))),
+                              "origin": origin}
+                    samplers = {"lut": lut, "objects": objects}
+                    for i, ref in enumerate(compiled.needs.images):
+                        samplers[f"img{i}"] = _image_texture(geometry, ref.key)
                     for name, value in (*values.items(), *samplers.items()):
                         try:
                             (shader.uniform_sampler if name in samplers else shader.uniform_float)(name, value)

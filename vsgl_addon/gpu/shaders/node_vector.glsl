@@ -1,0 +1,104 @@
+/* Normal Map, Bump, Fresnel and Layer Weight (scene/nodes/vector.py), after Cycles
+ * kernel/svm/tex_coord.h (svm_node_normal_map), bump.h / displace.h (svm_node_set_bump) and
+ * fresnel.h; the height's screen derivatives replace Cycles' offset evaluations. */
+
+/* tangent space: the map's (2c − 1) in the frame (T, ±N×T, N) of the mesh's tangent attribute */
+vec3 node_normal_map_tangent(vec3 color, vec4 tangent)
+{
+  vec3 c = 2.0 * color - 1.0;
+  vec3 t = tangent.xyz;
+  t = node_safe_normalize(t - dot(t, g_N) * g_N);
+  if (dot(t, t) == 0.0) {
+    return g_N;
+  }
+  vec3 b = (tangent.w < 0.0 ? -1.0 : 1.0) * cross(g_N, t);
+  return node_safe_normalize(c.x * t + c.y * b + c.z * g_N);
+}
+
+vec3 node_normal_map_object(vec3 color, bool blender)
+{
+  vec3 c = 2.0 * color - 1.0;
+  if (blender) {
+    c = vec3(c.x, -c.y, -c.z);
+  }
+  vec3 n = node_normal_to_world(c);
+  return g_back > 0.5 ? -n : n;
+}
+
+vec3 node_normal_map_world(vec3 color, bool blender)
+{
+  vec3 c = 2.0 * color - 1.0;
+  if (blender) {
+    c = vec3(c.x, -c.y, -c.z);
+  }
+  vec3 n = node_safe_normalize(c);
+  return g_back > 0.5 ? -n : n;
+}
+
+vec3 node_normal_map_strength(vec3 n, float strength)
+{
+  if (strength != 1.0) {
+    n = node_safe_normalize(g_N + (n - g_N) * max(strength, 0.0));
+  }
+  return dot(n, n) > 0.0 ? n : g_N;
+}
+
+/* the surface gradient of the height over the pixel footprint (Mikkelsen 2010, as Cycles):
+ * R_x = ∂P/∂y × N, R_y = N × ∂P/∂x, n' = |det| N − d·sign(det)(∂h/∂x R_x + ∂h/∂y R_y) */
+vec3 node_bump(float h, float strength, float dist, vec3 n)
+{
+  vec3 dpdx = dFdx(g_P);
+  vec3 dpdy = dFdy(g_P);
+  float dhdx = dFdx(h);
+  float dhdy = dFdy(h);
+  vec3 rx = cross(dpdy, n);
+  vec3 ry = cross(n, dpdx);
+  float det = dot(dpdx, rx);
+  vec3 grad = dhdx * rx + dhdy * ry;
+  vec3 out_n = node_safe_normalize(abs(det) * n - dist * sign(det) * grad);
+  if (dot(out_n, out_n) == 0.0) {
+    out_n = n;
+  }
+  strength = clamp(strength, 0.0, 1.0);
+  vec3 m = node_safe_normalize(strength * out_n + (1.0 - strength) * n);
+  return dot(m, m) > 0.0 ? m : n;
+}
+
+/* Fresnel reflectance of an unpolarised dielectric at cos θ (Cycles fresnel_dielectric_cos) */
+float node_fresnel_dielectric_cos(float cosi, float eta)
+{
+  float c = abs(cosi);
+  float g = eta * eta - 1.0 + c * c;
+  if (g > 0.0) {
+    g = sqrt(g);
+    float a = (g - c) / (g + c);
+    float b = (c * (g + c) - 1.0) / (c * (g - c) + 1.0);
+    return 0.5 * a * a * (1.0 + b * b);
+  }
+  return 1.0;
+}
+
+float node_fresnel(float ior, vec3 n)
+{
+  float eta = max(ior, 1e-5);
+  eta = g_back > 0.5 ? 1.0 / eta : eta;
+  return node_fresnel_dielectric_cos(dot(g_I, n), eta);
+}
+
+float node_layer_fresnel(float blend, vec3 n)
+{
+  float eta = max(1.0 - blend, 1e-5);
+  eta = g_back > 0.5 ? eta : 1.0 / eta;
+  return node_fresnel_dielectric_cos(dot(g_I, n), eta);
+}
+
+float node_layer_facing(float blend, vec3 n)
+{
+  float f = abs(dot(g_I, n));
+  if (blend != 0.5) {
+    blend = clamp(blend, 0.0, 1.0 - 1e-5);
+    blend = blend < 0.5 ? 2.0 * blend : 0.5 / (1.0 - blend);
+    f = pow(f, blend);
+  }
+  return 1.0 - f;
+}
