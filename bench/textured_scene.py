@@ -40,6 +40,10 @@ def _node(tree, kind, **inputs):
     return n
 
 
+def _by_id(sockets, identifier):
+    return next(s for s in sockets if s.identifier == identifier)
+
+
 def _new_material(name):
     m = bpy.data.materials.new(name)
     tree = m.node_tree
@@ -63,11 +67,11 @@ def wood():
     ramp.color_ramp.elements[1].color = (1.0, 1.0, 1.0, 1)
     mix = t.nodes.new("ShaderNodeMix")
     mix.data_type, mix.blend_type = "RGBA", "MULTIPLY"
-    mix.inputs["Factor_Float"].default_value = 1.0
-    t.links.new(img.outputs["Color"], mix.inputs["A_Color"])
-    t.links.new(ramp.outputs["Color"], mix.inputs["B_Color"])
+    _by_id(mix.inputs, "Factor_Float").default_value = 1.0
+    t.links.new(img.outputs["Color"], _by_id(mix.inputs, "A_Color"))
+    t.links.new(ramp.outputs["Color"], _by_id(mix.inputs, "B_Color"))
     bump = _node(t, "ShaderNodeBump", Height=noise.outputs["Fac"], Strength=0.3, Distance=0.05)
-    bsdf = _node(t, "ShaderNodeBsdfPrincipled", **{"Base Color": mix.outputs["Result_Color"], "Roughness": 0.3,
+    bsdf = _node(t, "ShaderNodeBsdfPrincipled", **{"Base Color": _by_id(mix.outputs, "Result_Color"), "Roughness": 0.3,
                                                     "Normal": bump.outputs["Normal"]})
     t.links.new(bsdf.outputs[0], out.inputs["Surface"])
     return m

@@ -168,13 +168,38 @@ def _create(compiled, raw):
         info.fragment_out(i, "VEC4", name)
     info.define("MATERIAL_TARGETS", "1" if raw else "0")
     info.vertex_source(_VERT)
-    info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *NODE_LIBRARIES)
+    info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *libraries(compiled.source))
                          + compiled.source + _FRAG)
     return gpu.shader.create_from_info(info)
 
 
 #: the GLSL of every node handler (scene/nodes), in dependency order
 NODE_LIBRARIES = ("node_common.glsl", "node_color.glsl", "node_texture.glsl", "node_image.glsl", "node_vector.glsl")
+_DEFINED = {}
+
+
+def libraries(source):
+    """The node libraries a generated source needs: node_common, and every library defining a
+    function the source — or a library already needed — calls (llvmpipe's compile time grows with
+    the source it parses: a material of constants compiles 3× faster without the texture and colour
+    libraries)."""
+    import re
+
+    from .textures import shader_source
+    if not _DEFINED:
+        for name in NODE_LIBRARIES:
+            text = shader_source(name)
+            _DEFINED[name] = (set(re.findall(r"^\w+\s+(node_\w+)\s*\(", text, re.M)), text)
+    need = {NODE_LIBRARIES[0]}
+    grown = True
+    while grown:
+        grown = False
+        text = source + "".join(_DEFINED[n][1] for n in need)
+        for name in NODE_LIBRARIES:
+            if name not in need and any(f in text for f in _DEFINED[name][0]):
+                need.add(name)
+                grown = True
+    return [n for n in NODE_LIBRARIES if n in need]
 
 
 def _image_texture(geometry, key):

@@ -20,6 +20,14 @@
  * sites as possible (one per fractal, one per distortion), which keeps a material's shader small
  * (a Noise compiles in ≈ 0.1 s on llvmpipe instead of ≈ 2 s). */
 
+/* `precise` (no contraction into a fused multiply-add) where an ulp matters; Blender defines
+ * GPU_OPENGL / GPU_VULKAN for the backends whose GLSL has the qualifier (Metal's does not) */
+#if defined(GPU_OPENGL) || defined(GPU_VULKAN)
+#  define NODE_TEX_PRECISE precise
+#else
+#  define NODE_TEX_PRECISE
+#endif
+
 /* ---- hashing (util/hash.h) ------------------------------------------------------------------ */
 
 uint node_tex_rot(uint x, int k)
@@ -435,7 +443,7 @@ float node_tex_fbm(vec4 p, int dim, float detail, float roughness, float lacunar
  * to 2¹⁵ (the colour channels of a Detail 15 noise would differ from Cycles') */
 vec4 node_tex_noise_offset(float seed, int dim)
 {
-  precise vec4 o = vec4(0.0);
+  NODE_TEX_PRECISE vec4 o = vec4(0.0);
   if (dim == 1) {
     o.x = 100.0 + node_tex_hashf1(seed) * 100.0;
     return o;
@@ -546,7 +554,7 @@ void node_tex_voronoi_octave(vec4 coord, int dim, int feature, int metric, float
           for (int i = -r.x; i <= r.x; i++) {
             ivec4 ioff = ivec4(i, j, k, u);
             vec4 off = vec4(ioff);
-            precise vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
+            NODE_TEX_PRECISE vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
             float d = node_tex_voronoi_distance(pp, local, dim, metric, exponent);
             h = h == -1.0 ? 1.0 : node_tex_smoothstep01(0.5 + 0.5 * (sd - d) / smoothness);
             float corr = smoothness * h * (1.0 - h);
@@ -573,7 +581,7 @@ void node_tex_voronoi_octave(vec4 coord, int dim, int feature, int metric, float
         for (int i = -r.x; i <= r.x; i++) {
           ivec4 ioff = ivec4(i, j, k, u);
             vec4 off = vec4(ioff);
-          precise vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
+          NODE_TEX_PRECISE vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
           float d = node_tex_voronoi_distance(pp, local, dim, metric, exponent);
           if (d < d1) {
             d2 = d1; o2 = o1; p2 = p1;
@@ -663,7 +671,7 @@ float node_tex_voronoi_radius(vec4 coord, int dim, float randomness)
         for (int i = -r.x; i <= r.x; i++) {
           ivec4 ioff = ivec4(i, j, k, u);
             vec4 off = vec4(ioff);
-          precise vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
+          NODE_TEX_PRECISE vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
           float d = dim == 1 ? abs(pp.x - local.x) : distance(pp, local);
           if (d < md) {
             md = d;
@@ -685,7 +693,7 @@ float node_tex_voronoi_radius(vec4 coord, int dim, float randomness)
           }
           ivec4 ioff = ivec4(i, j, k, u) + ivec4(closest_off);
           vec4 off = vec4(ioff);
-          precise vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
+          NODE_TEX_PRECISE vec4 pp = off + node_tex_cell_point(cell.x + off.x, icell + ioff, dim) * randomness;
           float d = distance(closest, pp);
           if (d < md) {
             md = d;
