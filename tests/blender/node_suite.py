@@ -238,6 +238,97 @@ def _image_cell(image="suite_rand", out="Color", per_cell=False, **props):
     return build
 
 
+def _by_id(sockets, identifier):
+    return next(x for x in sockets if x.identifier == identifier)
+
+
+def _obj(t, scale=1.0):
+    """Object coordinates of the suite's empty, times ``scale`` (a Vector Math Scale)."""
+    vm = t.nodes.new("ShaderNodeVectorMath")
+    vm.operation = "SCALE"
+    t.links.new(_coords(t), vm.inputs[0])
+    _by_id(vm.inputs, "Scale").default_value = scale
+    return vm.outputs["Vector"]
+
+
+def _texture(kind, out="Fac", scale=1.0, **props):
+    def build(t):
+        n = t.nodes.new(kind)
+        for k, v in props.items():
+            if k in n.inputs:
+                n.inputs[k].default_value = v
+            else:
+                setattr(n, k, v)
+        t.links.new(_obj(t, scale), n.inputs["Vector"])
+        return n.outputs[out]
+    return build
+
+
+def _mapped_image(t):
+    """Mapping (scale, rotation, location) → Image Texture: the chain of most image materials."""
+    mp = _new(t, "ShaderNodeMapping", Vector=t.nodes.new("ShaderNodeTexCoord").outputs["UV"],
+              Location=(0.1, 0.2, 0.0), Rotation=(0.0, 0.0, 0.4), Scale=(1.5, 1.2, 1.0))
+    return _tex(t, "suite_rand", mp.outputs["Vector"], interpolation="Linear")
+
+
+def _wood(t):
+    """Mapping → image × ColorRamp(Noise) (Mix Multiply) → Hue/Saturation: a wood floor."""
+    img = _mapped_image(t)
+    noise = _texture("ShaderNodeTexNoise", scale=3.0, Scale=2.0, Detail=4.0)(t)
+    ramp = t.nodes.new("ShaderNodeValToRGB")
+    t.links.new(noise, ramp.inputs["Fac"])
+    ramp.color_ramp.elements[0].color = (0.5, 0.5, 0.5, 1)
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = "RGBA", "MULTIPLY"
+    _by_id(mix.inputs, "Factor_Float").default_value = 0.8
+    t.links.new(img.outputs["Color"], _by_id(mix.inputs, "A_Color"))
+    t.links.new(ramp.outputs["Color"], _by_id(mix.inputs, "B_Color"))
+    return _new(t, "ShaderNodeHueSaturation", Color=_by_id(mix.outputs, "Result_Color"), Saturation=1.3,
+                Hue=0.52).outputs["Color"]
+
+
+def _color_op(kind, **inputs):
+    def build(t):
+        n = _new(t, kind, **inputs)
+        t.links.new(_mapped_image(t).outputs["Color"], n.inputs["Color"])
+        return n.outputs[0]
+    return build
+
+
+def _math(op, b=0.5, out="Value"):
+    def build(t):
+        sep = _new(t, "ShaderNodeSeparateXYZ", Vector=t.nodes.new("ShaderNodeTexCoord").outputs["Generated"])
+        m = t.nodes.new("ShaderNodeMath")
+        m.operation = op
+        t.links.new(sep.outputs["X"], m.inputs[0])
+        m.inputs[1].default_value = b
+        return m.outputs[out]
+    return build
+
+
+def _map_range(t):
+    sep = _new(t, "ShaderNodeSeparateXYZ", Vector=t.nodes.new("ShaderNodeTexCoord").outputs["Generated"])
+    mr = _new(t, "ShaderNodeMapRange", Value=sep.outputs["Y"], **{"From Min": 0.2, "From Max": 0.8,
+                                                                   "To Min": 0.1, "To Max": 0.9})
+    mr.interpolation_type = "SMOOTHSTEP"
+    return mr.outputs["Result"]
+
+
+def _combine(t):
+    sep = _new(t, "ShaderNodeSeparateXYZ", Vector=t.nodes.new("ShaderNodeTexCoord").outputs["UV"])
+    return _new(t, "ShaderNodeCombineXYZ", X=sep.outputs["Y"], Y=0.3, Z=sep.outputs["X"]).outputs["Vector"]
+
+
+def _rgb_curves(t):
+    n = t.nodes.new("ShaderNodeRGBCurve")
+    pts = n.mapping.curves[3].points
+    pts[0].location, pts[1].location = (0.0, 0.1), (1.0, 0.8)
+    pts.new(0.5, 0.7)
+    n.mapping.update()
+    t.links.new(_mapped_image(t).outputs["Color"], n.inputs["Color"])
+    return n.outputs["Color"]
+
+
 #: value cells: (name, builder of the socket shown as a Diffuse colour)
 VALUES = [
     ("RGB", _rgb), ("Texture Coordinate UV", _tc("UV")), ("Texture Coordinate Generated", _tc("Generated")),
@@ -253,6 +344,23 @@ VALUES = [
     ("Image Mirror", _image_cell(extension="MIRROR", per_cell=True)),
     ("Image float Non-Color", _image_cell("suite_smooth")), ("Image Alpha", _image_cell("suite_smooth", "Alpha")),
     ("Image Box projection", lambda t: _tex(t, "suite_rand", projection="BOX").outputs["Color"]),
+    ("Noise (3D fBM, detail 4)", _texture("ShaderNodeTexNoise", scale=3.0, Scale=2.0, Detail=4.0)),
+    ("Noise colour", _texture("ShaderNodeTexNoise", "Color", scale=3.0, Scale=2.0, Detail=2.0)),
+    ("Voronoi F1 distance", _texture("ShaderNodeTexVoronoi", "Distance", scale=3.0, Scale=3.0)),
+    ("Wave bands", _texture("ShaderNodeTexWave", "Fac", scale=3.0, Scale=1.5)),
+    ("Checker", _texture("ShaderNodeTexChecker", "Fac", scale=3.0, Scale=4.13)),
+    ("Brick", _texture("ShaderNodeTexBrick", "Color", scale=3.0, Scale=2.13)),
+    ("Gradient (spherical)", _texture("ShaderNodeTexGradient", "Fac", scale=0.5, gradient_type="SPHERICAL")),
+    ("Magic (depth 2)", _texture("ShaderNodeTexMagic", "Color", scale=3.0, Scale=1.0)),
+    ("Mapping → Image", lambda t: _mapped_image(t).outputs["Color"]),
+    ("Wood chain (Mapping, Image, Noise, ColorRamp, Mix Multiply, Hue/Saturation)", _wood),
+    ("Invert", _color_op("ShaderNodeInvert", Fac=0.7)),
+    ("Gamma", _color_op("ShaderNodeGamma", Gamma=1.8)),
+    ("Brightness/Contrast", _color_op("ShaderNodeBrightContrast", Bright=0.1, Contrast=0.3)),
+    ("RGB Curves", _rgb_curves),
+    ("Math (power)", _math("POWER", 2.2)), ("Math (sine)", _math("SINE", 0.0)),
+    ("Map Range (smoothstep)", _map_range), ("Separate/Combine XYZ", _combine),
+    ("Blackbody 4000 K", lambda t: _new(t, "ShaderNodeBlackbody", Temperature=4000.0).outputs["Color"]),
 ]
 
 
@@ -325,5 +433,7 @@ def measure(kind, tmp_path):
             err["normal"] = (float(ang.max()), float(ang.mean())) if ang.size else (0.0, 0.0)
         else:
             err["value"] = stats(split["value"][i], split["DiffCol"][i])
+            d = np.abs(split["value"][i][m] - split["DiffCol"][i][m]).max(-1)
+            err["over_1e-3"] = float(np.mean(d > 1e-3)) if d.size else 0.0
         out.append((name, err))
     return out

@@ -26,6 +26,11 @@ EXACT = (2e-3, 4e-3, 0.1)
 SHADER_TOL = {"Mix Shader diffuse+metal 0.3": (0.15, 0.15, 0.1), "Bump (image height)": (2e-3, 4e-3, 3.0),
               "Normal Map tangent": (2e-3, 5e-3, 1.0)}
 VALUE_TOL = 2e-3
+#: outputs with edges (mortar, checker squares): a pixel whose centre the raster and Cycles see on
+#: either side of an edge (their sample positions differ by ~7e-5 in object space,
+#: tests/blender/test_node_textures.py) is off by the step (scales chosen so that no edge runs
+#: along pixel centres); at most 3 % of pixels may be
+EDGES = {"Brick": 0.03, "Checker": 0.03}
 
 
 @pytest.fixture(scope="module")
@@ -52,9 +57,12 @@ def test_shader_nodes_match_cycles_passes(shader_errors):
 def test_input_and_image_nodes_match_cycles(value_errors):
     bad = []
     for name, e in value_errors:
-        print(f"{name:44s} {e['value'][0]:.2e}")
+        print(f"{name:44s} {e['value'][0]:.2e} ({100 * e['over_1e-3']:.1f} % over 1e-3)")
         assert e["pixels"] > 50, name
-        if not e["value"][0] <= VALUE_TOL:
+        if name in EDGES:
+            if not e["over_1e-3"] <= EDGES[name]:
+                bad.append((name, e))
+        elif not e["value"][0] <= VALUE_TOL:
             bad.append((name, e))
     assert not bad, bad
 
