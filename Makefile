@@ -20,6 +20,7 @@ bench:
 	$(PY) bench/figure1.py
 	$(PY) bench/savings.py
 	$(PY) bench/backends.py --quick
+	$(PY) bench/node_materials.py
 
 bench-full:
 	$(PY) bench/run.py --full

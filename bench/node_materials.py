@@ -1,6 +1,6 @@
 """Compiled node materials: accuracy against Cycles and raster cost (no GPU needed; llvmpipe).
 
-    .venv/bin/python bench/node_materials.py [--size 160x90] [--samples 128] [--subdivide 7]
+    .venv/bin/python bench/node_materials.py [--size 160x90] [--samples 128] [--subdivide 8]
                                              [--cost-size 480x270] [--repeats 5] [--out docs]
 
 1. The node suite (tests/blender/node_suite.py): per material, the camera G-buffer's diffuse
@@ -111,7 +111,7 @@ def cost(w, h, subdivide, repeats):
             for key, s in (("compiled", snap), ("flat", flat)):
                 t0 = time.perf_counter()
                 r = run_frame(s, raster.rasterize, st)
-                runs[key].append((time.perf_counter() - t0, r.timings["raster"]))
+                runs[key].append((time.perf_counter() - t0, r.timings["raster"], dict(r.timings)))
         return cold_s, cold.timings["raster"], runs
     cold_s, cold_raster, runs = call_with_gpu_context(body)
     for key, rr in runs.items():
@@ -119,6 +119,7 @@ def cost(w, h, subdivide, repeats):
                      "raster_ms": 1e3 * float(np.median([r[1] for r in rr]))}
     rows["cold_frame_ms"], rows["cold_raster_ms"] = 1e3 * cold_s, 1e3 * cold_raster
     rows["materials"] = len(snap.materials)
+    rows["stage_ms"] = {k: 1e3 * float(np.median([r[2][k] for r in runs["compiled"]])) for k in runs["compiled"][0][2]}
     print(f"cost: {rows['triangles']} triangles at {w}×{h}: raster compiled {rows['compiled']['raster_ms']:.1f} ms, "
           f"flat {rows['flat']['raster_ms']:.1f} ms; frame {rows['compiled']['frame_ms']:.1f} / "
           f"{rows['flat']['frame_ms']:.1f} ms; cold first frame {rows['cold_frame_ms']:.0f} ms", flush=True)
@@ -147,17 +148,59 @@ def markdown(res, command):
               "| materials | relMSE | luminance correlation | mean / Cycles |", "|---|---|---|---|"]
     for key, label in (("flat", "flat socket values (before)"), ("compiled", "compiled node trees")):
         lines.append(f"| {label} | {a[key]['relmse']:.4f} | {a[key]['correlation']:.3f} | {a[key]['mean_ratio']:.3f} |")
-    c = res["cost"]
+    c, cf = res["cost"], res["cost_fragments"]
     lines += ["", "## 3. Raster cost", "",
-              f"`textured_room` subdivided to {c['triangles']:,} triangles, {c['size'][0]}×{c['size'][1]}, "
-              f"{c['materials']} materials; median of warm frames (the raster stage: camera G-buffer + every "
-              "RSM face).", "",
-              "| materials | raster ms | frame ms |", "|---|---|---|"]
-    for key in ("flat", "compiled"):
-        lines.append(f"| {key} | {c[key]['raster_ms']:.1f} | {c[key]['frame_ms']:.1f} |")
-    lines += ["", f"First frame with an empty shader cache: {c['cold_frame_ms']:.0f} ms (its raster stage "
-              f"{c['cold_raster_ms']:.0f} ms, which compiles every material's shader); later frames compile "
-              "nothing (the cache is keyed by each material's generated source)."]
+              f"`textured_room`'s {c['materials']} materials, compiled and flat, median of "
+              "warm frames; the raster stage is the camera G-buffer and the spot's RSM (128²): once with "
+              "many triangles (vertex-bound), once with few at a large frame (fragment-bound: what the "
+              "node trees themselves cost). The frames also differ in what they shade (the flat "
+              "materials have other roughness and colours, so culling and the rough shortcut differ); "
+              "llvmpipe times vary ±15–30 % between runs.", "",
+              "| scene | materials | raster ms | frame ms |", "|---|---|---|---|"]
+    for label, cc in ((f"{c['triangles']:,} triangles, {c['size'][0]}×{c['size'][1]}", c),
+                      (f"{cf['triangles']:,} triangles, {cf['size'][0]}×{cf['size'][1]}", cf)):
+        for key in ("flat", "compiled"):
+            lines.append(f"| {label} | {key} | {cc[key]['raster_ms']:.1f} | {cc[key]['frame_ms']:.1f} |")
+    lines += ["", f"First frame with an empty shader cache ({c['triangles']:,} triangles): {c['cold_frame_ms']:.0f} ms, "
+              f"its raster stage {c['cold_raster_ms']:.0f} ms against {c['compiled']['raster_ms']:.0f} ms warm — "
+              "the difference compiles the materials' shaders; later frames compile nothing (the cache is "
+              "keyed by each material's generated source). The heavy frame's other stages (warm, ms): "
+              + ", ".join(f"{k} {v:.0f}" for k, v in c["stage_ms"].items()) + "."]
+    lines += ["", "## 4. Every option of the procedural, converter and colour nodes", "",
+              "The suite above has one cell per node; the node families' own tests cover every mode "
+              "(printed by `pytest -s`):", "",
+              "| test | what | max abs error against Cycles |", "|---|---|---|",
+              "| `tests/blender/test_node_textures.py` | Noise 1D–4D × 5 fractal types, Voronoi 1D–4D × "
+              "5 features × 4 metrics, Wave, Checker, Brick, Gradient (7), Magic, White Noise — the "
+              "GLSL at Cycles' own sample positions | ≤ 2e-5 (most < 1e-6; cells, checker, brick "
+              "bit-exact) |",
+              "| same, end to end (raster vs Diffuse Color) | the raster's sample positions differ from "
+              "Cycles' by ~7e-5 in object space | 2e-4 – 3e-3 (smooth), 1e-2 (Magic, distortion 2) |",
+              "| `tests/blender/test_node_color.py` | Math (41 operations), Vector Math (29), Mix (float, "
+              "vector, 19 colour blend modes), MixRGB, Color Ramp (5 interpolations × RGB/HSV/HSL), "
+              "RGB / Float / Vector Curves, HSV, Bright/Contrast, Invert, Gamma, Separate/Combine "
+              "(RGB, HSV, HSL, XYZ), Clamp, Map Range (4 modes, float and vector), Blackbody, "
+              "Wavelength, RGB to BW, Mapping, Vector Rotate | ≤ 2e-6 (Divide blends and Degrees: "
+              "≤ 2.4e-5, float32 rounding of results up to ~170) |",
+              "", "## 5. Where VSGL differs from Cycles, on purpose or not yet", "",
+              "* Mix / Add Shader of two different closures: one Principled BSDF with the parameters "
+              "blended by weight (section 1's 30 % metal mix: 0.12). Exact for the same closure twice, "
+              "or with an Emission, Transparent or Holdout (weight), and for Principled Alpha.",
+              "* Bump differentiates the height over the raster's 2×2 pixel quads; Cycles evaluates it "
+              "at 1/10-pixel offsets (Filter Width). The same where the height is smooth at pixel scale "
+              "(section 1: 1.7° max), apart on pixel-scale detail.",
+              "* Tangent-space normal maps use Blender's mikktspace tangents interpolated per vertex "
+              "(0.5° from Cycles' in section 1).",
+              "* UDIM images: tile 1001 only (Blender's Python API reads no other tile's pixels; a "
+              "decoder for the tile files, or per-tile pixel access in bpy, would reach the rest).",
+              "* 8-bit images in colour spaces other than sRGB, Non-Color and the linear ones are "
+              "decoded as sRGB; Blackbody, RGB to BW and Wavelength assume the Linear Rec. 709 working "
+              "space (others are warned about).",
+              "* Not evaluated (socket defaults, one warning): Texture Coordinate Camera/Window, "
+              "Geometry Parametric/Pointiness/Random Per Island, object/instancer/view-layer "
+              "attributes, Light Path, Ambient Occlusion, Bevel, Wireframe, Gabor, script nodes. "
+              "Shader nodes without a form here (Sheen, Toon, Translucent, Glass, Refraction, "
+              "Subsurface …) become a diffuse surface of their Color input."]
     return "\n".join(lines) + "\n"
 
 
@@ -165,8 +208,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", default="160x90")
     ap.add_argument("--samples", type=int, default=128)
-    ap.add_argument("--subdivide", type=int, default=7)
+    ap.add_argument("--subdivide", type=int, default=8)
     ap.add_argument("--cost-size", default="480x270")
+    ap.add_argument("--fragment-size", default="1920x1080")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
     args = ap.parse_args()
@@ -176,7 +220,9 @@ def main():
     cw, ch = map(int, args.cost_size.split("x"))
     res = {"suite": suite(tmp)}
     res["accuracy"] = accuracy(w, h, args.samples, tmp)
+    fw, fh = map(int, args.fragment_size.split("x"))
     res["cost"] = cost(cw, ch, args.subdivide, args.repeats)
+    res["cost_fragments"] = cost(fw, fh, 0, args.repeats)
     command = "python bench/node_materials.py " + " ".join(sys.argv[1:])
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "node_materials.json"), "w") as fh:

@@ -10,6 +10,7 @@ pixel, the compiled material's raw Principled inputs (``material``), its diffuse
 is core/principled.glossy_albedo at the pixel's view cosine.
 """
 import importlib
+import os
 
 import numpy as np
 
@@ -51,7 +52,14 @@ def images():
         _image("suite_normal", 16, 16, lambda x, y: np.stack(
             [0.5 + 0.3 * np.sin(2 * np.pi * x), 0.5 + 0.2 * np.cos(2 * np.pi * y), 0.9 + 0 * x, 1 + 0 * x], -1),
             colorspace="Non-Color")
-    return {k: bpy.data.images[k] for k in ("suite_rand", "suite_smooth", "suite_normal", "suite_bump")}
+        # the same colours as a PNG on disk (not packed): Blender loads it when its pixels are read
+        import tempfile
+        path = os.path.join(tempfile.mkdtemp(prefix="vsgl_suite_"), "suite_rand.png")
+        src = bpy.data.images["suite_rand"]
+        src.filepath_raw, src.file_format = path, "PNG"
+        src.save()
+        bpy.data.images.load(path).name = "suite_disk"
+    return {k: bpy.data.images[k] for k in ("suite_rand", "suite_smooth", "suite_normal", "suite_bump", "suite_disk")}
 
 
 def _new(tree, kind, **inputs):
@@ -344,6 +352,7 @@ VALUES = [
     ("Image Mirror", _image_cell(extension="MIRROR", per_cell=True)),
     ("Image float Non-Color", _image_cell("suite_smooth")), ("Image Alpha", _image_cell("suite_smooth", "Alpha")),
     ("Image Box projection", lambda t: _tex(t, "suite_rand", projection="BOX").outputs["Color"]),
+    ("Image on disk (PNG, not packed)", _image_cell("suite_disk")),
     ("Noise (3D fBM, detail 4)", _texture("ShaderNodeTexNoise", scale=3.0, Scale=2.0, Detail=4.0)),
     ("Noise colour", _texture("ShaderNodeTexNoise", "Color", scale=3.0, Scale=2.0, Detail=2.0)),
     ("Voronoi F1 distance", _texture("ShaderNodeTexVoronoi", "Distance", scale=3.0, Scale=3.0)),

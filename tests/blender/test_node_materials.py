@@ -157,3 +157,34 @@ def test_a_shader_that_does_not_compile_falls_back_to_the_socket_values(vsgl_mod
     shader = _mods("gpu.context").call_with_gpu_context(lambda: raster._shader(bad, False))
     assert shader is not None and raster._SHADERS[(bad.key, False)] is shader
     assert "did not compile" in capfd.readouterr().out
+
+
+def test_normal_maps_reach_the_rsm(vsgl_module, tmp_path):
+    """The lit surfaces' normals come from the node tree too: a normal-mapped plane's RSM texels
+    tilt as the camera's G-buffer does (flat plane: every geometric normal is the same)."""
+    scene = node_suite.nh.shader_scene([node_suite._normal_map("TANGENT")])
+    _, gbuf, rsms = exported(scene, tmp_path)
+    n = np.concatenate([r.normal[r.valid] for r in rsms])
+    assert len(n) > 50
+    spread = np.degrees(np.arccos(np.clip(n @ np.mean(n, 0) / np.linalg.norm(np.mean(n, 0)), -1, 1)))
+    cam = gbuf.normal[gbuf.valid]
+    cam_spread = np.degrees(np.arccos(np.clip(cam @ np.mean(cam, 0) / np.linalg.norm(np.mean(cam, 0)), -1, 1)))
+    assert spread.max() > 5.0 and abs(spread.max() - cam_spread.max()) < 3.0
+
+
+def test_udim_image_reads_tile_1001_and_says_so(vsgl_module, tmp_path):
+    img = bpy.data.images.new("udim", 4, 4, tiled=True)
+    img.tiles.new(1002)
+    img.pixels.foreach_set(np.tile([0.2, 0.5, 0.1, 1.0], 16).astype(np.float32))
+
+    def build(t):
+        tex = t.nodes.new("ShaderNodeTexImage")
+        tex.image = img
+        return tex.outputs["Color"]
+    scene = node_suite.nh.node_scene([build])
+    snap = _snapshot(scene)
+    assert any("UDIM image 'udim': only tile 1001" in w for w in snap.warnings), snap.warnings
+    _, gbuf, _ = exported(scene, tmp_path)
+    srgb = np.array([0.2, 0.5, 0.1])                  # byte sRGB pixels, decoded to linear
+    want = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_allclose(gbuf.material.base[gbuf.valid], np.tile(want, (gbuf.valid.sum(), 1)), atol=2e-3)
