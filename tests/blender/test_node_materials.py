@@ -173,11 +173,10 @@ def test_normal_maps_reach_the_rsm(vsgl_module, tmp_path):
 
 
 def test_udim_image_reads_tile_1001_and_says_so(vsgl_module, tmp_path):
-    img = bpy.data.images.new("udim", 4, 4, tiled=True)
-    img.tiles.new(1002)
-    img.pixels.foreach_set(np.tile([0.2, 0.5, 0.1, 1.0], 16).astype(np.float32))
-
-    def build(t):
+    def build(t):                  # made in the scene's fresh file (node_scene starts one)
+        img = bpy.data.images.new("udim", 4, 4, tiled=True)
+        img.tiles.new(1002)
+        img.pixels.foreach_set(np.tile([0.2, 0.5, 0.1, 1.0], 16).astype(np.float32))
         tex = t.nodes.new("ShaderNodeTexImage")
         tex.image = img
         return tex.outputs["Color"]
