@@ -12,6 +12,8 @@ import math
 import numpy as np
 
 import bpy
+from node_harness import new_material
+from node_suite import _by_id, _new as _node
 from scenes import _camera, _spot
 
 from vsgl_addon.demo import _plane, still_settings
@@ -30,27 +32,9 @@ def _wood_image():
     return img
 
 
-def _node(tree, kind, **inputs):
-    n = tree.nodes.new(kind)
-    for k, v in inputs.items():
-        if isinstance(v, bpy.types.NodeSocket):
-            tree.links.new(v, n.inputs[k])
-        else:
-            n.inputs[k].default_value = v
-    return n
-
-
-def _by_id(sockets, identifier):
-    return next(s for s in sockets if s.identifier == identifier)
-
-
 def _new_material(name):
-    m = bpy.data.materials.new(name)
-    tree = m.node_tree
-    for nd in list(tree.nodes):
-        if nd.type != "OUTPUT_MATERIAL":
-            tree.nodes.remove(nd)
-    return m, tree, tree.nodes["Material Output"]
+    m, tree, surface = new_material(name)
+    return m, tree, surface.node
 
 
 def wood():

@@ -77,32 +77,37 @@ def _assign(ob, mat):
     ob.data.materials.append(mat)
 
 
+def new_material(name, diffuse=False):
+    """(material, tree, socket to plug into): a material with only its Material Output (the
+    Surface socket), or a Diffuse BSDF into it (its Color socket)."""
+    mat = bpy.data.materials.new(name)
+    tree = mat.node_tree
+    for nd in list(tree.nodes):
+        if nd.type != "OUTPUT_MATERIAL":
+            tree.nodes.remove(nd)
+    surface = tree.nodes["Material Output"].inputs["Surface"]
+    if not diffuse:
+        return mat, tree, surface
+    diff = tree.nodes.new("ShaderNodeBsdfDiffuse")
+    tree.links.new(diff.outputs["BSDF"], surface)
+    return mat, tree, diff.inputs["Color"]
+
+
 def node_scene(builds, subdivide=0):
     """Planes whose Diffuse BSDF Color is ``builds[i](tree)`` (an output socket)."""
-    scene, obs = grid_scene(len(builds), subdivide=subdivide)
-    for i, (ob, build) in enumerate(zip(obs, builds)):
-        mat = bpy.data.materials.new(f"Node{i:02d}")
-        tree = mat.node_tree
-        for nd in list(tree.nodes):
-            if nd.type != "OUTPUT_MATERIAL":
-                tree.nodes.remove(nd)
-        diff = tree.nodes.new("ShaderNodeBsdfDiffuse")
-        tree.links.new(diff.outputs["BSDF"], tree.nodes["Material Output"].inputs["Surface"])
-        tree.links.new(build(tree), diff.inputs["Color"])
-        _assign(ob, mat)
-    return scene
+    return _scene(builds, subdivide, "Node", True)
 
 
 def shader_scene(builds, subdivide=0):
     """Planes whose Material Output Surface is ``builds[i](tree)`` (a shader socket)."""
+    return _scene(builds, subdivide, "Shader", False)
+
+
+def _scene(builds, subdivide, prefix, diffuse):
     scene, obs = grid_scene(len(builds), subdivide=subdivide)
     for i, (ob, build) in enumerate(zip(obs, builds)):
-        mat = bpy.data.materials.new(f"Shader{i:02d}")
-        tree = mat.node_tree
-        for nd in list(tree.nodes):
-            if nd.type != "OUTPUT_MATERIAL":
-                tree.nodes.remove(nd)
-        tree.links.new(build(tree), tree.nodes["Material Output"].inputs["Surface"])
+        mat, tree, sock = new_material(f"{prefix}{i:02d}", diffuse)
+        tree.links.new(build(tree), sock)
         _assign(ob, mat)
     return scene
 

@@ -677,13 +677,7 @@ def node_color_scene():
     """node_harness.grid_scene with CELLS; plane i shows CELLS[i] (its pass_index is i)."""
     scene, obs = nh.grid_scene(len(CELLS))
     for k in range(0, len(CELLS), GROUP):
-        mat = bpy.data.materials.new(f"NodeColor{k:03d}")
-        tree = mat.node_tree
-        for nd in list(tree.nodes):
-            if nd.type != "OUTPUT_MATERIAL":
-                tree.nodes.remove(nd)
-        diff = tree.nodes.new("ShaderNodeBsdfDiffuse")
-        tree.links.new(diff.outputs["BSDF"], tree.nodes["Material Output"].inputs["Surface"])
+        mat, tree, color = nh.new_material(f"NodeColor{k:03d}", diffuse=True)
         b = B(tree)
         index = b.new("ShaderNodeObjectInfo").outputs["Object Index"]
         shown = None
@@ -699,7 +693,7 @@ def node_color_scene():
             ob.pass_index = k + j
             ob.data.materials.clear()
             ob.data.materials.append(mat)
-        tree.links.new(shown, diff.inputs["Color"])
+        tree.links.new(shown, color)
     return scene
 
 
@@ -764,14 +758,8 @@ def test_cells_sweep_their_inputs(rendered):
 def _compile(tree_builder):
     import importlib
     nodes = importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon.scene.nodes")
-    mat = bpy.data.materials.new("NodeColorCompile")
-    tree = mat.node_tree
-    for nd in list(tree.nodes):
-        if nd.type != "OUTPUT_MATERIAL":
-            tree.nodes.remove(nd)
-    diff = tree.nodes.new("ShaderNodeBsdfDiffuse")
-    tree.links.new(diff.outputs["BSDF"], tree.nodes["Material Output"].inputs["Surface"])
-    tree.links.new(tree_builder(B(tree)), diff.inputs["Color"])
+    mat, tree, color = nh.new_material("NodeColorCompile", diffuse=True)
+    tree.links.new(tree_builder(B(tree)), color)
     try:
         return nodes.compile_material(mat, "bsdf_none()")
     finally:

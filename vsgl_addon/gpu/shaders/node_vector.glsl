@@ -15,23 +15,14 @@ vec3 node_normal_map_tangent(vec3 color, vec4 tangent)
   return node_safe_normalize(c.x * t + c.y * b + c.z * g_N);
 }
 
-vec3 node_normal_map_object(vec3 color, bool blender)
+/* object / world space: (2c − 1), the Blender spaces with y and z negated, in that space */
+vec3 node_normal_map_space(vec3 color, bool blender, bool object_space)
 {
   vec3 c = 2.0 * color - 1.0;
   if (blender) {
     c = vec3(c.x, -c.y, -c.z);
   }
-  vec3 n = node_normal_to_world(c);
-  return g_back > 0.5 ? -n : n;
-}
-
-vec3 node_normal_map_world(vec3 color, bool blender)
-{
-  vec3 c = 2.0 * color - 1.0;
-  if (blender) {
-    c = vec3(c.x, -c.y, -c.z);
-  }
-  vec3 n = node_safe_normalize(c);
+  vec3 n = object_space ? node_normal_to_world(c) : node_safe_normalize(c);
   return g_back > 0.5 ? -n : n;
 }
 

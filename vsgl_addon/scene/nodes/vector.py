@@ -14,10 +14,10 @@ def normal_map(ctx, node):
     space = node.space
     if space == "TANGENT":
         n = f"node_normal_map_tangent({color}, {ctx.tangent(node.uv_map)})"
-    elif space in ("OBJECT", "BLENDER_OBJECT"):
-        n = f"node_normal_map_object({color}, {'true' if space == 'BLENDER_OBJECT' else 'false'})"
     else:
-        n = f"node_normal_map_world({color}, {'true' if space == 'BLENDER_WORLD' else 'false'})"
+        blender = "true" if space.startswith("BLENDER") else "false"
+        obj = "true" if space.endswith("OBJECT") else "false"
+        n = f"node_normal_map_space({color}, {blender}, {obj})"
     return {"Normal": ctx.var("vec3", f"node_normal_map_strength({n}, {strength})")}
 
 
