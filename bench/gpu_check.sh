@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # GLSL backend on a Linux machine with an NVIDIA GPU, through the bpy module (never needed by CI):
 # builds the extension, runs the GLSL-vs-numpy parity tests (shading and indirect visibility), the
+# node materials against Cycles (a driver's fused multiply-adds can move the texture hashes), the
 # backend benchmark (tile-culled 1080p frames included), the tile-culling rows of the savings
 # benchmark and the indirect-shadow cost at 480×270 and 1080p, and prints the GL renderer so the
 # figures can be attributed.
@@ -20,7 +21,8 @@ VENV=${VSGL_GPU_VENV:-.venv-gpu}
 [[ -x "$VENV/bin/python" ]] || python3.11 -m venv "$VENV"
 "$VENV/bin/pip" install -q "${PIP_ARGS[@]}" bpy==5.0.1 openexr==3.5.3 embreex==4.4.0.post1 pytest
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
-"$VENV/bin/python" -m pytest -q -p no:cacheprovider tests/blender/test_gpu_backend.py tests/blender/test_visibility.py
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider tests/blender/test_gpu_backend.py tests/blender/test_visibility.py \
+  tests/blender/test_node_materials.py tests/blender/test_node_textures.py tests/blender/test_node_color.py
 "$VENV/bin/python" bench/backends.py --numpy-pixels 2048 --repeats 5 --json bench/results/backends_gpu.json
 "$VENV/bin/python" bench/savings.py --culling-only --out bench/results/gpu
 "$VENV/bin/python" bench/visibility_cost.py --sizes 480x270 1920x1080 --repeats 3 --json bench/results/gpu/visibility_cost.json
