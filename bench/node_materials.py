@@ -186,9 +186,8 @@ def markdown(res, command):
               "* Mix / Add Shader of two different closures: one Principled BSDF with the parameters "
               "blended by weight (section 1's 30 % metal mix: 0.12). Exact for the same closure twice, "
               "or with an Emission, Transparent or Holdout (weight), and for Principled Alpha.",
-              "* Bump differentiates the height over the raster's 2×2 pixel quads; Cycles evaluates it "
-              "at 1/10-pixel offsets (Filter Width). The same where the height is smooth at pixel scale "
-              "(section 1: 1.7° max), apart on pixel-scale detail.",
+              "* Bump evaluates the height at Cycles' offsets; on a noise 1–3 px wide the sample "
+              "positions' shift leaves 0.6° (section 1).",
               "* Tangent-space normal maps use Blender's mikktspace tangents interpolated per vertex "
               "(0.5° from Cycles' in section 1).",
               "* UDIM images: tile 1001 only (Blender's Python API reads no other tile's pixels; a "

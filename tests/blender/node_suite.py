@@ -131,12 +131,38 @@ def _muted(tree):
 
 
 def _bump(tree):
-    # a height of 4 px a texel, smooth (cubic): Cycles differentiates over 1/10 px (Filter Width),
-    # the raster over its 2×2 pixel quads, which agree where the height is smooth at pixel scale
+    # a height of 4 px a texel, smooth (cubic)
     t = _tex(tree, "suite_bump", tree.nodes.new("ShaderNodeTexCoord").outputs["UV"], interpolation="Cubic",
              extension="EXTEND")
     b = _new(tree, "ShaderNodeBump", Height=t.outputs["Color"], Distance=0.3, Strength=1.0)
     return _principled(tree, **{"Base Color": (0.6, 0.6, 0.6, 1), "Normal": b.outputs["Normal"]}).outputs["BSDF"]
+
+
+def _bump_noise(tree):
+    """Bump of a Noise whose features are 1–3 pixels wide (Cycles differentiates over 1/10 px, so
+    a pixel-quad derivative would be far off here)."""
+    noise = _texture("ShaderNodeTexNoise", scale=3.0, Scale=6.0, Detail=3.0)(tree)
+    b = _new(tree, "ShaderNodeBump", Height=noise, Distance=0.05, Strength=0.8)
+    return _principled(tree, **{"Base Color": (0.6, 0.6, 0.6, 1), "Normal": b.outputs["Normal"]}).outputs["BSDF"]
+
+
+def _bump_group(tree):
+    """A node group whose Bump reads its Height from a Group Input: at the bump's offsets the
+    caller's value is evaluated again, in the caller's frame."""
+    g = bpy.data.node_groups.get("SuiteBump")
+    if g is None:
+        g = bpy.data.node_groups.new("SuiteBump", "ShaderNodeTree")
+        g.interface.new_socket("Height", in_out="INPUT", socket_type="NodeSocketFloat")
+        g.interface.new_socket("Normal", in_out="OUTPUT", socket_type="NodeSocketVector")
+        gi, go = g.nodes.new("NodeGroupInput"), g.nodes.new("NodeGroupOutput")
+        b = _new(g, "ShaderNodeBump", Height=gi.outputs["Height"], Distance=0.3, Strength=1.0)
+        g.links.new(b.outputs["Normal"], go.inputs["Normal"])
+    node = tree.nodes.new("ShaderNodeGroup")
+    node.node_tree = g
+    t = _tex(tree, "suite_bump", tree.nodes.new("ShaderNodeTexCoord").outputs["UV"], interpolation="Cubic",
+             extension="EXTEND")
+    tree.links.new(t.outputs["Color"], node.inputs["Height"])
+    return _principled(tree, **{"Base Color": (0.6, 0.6, 0.6, 1), "Normal": node.outputs["Normal"]}).outputs["BSDF"]
 
 
 def _normal_map(space):
@@ -184,6 +210,8 @@ SHADERS = [
     ("Node group + reroute", _group, None),
     ("Muted node", _muted, None),
     ("Bump (image height)", _bump, None),
+    ("Bump (noise, pixel-scale detail)", _bump_noise, None),
+    ("Bump in a group (height from its input)", _bump_group, None),
     ("Normal Map tangent", _normal_map("TANGENT"), None),
     ("Normal Map object", _normal_map("OBJECT"), None),
     ("Normal Map world", _normal_map("WORLD"), None),

@@ -6,8 +6,9 @@ is docs/node_materials.md, ``python bench/node_materials.py``).
 
 Measured (max abs error over each cell's inner pixels): every exact cell ≤ 5e-4 in albedo and
 value, ≤ 2e-3 in glossy albedo (the Principled tables' interpolation), normals ≤ 0.02°; the
-tangent-space normal map 0.53° (interpolated mikktspace tangents), Bump 1.7° (Cycles
-differentiates the height over 1/10 px, the raster over its pixel quads); the Mix Shader of a
+tangent-space normal map 0.53° (interpolated mikktspace tangents), Bump 0.02° on a smooth height
+(in a group too) and 0.63° on noise 1–3 px wide (the sample positions' 7e-5 shift times its
+slope); before Bump took Cycles' differentials it was 1.7° and 5.4°; the Mix Shader of a
 diffuse and a metal 0.12 (one Principled BSDF cannot hold two base colours: the stated
 approximation, measured so a change shows).
 """
@@ -23,7 +24,7 @@ from test_operators import exported  # noqa: E402
 
 #: per shader cell: (albedo, glossy albedo, normal °) max abs error allowed; default EXACT
 EXACT = (2e-3, 4e-3, 0.1)
-SHADER_TOL = {"Mix Shader diffuse+metal 0.3": (0.15, 0.15, 0.1), "Bump (image height)": (2e-3, 4e-3, 3.0),
+SHADER_TOL = {"Mix Shader diffuse+metal 0.3": (0.15, 0.15, 0.1), "Bump (noise, pixel-scale detail)": (2e-3, 4e-3, 1.5),
               "Normal Map tangent": (2e-3, 5e-3, 1.0)}
 VALUE_TOL = 2e-3
 #: outputs with edges (mortar, checker squares): a pixel whose centre the raster and Cycles see on
@@ -47,7 +48,7 @@ def test_shader_nodes_match_cycles_passes(shader_errors):
     bad = []
     for name, e in shader_errors:
         tol = SHADER_TOL.get(name, EXACT)
-        print(f"{name:36s} albedo {e['albedo'][0]:.2e} gloss {e['gloss'][0]:.2e} normal {e['normal'][0]:.3f}°")
+        print(f"{name:36s} albedo {e['albedo'][0]:.2e} gloss {e['gloss'][0]:.2e} normal {e['normal'][0]:.3f}° (mean {e['normal'][1]:.3f}°)")
         assert e["pixels"] > 50, name
         if not (e["albedo"][0] <= tol[0] and e["gloss"][0] <= tol[1] and e["normal"][0] <= tol[2]):
             bad.append((name, e))

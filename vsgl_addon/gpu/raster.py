@@ -61,6 +61,10 @@ void main()
   g_Ng = dot(ng, to_eye) < 0.0 ? -ng : ng;
   g_I = to_eye;
   g_obj = int(v_obj.x + 0.5);
+  g_duv0 = vec2(0.0);
+  g_duv1 = vec2(0.0);
+  g_dcol0 = vec4(0.0);
+  g_dcol1 = vec4(0.0);
   Bsdf b = vsgl_material();
   /* a perturbed normal facing away from the eye is bent back to the horizon's front side */
   vec3 ns = b.normal;

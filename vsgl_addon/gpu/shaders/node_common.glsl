@@ -7,6 +7,11 @@
  *   object's row in the object table `objects` (gpu/raster.py OBJECT_TEXELS). */
 
 vec3 g_P;
+/* offsets of the UV maps and attributes at a bump's offset shading points (0 at the point) */
+vec2 g_duv0;
+vec2 g_duv1;
+vec4 g_dcol0;
+vec4 g_dcol1;
 vec3 g_N;
 vec3 g_Ng;
 vec3 g_I;

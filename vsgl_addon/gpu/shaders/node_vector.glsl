@@ -1,6 +1,6 @@
 /* Normal Map, Bump, Fresnel and Layer Weight (scene/nodes/vector.py), after Cycles
  * kernel/svm/tex_coord.h (svm_node_normal_map), bump.h / displace.h (svm_node_set_bump) and
- * fresnel.h; the height's screen derivatives replace Cycles' offset evaluations. */
+ * fresnel.h. */
 
 /* tangent space: the map's (2c − 1) in the frame (T, ±N×T, N) of the mesh's tangent attribute */
 vec3 node_normal_map_tangent(vec3 color, vec4 tangent)
@@ -34,23 +34,49 @@ vec3 node_normal_map_strength(vec3 n, float strength)
   return dot(n, n) > 0.0 ? n : g_N;
 }
 
-/* the surface gradient of the height over the pixel footprint (Mikkelsen 2010, as Cycles):
- * R_x = ∂P/∂y × N, R_y = N × ∂P/∂x, n' = |det| N − d·sign(det)(∂h/∂x R_x + ∂h/∂y R_y) */
-vec3 node_bump(float h, float strength, float dist, vec3 n)
+/* Cycles' surface differential of a shading point (util/differential.h differential_from_compact):
+ * the pixel footprint (the mean length of the screen derivatives of P) along the two orthonormal
+ * tangents make_orthonormals builds from the true normal; i = 0: dx, 1: dy */
+vec3 node_bump_differential(vec3 p, int i)
 {
-  vec3 dpdx = dFdx(g_P);
-  vec3 dpdy = dFdy(g_P);
-  float dhdx = dFdx(h);
-  float dhdy = dFdy(h);
+  vec3 n = g_Ng;
+  vec3 a = (n.x != n.y || n.x != n.z) ? vec3(n.z - n.y, n.x - n.z, n.y - n.x) :
+                                         vec3(n.z - n.y, n.x + n.z, -n.y - n.x);
+  a = node_safe_normalize(a);
+  vec3 t = i == 0 ? a : cross(n, a);
+  return 0.5 * (length(dFdx(p)) + length(dFdy(p))) * t;
+}
+
+/* (α, β) with d = α ∂P/∂x + β ∂P/∂y for a tangent step d: the same step in screen units, which
+ * moves the UVs and attributes by α ∂/∂x + β ∂/∂y */
+vec2 node_bump_screen_coefficients(vec3 p, vec3 d)
+{
+  vec3 px = dFdx(p);
+  vec3 py = dFdy(p);
+  float a = dot(px, px), b = dot(px, py), c = dot(py, py);
+  float det = a * c - b * b;
+  if (!(abs(det) > 0.0)) {
+    return vec2(0.0);
+  }
+  vec2 r = vec2(dot(d, px), dot(d, py));
+  return vec2(c * r.x - b * r.y, a * r.y - b * r.x) / det;
+}
+
+/* Cycles' bump (kernel/svm/displace.h svm_node_set_bump): heights hc at the shading point and
+ * hx, hy at the points moved by dpdx, dpdy (Filter Width × the differentials above);
+ * R_x = dpdy × N, R_y = N × dpdx, n' = |det| N − d·sign(det)((hx − hc) R_x + (hy − hc) R_y),
+ * blended with N by the strength (≥ 0) */
+vec3 node_bump(float hc, float hx, float hy, vec3 dpdx, vec3 dpdy, float strength, float dist, vec3 n)
+{
   vec3 rx = cross(dpdy, n);
   vec3 ry = cross(n, dpdx);
   float det = dot(dpdx, rx);
-  vec3 grad = dhdx * rx + dhdy * ry;
+  vec3 grad = (hx - hc) * rx + (hy - hc) * ry;
   vec3 out_n = node_safe_normalize(abs(det) * n - dist * sign(det) * grad);
   if (dot(out_n, out_n) == 0.0) {
-    out_n = n;
+    return n;
   }
-  strength = clamp(strength, 0.0, 1.0);
+  strength = max(strength, 0.0);
   vec3 m = node_safe_normalize(strength * out_n + (1.0 - strength) * n);
   return dot(m, m) > 0.0 ? m : n;
 }

@@ -107,7 +107,10 @@ class Context:
         self.warned = set()
         self.warnings = []
         self.unknown = []
-        self.frames = [(None, None)]   # (group node path key, {group input identifier: expr})
+        #: (group node path key, {group input identifier: (expr, type, kind)}, group node)
+        self.frames = [(None, None, None)]
+        #: the bump offsets the current statements are evaluated at (() = the shading point)
+        self.offset = ()
 
     # ---- emitting ------------------------------------------------------------------------
     def var(self, gtype, expr):
@@ -144,11 +147,13 @@ class Context:
 
     def uv(self, name=None):
         """vec3 UV (z = 0) of a UV map (None or '': the active render map)."""
-        return f"vec3(v_uv{self._slot('uv', name or None)}, 0.0)"
+        i = self._slot('uv', name or None)
+        return f"vec3(v_uv{i} + g_duv{i}, 0.0)"
 
     def color_attribute(self, name=None):
         """vec4 of a colour (or generic) attribute (None or '': the active render colour)."""
-        return f"v_col{self._slot('color', name or None)}"
+        i = self._slot('color', name or None)
+        return f"(v_col{i} + g_dcol{i})"
 
     def tangent(self, name=None):
         """vec4 tangent (xyz, bitangent sign) of a UV map's tangent space."""
@@ -187,6 +192,15 @@ class Context:
             return convert(default_literal(sock), gtype, want, sock.type)
         expr, stype, kind = src
         return convert(convert(expr, stype, gtype, kind), gtype, want, sock.type)
+
+    def offset_input(self, node, ident, which):
+        """Input ``ident`` re-evaluated at an offset shading point (Bump: ``which`` names the
+        offset; the caller has moved the geometry globals): its whole subgraph is emitted again."""
+        self.offset += (which,)
+        try:
+            return self.inp(node, ident)
+        finally:
+            self.offset = self.offset[:-1]
 
     def default(self, node, ident):
         """The Python value of an input's default (for constant parameters)."""
@@ -259,12 +273,19 @@ def _source(ctx, sock):
 
 def output_value(ctx, node, out):
     """(expr, GLSL type, socket type) of one output of a node, emitting the node on first use."""
-    frame_key, bindings = ctx.frames[-1]
+    frame_key, bindings, group = ctx.frames[-1]
     gtype = GLSL_TYPE.get(out.type, "float")
     if node.type == "GROUP_INPUT":
         bound = bindings.get(out.identifier) if bindings else None
+        if bound is not None and ctx.offset and group is not None and bound[1] != "Bsdf":
+            # at a bump offset the caller's value is re-evaluated there, in the caller's frame
+            top = ctx.frames.pop()
+            try:
+                bound = (ctx.inp(group, out.identifier), bound[1], bound[2])
+            finally:
+                ctx.frames.append(top)
         return bound if bound is not None else (_zero(gtype), gtype, out.type)
-    key = (frame_key, node.name)
+    key = ((frame_key, ctx.offset) if ctx.offset else frame_key, node.name)
     if key not in ctx.values:
         ctx.values[key] = _emit(ctx, node)
     outs = ctx.values[key]
@@ -299,10 +320,10 @@ def _emit_group(ctx, node):
         # bind the caller's value as a variable, so the group body uses it as often as it likes
         expr = ctx.inp(node, sock.identifier)
         bindings[sock.identifier] = (expr if gtype == "Bsdf" else ctx.var(gtype, expr), gtype, sock.type)
-    frame_key = (ctx.frames[-1][0], node.name)
+    frame_key = (ctx.frames[-1][0], ctx.offset, node.name) if ctx.offset else (ctx.frames[-1][0], node.name)
     outputs = [n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output] or \
               [n for n in tree.nodes if n.type == "GROUP_OUTPUT"]
-    ctx.frames.append((frame_key, bindings))
+    ctx.frames.append((frame_key, bindings, node))
     try:
         result = {}
         if outputs:

@@ -21,13 +21,38 @@ def normal_map(ctx, node):
     return {"Normal": ctx.var("vec3", f"node_normal_map_strength({n}, {strength})")}
 
 
+#: the geometry globals a bump offset moves (node_common.glsl): position, UV and attribute offsets
+_MOVED = (("vec3", "g_P"), ("vec2", "g_duv0"), ("vec2", "g_duv1"), ("vec4", "g_dcol0"), ("vec4", "g_dcol1"))
+_VARYING = {"g_duv0": "v_uv0", "g_duv1": "v_uv1", "g_dcol0": "v_col0", "g_dcol1": "v_col1"}
+
+
 @handler("ShaderNodeBump")
 def bump(ctx, node):
-    height = ctx.var("float", ctx.inp(node, "Height"))
+    """Cycles' bump (svm_node_set_bump): the height at the shading point and at the two points
+    moved by Filter Width × Cycles' differentials — two orthonormal tangents of the true normal
+    (make_orthonormals) times the pixel footprint — where the Height's subgraph is emitted again,
+    with the position, UVs and attributes moved; then the surface gradient of the differences."""
+    fw = ctx.var("float", ctx.inp(node, "Filter Width"))
+    hc = ctx.var("float", ctx.inp(node, "Height"))
+    saved = {g: ctx.var(t, g) for t, g in _MOVED}
+    d = {}
+    for i, which in enumerate(("x", "y")):
+        d[which] = ctx.var("vec3", f"{fw} * node_bump_differential({saved['g_P']}, {i})")
+        # the same step in screen derivatives, for the UVs and attributes
+        c = ctx.var("vec2", f"node_bump_screen_coefficients({saved['g_P']}, {d[which]})")
+        ctx.line(f"g_P = {saved['g_P']} + {d[which]};")
+        for _, g in _MOVED[1:]:
+            v = f"({_VARYING[g]} + {saved[g]})"
+            ctx.line(f"{g} = {saved[g]} + {c}.x * dFdx{v} + {c}.y * dFdy{v};")
+        d["h" + which] = ctx.var("float", ctx.offset_input(node, "Height", "bump" + which + node.name))
+    for _, g in _MOVED:
+        ctx.line(f"{g} = {saved[g]};")
     dist = ctx.inp(node, "Distance")
     if node.invert:
         dist = f"(-{dist})"
-    return {"Normal": ctx.var("vec3", f"node_bump({height}, {ctx.inp(node, 'Strength')}, {dist}, {_normal(ctx, node)})")}
+    expr = (f"node_bump({hc}, {d['hx']}, {d['hy']}, {d['x']}, {d['y']}, {ctx.inp(node, 'Strength')}, {dist}, "
+            f"{_normal(ctx, node)})")
+    return {"Normal": ctx.var("vec3", expr)}
 
 
 @handler("ShaderNodeFresnel")
