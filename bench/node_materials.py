@@ -190,6 +190,9 @@ def markdown(res, command):
               "positions' shift leaves 0.6° (section 1).",
               "* Tangent-space normal maps use Blender's mikktspace tangents interpolated per vertex "
               "(0.5° from Cycles' in section 1).",
+              "* Light Path knows two kinds of point: the camera's (a camera ray) and a lit surface "
+              "(a diffuse reflection ray of depth 1); a lit surface's Ray Length is its distance to "
+              "the light (the receiver is not known when the RSM is drawn).",
               "* UDIM images: tile 1001 only (Blender's Python API reads no other tile's pixels; a "
               "decoder for the tile files, or per-tile pixel access in bpy, would reach the rest).",
               "* 8-bit images in colour spaces other than sRGB, Non-Color and the linear ones are "
@@ -197,7 +200,7 @@ def markdown(res, command):
               "space (others are warned about).",
               "* Not evaluated (socket defaults, one warning): Texture Coordinate Camera/Window, "
               "Geometry Parametric/Pointiness/Random Per Island, object/instancer/view-layer "
-              "attributes, Light Path, Ambient Occlusion, Bevel, Wireframe, Gabor, script nodes. "
+              "attributes, Ambient Occlusion, Bevel, Wireframe, Gabor, script nodes. "
               "Shader nodes without a form here (Sheen, Toon, Translucent, Glass, Refraction, "
               "Subsurface …) become a diffuse surface of their Color input."]
     return "\n".join(lines) + "\n"

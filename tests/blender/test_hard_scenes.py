@@ -159,11 +159,11 @@ def test_objects_without_materials_and_other_node_trees(demo_scene, tmp_path, ca
     tree.nodes.remove(tree.nodes["Principled BSDF"])
     tree.links.new(diffuse.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
     # a node VSGL does not evaluate: its output is the socket default, named in one warning
-    path = tree.nodes.new("ShaderNodeLightPath")
-    tree.links.new(path.outputs["Is Camera Ray"], diffuse.inputs["Color"])
+    wire = tree.nodes.new("ShaderNodeWireframe")
+    tree.links.new(wire.outputs["Fac"], diffuse.inputs["Color"])
     assert indirect(demo_scene, tmp_path / "m.exr").max() > 0
     out = capfd.readouterr().out
-    assert "Red Wall (ShaderNodeLightPath)" in out
+    assert "Red Wall (ShaderNodeWireframe)" in out
 
 
 def test_4k_frame_within_3_gb(extension_zip, tmp_path):

@@ -105,13 +105,13 @@ def _snapshot(scene):
 
 
 def test_unknown_nodes_are_named_once_with_their_material(vsgl_module):
-    """A Toon BSDF (no form: a diffuse surface of its colour) and a Light Path (its default 0),
+    """A Toon BSDF (no form: a diffuse surface of its colour) and a Wireframe (its default 0),
     each used twice: one warning naming the material and both node types, once each."""
     def build(t):
-        lp = t.nodes.new("ShaderNodeLightPath")
+        lp = t.nodes.new("ShaderNodeWireframe")
         toon = _new_toon(t, lp)
         mix = t.nodes.new("ShaderNodeMixShader")
-        t.links.new(lp.outputs["Is Camera Ray"], mix.inputs["Fac"])
+        t.links.new(lp.outputs["Fac"], mix.inputs["Fac"])
         t.links.new(toon.outputs[0], mix.inputs[1])
         t.links.new(toon.outputs[0], mix.inputs[2])
         return mix.outputs[0]
@@ -119,7 +119,7 @@ def test_unknown_nodes_are_named_once_with_their_material(vsgl_module):
     warnings = [w for w in _snapshot(scene).warnings if "do not evaluate" in w or "does not evaluate" in w]
     assert len(warnings) == 1, warnings
     w = warnings[0]
-    assert "Shader00" in w and w.count("ShaderNodeBsdfToon") == 1 and w.count("ShaderNodeLightPath") == 1
+    assert "Shader00" in w and w.count("ShaderNodeBsdfToon") == 1 and w.count("ShaderNodeWireframe") == 1
 
 
 def _new_toon(t, lp):
@@ -188,3 +188,23 @@ def test_udim_image_reads_tile_1001_and_says_so(vsgl_module, tmp_path):
     srgb = np.array([0.2, 0.5, 0.1])                  # byte sRGB pixels, decoded to linear
     want = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
     np.testing.assert_allclose(gbuf.material.base[gbuf.valid], np.tile(want, (gbuf.valid.sum(), 1)), atol=2e-3)
+
+
+def test_light_path_tells_the_camera_from_the_lit_surfaces(vsgl_module, tmp_path):
+    """Mix Shader by Is Camera Ray: white to the camera, black to the rays that reach a lit
+    surface — what Cycles does, so such a surface bounces nothing."""
+    def build(t):
+        lp = t.nodes.new("ShaderNodeLightPath")
+        black = t.nodes.new("ShaderNodeBsdfDiffuse")
+        black.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        white = t.nodes.new("ShaderNodeBsdfDiffuse")
+        white.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        mix = t.nodes.new("ShaderNodeMixShader")
+        t.links.new(lp.outputs["Is Camera Ray"], mix.inputs["Fac"])
+        t.links.new(black.outputs[0], mix.inputs[1])
+        t.links.new(white.outputs[0], mix.inputs[2])
+        return mix.outputs[0]
+    scene = node_suite.nh.shader_scene([build])
+    _, gbuf, rsms = exported(scene, tmp_path)
+    np.testing.assert_allclose(gbuf.material.base[gbuf.valid], 1.0, atol=1e-6)
+    assert all(r.valid.any() and np.all(r.albedo[r.valid] == 0) for r in rsms)

@@ -61,6 +61,8 @@ void main()
   g_Ng = dot(ng, to_eye) < 0.0 ? -ng : ng;
   g_I = to_eye;
   g_obj = int(v_obj.x + 0.5);
+  g_rsm = flags.y > 0.5 ? 1.0 : 0.0;
+  g_ray_length = eye.w > 0.5 ? abs(dot(eye.xyz - v_pos, eye_axis.xyz)) : length(eye.xyz - v_pos);
   g_duv0 = vec2(0.0);
   g_duv1 = vec2(0.0);
   g_dcol0 = vec4(0.0);

@@ -13,6 +13,9 @@ vec2 g_duv1;
 vec4 g_dcol0;
 vec4 g_dcol1;
 vec3 g_N;
+/* 1 on an RSM face (a lit surface that bounces light), 0 for the camera; the eye's distance */
+float g_rsm;
+float g_ray_length;
 vec3 g_Ng;
 vec3 g_I;
 float g_back;

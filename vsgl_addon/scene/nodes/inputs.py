@@ -76,3 +76,17 @@ def value(ctx, node):
 @handler("ShaderNodeRGB")
 def rgb(ctx, node):
     return {"Color": vec3(node.outputs[0].default_value)}
+
+
+@handler("ShaderNodeLightPath")
+def light_path(ctx, node):
+    """The two kinds of shading point VSGL has: the camera's (a camera ray, depth 0, Ray Length
+    the distance to the eye) and a lit surface that bounces light (an RSM texel: reached by the
+    receiver's diffuse or glossy ray, depth 1 — counted as a diffuse reflection ray, the bounce most
+    of the light takes; its Ray Length, the distance to a receiver, is unknown: the distance to the
+    light is used, and a warning says so)."""
+    if node.outputs["Ray Length"].is_linked:
+        ctx.warn("Light Path Ray Length on lit surfaces is the distance to the light")
+    cam, rsm = "(1.0 - g_rsm)", "g_rsm"
+    return {"Is Camera Ray": cam, "Is Diffuse Ray": rsm, "Is Reflection Ray": rsm, "Ray Depth": rsm,
+            "Diffuse Depth": rsm, "Ray Length": "g_ray_length"}
