@@ -208,3 +208,27 @@ def test_light_path_tells_the_camera_from_the_lit_surfaces(vsgl_module, tmp_path
     _, gbuf, rsms = exported(scene, tmp_path)
     np.testing.assert_allclose(gbuf.material.base[gbuf.valid], 1.0, atol=1e-6)
     assert all(r.valid.any() and np.all(r.albedo[r.valid] == 0) for r in rsms)
+
+
+def test_the_shader_cache_is_bounded_and_keeps_what_is_in_use(vsgl_module):
+    raster, compiler = _mods("gpu.raster"), _mods("scene.nodes.compiler")
+    old, kept = raster.SHADER_CACHE_SIZE, dict(raster._SHADERS)
+    mats = [compiler.compile_material(None, f"bsdf_principled(vec3({0.1 * i}), 0.0, 0.5, 1.5, 0.5, vec3(1.0), "
+                                            "0.0, 0.03, 1.5, vec3(1.0), vec3(0.0))") for i in range(4)]
+    try:
+        raster._SHADERS.clear()
+        raster.SHADER_CACHE_SIZE = 2
+
+        def body():
+            raster._shader(mats[0], False)
+            raster._shader(mats[1], False)
+            raster._shader(mats[0], False)          # in use again: the most recent
+            raster._shader(mats[2], False)          # evicts the least recently used
+        _mods("gpu.context").call_with_gpu_context(body)
+        assert len(raster._SHADERS) <= raster.SHADER_CACHE_SIZE
+        assert (mats[0].key, False) in raster._SHADERS and (mats[2].key, False) in raster._SHADERS
+        assert (mats[1].key, False) not in raster._SHADERS
+    finally:
+        raster.SHADER_CACHE_SIZE = old
+        raster._SHADERS.clear()
+        raster._SHADERS.update(kept)

@@ -14,13 +14,17 @@ Rows are bottom-to-top, as Blender's passes store them.
 """
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from .textures import download, upload
 
-#: compiled raster shaders by (material source hash, raw-input pass): a material whose node tree
-#: did not change is never compiled again (scene/nodes/compiler.py)
-_SHADERS = {}
+#: compiled raster shaders by (material source hash, raw-input pass), least recently used first: a
+#: material whose node tree did not change is never compiled again (scene/nodes/compiler.py); an
+#: editing session's superseded trees are dropped beyond SHADER_CACHE_SIZE
+_SHADERS = OrderedDict()
+SHADER_CACHE_SIZE = 512
 
 _VERT = """
 void main()
@@ -131,7 +135,11 @@ def _shader(compiled, raw):
     source that does not compile falls back to the material's flat socket values, with a message
     (a bug of ours, never the user's: the render goes on)."""
     key = (compiled.key, raw)
-    if key not in _SHADERS:
+    if key in _SHADERS:
+        _SHADERS.move_to_end(key)
+    else:
+        while len(_SHADERS) >= SHADER_CACHE_SIZE:
+            _SHADERS.popitem(last=False)
         try:
             _SHADERS[key] = _create(compiled, raw)
         except Exception as exc:          # noqa: BLE001  (gpu raises plain Exception)
