@@ -53,8 +53,10 @@ def _flat(snap):
     import dataclasses
 
     import bpy
-    from vsgl_addon.scene.materials import compile_flat
-    mats = [compile_flat(bpy.data.materials.get(c.name) if c.name else None) for c in snap.materials]
+    from vsgl_addon.scene.materials import flat_surface
+    from vsgl_addon.scene.nodes import compile_material
+    mats = [compile_material(None, flat_surface(bpy.data.materials.get(c.name) if c.name else None))
+            for c in snap.materials]
     return dataclasses.replace(snap, materials=mats)
 
 

@@ -10,24 +10,21 @@ from .nodes import compile_material
 from .nodes.compiler import lit, vec3
 
 #: the surface of a face without a material (Blender's default: a grey Principled BSDF)
-DEFAULT_SURFACE = ("bsdf_principled(vec3(0.8), 0.0, 0.5, 1.5, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), "
-                   "vec3(0.0))")
+DEFAULT_SURFACE = "bsdf_plain(vec3(0.8), 0.0, 0.5, 1.5, vec3(1.0), vec3(0.0))"
 
 
 def viewport_surface(material):
     """The Bsdf of a material without nodes: its viewport display colour, metallic and roughness."""
     if material is None:
         return DEFAULT_SURFACE
-    return (f"bsdf_principled({vec3(material.diffuse_color[:3])}, {lit(material.metallic)}, "
-            f"{lit(material.roughness)}, 1.5, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), vec3(0.0))")
+    return (f"bsdf_plain({vec3(material.diffuse_color[:3])}, {lit(material.metallic)}, {lit(material.roughness)}, "
+            "1.5, vec3(1.0), vec3(0.0))")
 
 
 def compile_one(material):
     """The CompiledMaterial of one material (None: faces without one); its fallback, should the
     generated shader not compile, is the flat socket values."""
-    compiled = compile_material(material, viewport_surface(material))
-    compiled.fallback = flat_surface(material)
-    return compiled
+    return compile_material(material, viewport_surface(material), flat_surface(material))
 
 
 def material_warnings(materials, compiled):
@@ -63,7 +60,3 @@ def flat_surface(material):
             f"{v('Specular IOR Level')}, {v('Specular Tint')}, {v('Coat Weight')}, {v('Coat Roughness')}, "
             f"{v('Coat IOR')}, {v('Coat Tint')}, vec3(0.0))")
 
-
-def compile_flat(material):
-    """A CompiledMaterial of :func:`flat_surface` (no nodes evaluated)."""
-    return compile_material(None, flat_surface(material))

@@ -101,10 +101,17 @@ Bsdf bsdf_principled(vec3 base, float metallic, float roughness, float ior, floa
   return b;
 }
 
+/* a Principled BSDF of Specular IOR Level 0.5 without coat (Diffuse, Glossy, Metallic, viewport
+ * colours): base, metallic, roughness, IOR (1: no dielectric specular), specular tint, normal */
+Bsdf bsdf_plain(vec3 base, float metallic, float roughness, float ior, vec3 tint, vec3 normal)
+{
+  return bsdf_principled(base, metallic, roughness, ior, 0.5, tint, 0.0, 0.03, 1.5, vec3(1.0), normal);
+}
+
 /* nothing (an unlinked Surface or shader socket): reflects nothing */
 Bsdf bsdf_none()
 {
-  Bsdf b = bsdf_principled(vec3(0.0), 0.0, 0.5, 1.0, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), vec3(0.0));
+  Bsdf b = bsdf_plain(vec3(0.0), 0.0, 0.5, 1.0, vec3(1.0), vec3(0.0));
   b.weight = 0.0;
   return b;
 }

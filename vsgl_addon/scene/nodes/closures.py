@@ -38,19 +38,21 @@ def principled(ctx, node):
 def diffuse(ctx, node):
     """Lambert (Oren–Nayar roughness not modelled): a Principled BSDF without specular (IOR 1)."""
     _warn_unmodelled(ctx, node, (("Roughness", 0.0),), "Diffuse BSDF")
-    expr = (f"bsdf_principled({ctx.inp(node, 'Color')}, 0.0, 0.5, 1.0, 0.5, vec3(1.0), 0.0, 0.03, 1.5, "
-            f"vec3(1.0), {_normal(ctx, node)})")
-    return {"BSDF": ctx.var("Bsdf", expr)}
+    return {"BSDF": ctx.var("Bsdf", _diffuse_surface(ctx.inp(node, "Color"), _normal(ctx, node)))}
+
+
+def _diffuse_surface(color, normal):
+    """A Lambert surface: a Principled BSDF of IOR 1 (no specular)."""
+    return f"bsdf_plain({color}, 0.0, 0.5, 1.0, vec3(1.0), {normal})"
 
 
 @handler("ShaderNodeBsdfGlossy", "ShaderNodeBsdfAnisotropic")
 def glossy(ctx, node):
-    _warn_unmodelled(ctx, node, (("Anisotropy", 0.0),), "Glossy BSDF")
     """A GGX lobe of the node's colour: a metallic Principled with that colour as F0 and a white
     edge tint — Cycles' Glossy BSDF is that F82 conductor (its Glossy Color matches to 5e-4,
     docs/node_materials.md)."""
-    expr = (f"bsdf_principled({ctx.inp(node, 'Color')}, 1.0, {ctx.inp(node, 'Roughness')}, 1.5, 0.5, "
-            f"vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), {_normal(ctx, node)})")
+    _warn_unmodelled(ctx, node, (("Anisotropy", 0.0),), "Glossy BSDF")
+    expr = f"bsdf_plain({ctx.inp(node, 'Color')}, 1.0, {ctx.inp(node, 'Roughness')}, 1.5, vec3(1.0), {_normal(ctx, node)})"
     return {"BSDF": ctx.var("Bsdf", expr)}
 
 
@@ -64,8 +66,7 @@ def metallic(ctx, node):
         tint = "vec3(1.0)"
     else:
         base, tint = ctx.inp(node, "Base Color"), ctx.inp(node, "Edge Tint")
-    expr = (f"bsdf_principled({base}, 1.0, {ctx.inp(node, 'Roughness')}, 1.5, 0.5, {tint}, 0.0, 0.03, 1.5, "
-            f"vec3(1.0), {_normal(ctx, node)})")
+    expr = f"bsdf_plain({base}, 1.0, {ctx.inp(node, 'Roughness')}, 1.5, {tint}, {_normal(ctx, node)})"
     return {"BSDF": ctx.var("Bsdf", expr)}
 
 
@@ -93,6 +94,6 @@ def unknown_shader(ctx, node):
     color = ctx.inp(node, "Color") if any(s.identifier == "Color" for s in node.inputs) else None
     if color is None:
         return {}
-    expr = (f"bsdf_principled({color}, 0.0, 0.5, 1.0, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), "
-            f"{_normal(ctx, node) if any(s.identifier == 'Normal' for s in node.inputs) else 'vec3(0.0)'})")
+    normal = _normal(ctx, node) if any(s.identifier == "Normal" for s in node.inputs) else "vec3(0.0)"
+    expr = _diffuse_surface(color, normal)
     return {out.identifier: ctx.var("Bsdf", expr) for out in node.outputs if out.type == "SHADER"}

@@ -101,7 +101,8 @@ class Context:
     def __init__(self, material):
         self.material = material
         self.lines = []
-        self.values = {}            # (frame of group nesting, node, output identifier) → expr
+        #: (scope, node name) → {output identifier: expr} of every node emitted (:meth:`scope`)
+        self.values = {}
         self.counter = 0
         self.needs = Needs()
         self.warned = set()
@@ -177,8 +178,10 @@ class Context:
 
     # ---- inputs ---------------------------------------------------------------------------
     def linked(self, node, ident):
+        """Whether input ``ident`` is fed by a node (through reroutes and muted nodes). Emits
+        nothing: asking about an input the handler then ignores costs no code."""
         sock = _input(node, ident)
-        return sock is not None and _source(self, sock) is not None
+        return sock is not None and sock.is_linked and _follow(sock.links[0]) is not None
 
     def inp(self, node, ident, want=None):
         """GLSL expression of input ``ident`` (identifier, else name) of ``node``, in the socket's
@@ -201,6 +204,12 @@ class Context:
             return self.inp(node, ident)
         finally:
             self.offset = self.offset[:-1]
+
+    def scope(self, name):
+        """The key of ``name`` (a node, or a group node's frame) in the current group frame and at
+        the current bump offset: each (frame, offset) pair evaluates a node once."""
+        frame = self.frames[-1][0]
+        return ((frame, self.offset) if self.offset else frame, name)
 
     def default(self, node, ident):
         """The Python value of an input's default (for constant parameters)."""
@@ -273,7 +282,7 @@ def _source(ctx, sock):
 
 def output_value(ctx, node, out):
     """(expr, GLSL type, socket type) of one output of a node, emitting the node on first use."""
-    frame_key, bindings, group = ctx.frames[-1]
+    bindings, group = ctx.frames[-1][1:]
     gtype = GLSL_TYPE.get(out.type, "float")
     if node.type == "GROUP_INPUT":
         bound = bindings.get(out.identifier) if bindings else None
@@ -285,7 +294,7 @@ def output_value(ctx, node, out):
             finally:
                 ctx.frames.append(top)
         return bound if bound is not None else (_zero(gtype), gtype, out.type)
-    key = ((frame_key, ctx.offset) if ctx.offset else frame_key, node.name)
+    key = ctx.scope(node.name)
     if key not in ctx.values:
         ctx.values[key] = _emit(ctx, node)
     outs = ctx.values[key]
@@ -320,7 +329,7 @@ def _emit_group(ctx, node):
         # bind the caller's value as a variable, so the group body uses it as often as it likes
         expr = ctx.inp(node, sock.identifier)
         bindings[sock.identifier] = (expr if gtype == "Bsdf" else ctx.var(gtype, expr), gtype, sock.type)
-    frame_key = (ctx.frames[-1][0], ctx.offset, node.name) if ctx.offset else (ctx.frames[-1][0], node.name)
+    frame_key = ctx.scope(node.name)
     outputs = [n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output] or \
               [n for n in tree.nodes if n.type == "GROUP_OUTPUT"]
     ctx.frames.append((frame_key, bindings, node))
@@ -349,9 +358,10 @@ def active_output(tree):
     return outs[0] if outs else None
 
 
-def compile_material(material, fallback):
-    """The :class:`CompiledMaterial` of a bpy Material. ``fallback``: the Bsdf GLSL expression
-    of a material without a node tree (its viewport colour and roughness)."""
+def compile_material(material, surface, fallback=None):
+    """The :class:`CompiledMaterial` of a bpy Material. ``surface``: the Bsdf GLSL expression of
+    a material without a node tree or output (its viewport colour and roughness); ``fallback``:
+    the one used should the generated shader not compile (default: ``surface``)."""
     ctx = Context(material)
     body = None
     tree = getattr(material, "node_tree", None) if material is not None else None
@@ -362,9 +372,9 @@ def compile_material(material, fallback):
             src = _source(ctx, sock) if sock is not None else None
             body = "bsdf_none()" if src is None else convert(src[0], src[1], "Bsdf")
     if body is None:
-        body = fallback
+        body = surface
     src = "Bsdf vsgl_material()\n{\n" + "\n".join(ctx.lines) + f"\n  return {body};\n}}\n"
     # what the source does not show but the shader depends on: the images' layouts
     sig = "".join(f"// img{i}: {r.signature}\n" for i, r in enumerate(ctx.needs.images))
     return CompiledMaterial(material.name if material is not None else None, sig + src, ctx.needs,
-                            list(ctx.warnings), list(ctx.unknown), fallback)
+                            list(ctx.warnings), list(ctx.unknown), surface if fallback is None else fallback)
