@@ -190,8 +190,12 @@ def check_current(ctx, node, mapping, count):
                 return
 
 
-def apply_curves(ctx, node, mapping, value, count, combined):
-    """Cycles' svm_node_curves on a vec3: each component looks up its own channel."""
+def mixed_curves(ctx, node, ident, count, combined):
+    """Cycles' svm_node_curves on the vec3 input ``ident``: each component looks up its own
+    channel (after the combined curve where ``combined``), mixed with the input by Fac."""
+    value = ctx.var("vec3", ctx.inp(node, ident))
+    fac = ctx.inp(node, "Fac")
+    mapping = node.mapping
     check_current(ctx, node, mapping, count)
     rows, lo, hi = curves_table(mapping, count, combined)
     tbl = table_var(ctx, rows)
@@ -201,16 +205,14 @@ def apply_curves(ctx, node, mapping, value, count, combined):
     r = table_lookup(ctx, tbl, TABLE + 1, f"{rel}.x", True, ext)
     g = table_lookup(ctx, tbl, TABLE + 1, f"{rel}.y", True, ext)
     b = table_lookup(ctx, tbl, TABLE + 1, f"{rel}.z", True, ext)
-    return ctx.var("vec3", f"vec3({r}.x, {g}.y, {b}.z)")
+    out = ctx.var("vec3", f"vec3({r}.x, {g}.y, {b}.z)")
+    return ctx.var("vec3", f"(1.0 - {fac}) * {value} + {fac} * {out}")
 
 
 @handler("ShaderNodeRGBCurve")
 def rgb_curves(ctx, node):
     """RGB Curves: the combined (C) curve, then each channel's, mixed with the input by Fac."""
-    color = ctx.var("vec3", ctx.inp(node, "Color"))
-    fac = ctx.inp(node, "Fac")
-    out = apply_curves(ctx, node, node.mapping, color, 4, True)
-    return {"Color": ctx.var("vec3", f"(1.0 - {fac}) * {color} + {fac} * {out}")}
+    return {"Color": mixed_curves(ctx, node, "Color", 4, True)}
 
 
 # ---- adjustments ---------------------------------------------------------------------------------

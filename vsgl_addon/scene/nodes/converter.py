@@ -5,7 +5,7 @@ vector.py registers one) and Vector Rotate.
 The results matched are Cycles' (intern/cycles/kernel/svm/{math,math_util,clamp,map_range,
 mapping_util,vector_rotate,blackbody,ramp,convert}.h). Operations are chosen in Python, so each
 node compiles to the one expression it needs."""
-from .color import TABLE, apply_curves, check_current, curves_table, table_lookup, table_var
+from .color import TABLE, check_current, mixed_curves, curves_table, table_lookup, table_var
 from .compiler import lit
 from .registry import HANDLERS, handler
 
@@ -225,10 +225,7 @@ def float_curve(ctx, node):
 @handler("ShaderNodeVectorCurve")
 def vector_curves(ctx, node):
     """Vector Curves (svm_node_curves over the X, Y, Z curves), mixed with the input by Fac."""
-    vec = ctx.var("vec3", ctx.inp(node, "Vector"))
-    fac = ctx.inp(node, "Fac")
-    out = apply_curves(ctx, node, node.mapping, vec, 3, False)
-    return {"Vector": ctx.var("vec3", f"(1.0 - {fac}) * {vec} + {fac} * {out}")}
+    return {"Vector": mixed_curves(ctx, node, "Vector", 3, False)}
 
 
 def mapping(ctx, node):
