@@ -82,9 +82,8 @@ def _geometry(snapshot, origin):
            "nor": snapshot.normals[order].astype(np.float32), "obj": obj[order],
            "groups": groups, "images": snapshot.images, "gpu_images": {},
            "objects": snapshot.objects, "origin": np.asarray(origin, np.float64)}
-    for name, k in (("uv0", 2), ("uv1", 2), ("col0", 4), ("col1", 4), ("tan", 4)):
-        a = snapshot.attributes.get(name)
-        out[name] = a[order] if a is not None else np.zeros((n, k), np.float32)
+    for name, a in snapshot.attributes.items():      # only the slots some material reads
+        out[name] = a[order]
     return out
 
 

@@ -18,6 +18,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ..scene.export import OBJECT_TEXELS
 from .textures import download, upload
 
 #: compiled raster shaders by (material source hash, raw-input pass), least recently used first: a
@@ -236,10 +237,6 @@ def _object_texture(geometry):
             table = np.zeros((1, OBJECT_TEXELS, 4), np.float32)
         cache["__objects__"] = upload(table, OBJECT_TEXELS, table.shape[0])
     return cache["__objects__"]
-
-
-#: texels per object row of the object table (scene/export.object_rows)
-OBJECT_TEXELS = 10
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,

@@ -134,7 +134,6 @@ def _mesh_arrays(obj, matrix, needs):
         me.loop_triangles.foreach_get("material_index", mat_i)
         cn = np.empty(len(me.loops) * 3, np.float32)
         me.corner_normals.foreach_get("vector", cn)
-        slots = [s.material for s in obj.material_slots]
         uvs = {}
         active_uv = None
         for layer in me.uv_layers:
@@ -183,12 +182,16 @@ def _mesh_arrays(obj, matrix, needs):
             t = _uv_tangents(p_obj, uvs[active_uv if name is None else name]).astype(np.float32)
         w = t[:, :3].astype(np.float64) @ lin.T
         tangents[name] = np.concatenate([w, t[:, 3:4] * handed], 1).astype(np.float32)
-    return {"p": p, "n": n, "mat": np.repeat(mat_i, 3), "slots": slots, "uvs": uvs, "colors": colors,
+    return {"p": p, "n": n, "mat": np.repeat(mat_i, 3), "uvs": uvs, "colors": colors,
             "tangents": tangents, "texspace": texspace}
 
 
+#: texels per row of the object table (node_common.glsl node_object_texel)
+OBJECT_TEXELS = 10
+
+
 def object_row(obj, inst, matrix, texspace):
-    """One row of the object table (gpu/raster.OBJECT_TEXELS texels, node_common.glsl): the
+    """One row of the object table (:data:`OBJECT_TEXELS` texels, node_common.glsl): the
     world → object and object → world 3×4 matrices, location + random, colour, texture space
     location + pass index, texture space size. Random is Cycles' object random number: the
     object's random id / (2³² − 1) (scene/object.cpp), the id being an instance's random_id, or
@@ -198,7 +201,7 @@ def object_row(obj, inst, matrix, texspace):
         inv = np.linalg.inv(m)
     except np.linalg.LinAlgError:
         inv = np.eye(4)
-    row = np.zeros((10, 4), np.float64)
+    row = np.zeros((OBJECT_TEXELS, 4), np.float64)
     row[0:3] = inv[:3]
     row[3:6] = m[:3]
     row[6, :3] = m[:3, 3]
@@ -314,7 +317,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
         positions, normals = np.zeros((0, 3)), np.zeros((0, 3))
         rows, obj_rows = np.zeros(0, np.int64), np.zeros(0, np.int32)
         corner_class = np.zeros(0, np.uint8)
-        objects = np.zeros((0, 10, 4), np.float32)
+        objects = np.zeros((0, OBJECT_TEXELS, 4), np.float32)
     # NaN / degenerate triangles never reach the rasterizer (hard scenes, issue 6)
     tri_ok = np.all(np.isfinite(positions.reshape(-1, 3, 3)), axis=(1, 2)) if len(positions) else np.zeros(0, bool)
     keep = np.repeat(tri_ok, 3)

@@ -21,9 +21,12 @@ def normal_map(ctx, node):
     return {"Normal": ctx.var("vec3", f"node_normal_map_strength({n}, {strength})")}
 
 
-#: the geometry globals a bump offset moves (node_common.glsl): position, UV and attribute offsets
-_MOVED = (("vec3", "g_P"), ("vec2", "g_duv0"), ("vec2", "g_duv1"), ("vec4", "g_dcol0"), ("vec4", "g_dcol1"))
-_VARYING = {"g_duv0": "v_uv0", "g_duv1": "v_uv1", "g_dcol0": "v_col0", "g_dcol1": "v_col1"}
+def _moved(ctx):
+    """(GLSL type, global, its varying) a bump offset moves (node_common.glsl): the position, and
+    the offsets of the UV maps and attributes the material reads (their slots are known once the
+    height has been compiled at the shading point)."""
+    return ([("vec3", "g_P", None)] + [("vec2", f"g_duv{i}", f"v_uv{i}") for i in range(len(ctx.needs.uv))]
+            + [("vec4", f"g_dcol{i}", f"v_col{i}") for i in range(len(ctx.needs.color))])
 
 
 @handler("ShaderNodeBump")
@@ -34,18 +37,19 @@ def bump(ctx, node):
     with the position, UVs and attributes moved; then the surface gradient of the differences."""
     fw = ctx.var("float", ctx.inp(node, "Filter Width"))
     hc = ctx.var("float", ctx.inp(node, "Height"))
-    saved = {g: ctx.var(t, g) for t, g in _MOVED}
+    moved = _moved(ctx)
+    saved = {g: ctx.var(t, g) for t, g, _ in moved}
     d = {}
     for i, which in enumerate(("x", "y")):
         d[which] = ctx.var("vec3", f"{fw} * node_bump_differential({saved['g_P']}, {i})")
         # the same step in screen derivatives, for the UVs and attributes
         c = ctx.var("vec2", f"node_bump_screen_coefficients({saved['g_P']}, {d[which]})")
         ctx.line(f"g_P = {saved['g_P']} + {d[which]};")
-        for _, g in _MOVED[1:]:
-            v = f"({_VARYING[g]} + {saved[g]})"
+        for _, g, varying in moved[1:]:
+            v = f"({varying} + {saved[g]})"
             ctx.line(f"{g} = {saved[g]} + {c}.x * dFdx{v} + {c}.y * dFdy{v};")
         d["h" + which] = ctx.var("float", ctx.offset_input(node, "Height", "bump" + which + node.name))
-    for _, g in _MOVED:
+    for _, g, _ in moved:
         ctx.line(f"{g} = {saved[g]};")
     dist = ctx.inp(node, "Distance")
     if node.invert:
