@@ -101,21 +101,30 @@ def _principled(tree, **inputs):
     return _new(tree, "ShaderNodeBsdfPrincipled", **inputs)
 
 
+def _group_node(tree, name, socket_in, socket_out, body):
+    """A group node in ``tree`` of the node group ``name`` (made once per file: one input and one
+    output socket, (name, NodeSocket type) each; ``body(group, group_input, group_output)`` links
+    them)."""
+    g = bpy.data.node_groups.get(name)
+    if g is None:
+        g = bpy.data.node_groups.new(name, "ShaderNodeTree")
+        g.interface.new_socket(socket_in[0], in_out="INPUT", socket_type=socket_in[1])
+        g.interface.new_socket(socket_out[0], in_out="OUTPUT", socket_type=socket_out[1])
+        body(g, g.nodes.new("NodeGroupInput"), g.nodes.new("NodeGroupOutput"))
+    node = tree.nodes.new("ShaderNodeGroup")
+    node.node_tree = g
+    return node
+
+
 def _group(tree):
     """A node group around a Principled BSDF, its Base Color a group input."""
-    g = bpy.data.node_groups.get("SuiteGroup")
-    if g is None:
-        g = bpy.data.node_groups.new("SuiteGroup", "ShaderNodeTree")
-        g.interface.new_socket("Color", in_out="INPUT", socket_type="NodeSocketColor")
-        g.interface.new_socket("Shader", in_out="OUTPUT", socket_type="NodeSocketShader")
-        gi, go = g.nodes.new("NodeGroupInput"), g.nodes.new("NodeGroupOutput")
+    def body(g, gi, go):
         b = _principled(g, Roughness=0.35, Metallic=0.2)
         rr = g.nodes.new("NodeReroute")
         g.links.new(gi.outputs["Color"], rr.inputs[0])
         g.links.new(rr.outputs[0], b.inputs["Base Color"])
         g.links.new(b.outputs["BSDF"], go.inputs["Shader"])
-    node = tree.nodes.new("ShaderNodeGroup")
-    node.node_tree = g
+    node = _group_node(tree, "SuiteGroup", ("Color", "NodeSocketColor"), ("Shader", "NodeSocketShader"), body)
     rgb = tree.nodes.new("ShaderNodeRGB")
     rgb.outputs[0].default_value = (0.2, 0.5, 0.7, 1.0)
     tree.links.new(rgb.outputs[0], node.inputs["Color"])
@@ -149,16 +158,10 @@ def _bump_noise(tree):
 def _bump_group(tree):
     """A node group whose Bump reads its Height from a Group Input: at the bump's offsets the
     caller's value is evaluated again, in the caller's frame."""
-    g = bpy.data.node_groups.get("SuiteBump")
-    if g is None:
-        g = bpy.data.node_groups.new("SuiteBump", "ShaderNodeTree")
-        g.interface.new_socket("Height", in_out="INPUT", socket_type="NodeSocketFloat")
-        g.interface.new_socket("Normal", in_out="OUTPUT", socket_type="NodeSocketVector")
-        gi, go = g.nodes.new("NodeGroupInput"), g.nodes.new("NodeGroupOutput")
+    def body(g, gi, go):
         b = _new(g, "ShaderNodeBump", Height=gi.outputs["Height"], Distance=0.3, Strength=1.0)
         g.links.new(b.outputs["Normal"], go.inputs["Normal"])
-    node = tree.nodes.new("ShaderNodeGroup")
-    node.node_tree = g
+    node = _group_node(tree, "SuiteBump", ("Height", "NodeSocketFloat"), ("Normal", "NodeSocketVector"), body)
     t = _tex(tree, "suite_bump", tree.nodes.new("ShaderNodeTexCoord").outputs["UV"], interpolation="Cubic",
              extension="EXTEND")
     tree.links.new(t.outputs["Color"], node.inputs["Height"])
