@@ -11,7 +11,7 @@ import numpy as np
 
 from . import backend, direct
 from .pipeline import run_frame
-from .properties import frame_settings
+from .properties import frame_settings, world_samples
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
 
 PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLOR"),
@@ -51,7 +51,8 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 self.report({"WARNING"}, PANORAMIC_MESSAGE)
                 return self._write({}, w, h, layer, transparent)
             self.update_stats("", "VSGL | exporting scene")
-            snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region)
+            snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region,
+                                    world_samples(scene))
             if self.test_break():
                 return self._write({}, w, h, layer, transparent)
             stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None

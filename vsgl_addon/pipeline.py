@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import emitters
 from .core import culling, principled, reference, shading, vsgl
 from .core import visibility as cvis
 from .core.numerics import normalize
@@ -27,6 +28,7 @@ class FrameSettings:
     precision: str = "float32"
     backend: str = "numpy"
     fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
+    emitter_pieces: int | None = None  # pieces per side of every area emitter; None: the near-field rule
     rough_cutoff: float | None = 0.2025  # GGX α (roughness 0.45) from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
     cull_tolerance: float | None = None  # per-tile VSGL culling at error ≤ ε·L_ref (core.culling); None: off
@@ -36,6 +38,9 @@ class FrameSettings:
     visibility_maps: int = 32       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
 
+
+NO_SOURCE = ("No light or emissive surface casts VSGL indirect light: indirect passes are black "
+             "(spot, point, sun and area lights and emissive materials do)")
 
 #: Quality presets: (RSM resolution, VSGL count per light), importance clustering.
 QUALITY_PRESETS = {"DRAFT": (64, 16), "STANDARD": (128, 64), "HIGH": (256, 256)}
@@ -109,7 +114,7 @@ def receiver_faces(snapshot, faces):
         return faces
     bouncing = sorted(classes - {3})         # hidden from both: it bounces nothing (still occludes)
     return [dict(f, receiver_class=c, receivers=(0.0 if c & 1 else 1.0, 0.0 if c & 2 else 1.0),
-                 budget_share=1.0 / len(bouncing)) for f in faces for c in bouncing]
+                 budget_share=f.get("budget_share", 1.0) / len(bouncing)) for f in faces for c in bouncing]
 
 
 def _material(img):
@@ -124,7 +129,8 @@ def rsm_from_image(face, img):
     n = face["resolution"]
     ok = img["covered"]
     pos = img["position"][:, :3].astype(np.float64)
-    flux, to_light = face_flux(face, pos)
+    nor = normalize(img["normal"][:, :3].astype(np.float64))
+    flux, to_light = face_flux(face, pos, nor)
     return vsgl.RSM(pos, normalize(img["normal"][:, :3].astype(np.float64)), img["albedo"][:, :3],
                     img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok,
                     material=_material(img), components=face["light"].get("components", (1.0, 1.0)),
@@ -187,14 +193,17 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if snapshot.camera is None:
         messages.append("The scene has no camera: VSGL passes are black")
         return FrameResult(_passes(zeros, zeros, None, w, h), timings, {}, messages)
-    if not snapshot.lights:
-        messages.append("No spot, point or sun light casts VSGL indirect light: indirect passes are black")
     reference = settings.indirect == "reference"
     glsl = settings.backend == "glsl" and not reference
     read = not glsl or keep_intermediates
     _check(should_stop)
     t0 = time.perf_counter()
     geometry = _geometry(snapshot, origin)
+    snapshot, emitter_messages = emitters.prepare(snapshot, raster, geometry, origin, settings.fit_rsm,
+                                                  settings.emitter_pieces)
+    messages += emitter_messages
+    if not snapshot.lights:
+        messages.append(NO_SOURCE)
     cam_img = raster_camera(snapshot, raster, origin, geometry, read=read, material=reference)
     if read:
         gbuf = gbuffer_from_image(snapshot, origin, cam_img)
@@ -210,6 +219,9 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         del pos, nrm
         gbuf = None
     faces = receiver_faces(snapshot, rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm))
+    if not reference and settings.visibility != "off":
+        for f in faces:       # an emissive surface shadows its own bounce (core.lights.near_field_flux)
+            f["emitter_occludes"] = f["light"].get("shape") == "PATCH"
     images = []
     for f in faces:
         _check(should_stop)
@@ -330,6 +342,7 @@ def frame_buffers(snapshot, raster, settings):
     lo, hi = snapshot.bounds()
     origin = 0.5 * (lo + hi)
     geometry = _geometry(snapshot, origin)
+    snapshot = emitters.prepare(snapshot, raster, geometry, origin, settings.fit_rsm, settings.emitter_pieces)[0]
     gbuf = None
     if snapshot.camera is not None:
         gbuf = gbuffer_from_image(snapshot, origin, raster_camera(snapshot, raster, origin, geometry,

@@ -49,6 +49,15 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     ], default="AUTO")
     fit_rsm: BoolProperty(name="Fit RSM to Lit Geometry", default=True,
                           description="Fit each RSM face to the geometry it sees and skip faces that see none")
+    world_bounce: BoolProperty(name="World Bounce", default=True,
+                               description="The world (a constant colour or an equirectangular HDRI) "
+                                           "lights the scene's bounce as a few suns sampled from it")
+    world_samples: IntProperty(name="World Suns", default=8, min=1, max=64,
+                               description="Suns the world is cut into (cells of equal power); they "
+                                           "share one light's VSGL budget")
+    emitter_pieces: IntProperty(name="Emitter Pieces", default=0, min=0, max=8,
+                                description="Pieces per side each area light and emissive patch is cut "
+                                            "into (0: by the near-field rule, docs/area_lights.md)")
     # default 0.45 by measurement: the ASG × SG product loses 8–25 % of a lobe as wide as
     # r ≥ 0.7 (bench/diffuse_emission.py --rough) and is 15 % high / 20 % low at r = 0.5 on the
     # material sweep's floor (30–60° / 10° elevation), where the BRDF at the light's axis is
@@ -108,6 +117,12 @@ def unregister():
         bpy.utils.unregister_class(c)
 
 
+def world_samples(scene):
+    """Suns the world is exported as (scene/world.py): 0 with World Bounce off."""
+    s = scene.vsgl
+    return s.world_samples if s.world_bounce else 0
+
+
 def frame_settings(scene):
     """Scene properties → :class:`pipeline.FrameSettings` (quality presets resolved here)."""
     from .pipeline import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
@@ -123,6 +138,7 @@ def frame_settings(scene):
     return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level,
                          vsgl_count=count, model=s.model, precision=s.precision,
                          backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
+                         emitter_pieces=s.emitter_pieces or None,
                          rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2,
                          cull_tolerance=s.cull_tolerance if s.tile_culling else None,
                          visibility="maps" if s.indirect_shadows else "off",

@@ -60,6 +60,11 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
             elif s.clustering == "tiles":
                 lay.prop(s, "level")
         lay.prop(s, "fit_rsm")
+        lay.prop(s, "emitter_pieces")
+        lay.prop(s, "world_bounce")
+        row = lay.row()
+        row.active = s.world_bounce
+        row.prop(s, "world_samples")
         lay.prop(s, "rough_shortcut")
         lay.prop(s, "tile_culling")
         if s.tile_culling:

@@ -125,17 +125,21 @@ def test_two_frame_animation(demo_scene, tmp_path):
     assert np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and not np.allclose(a, b)
 
 
-@pytest.mark.parametrize("case", ["no_camera", "no_light", "area_light", "empty"])
+@pytest.mark.parametrize("case", ["no_camera", "no_light", "dark_area_light", "empty"])
 def test_bad_input_gives_a_message_and_a_valid_image(demo_scene, tmp_path, capfd, case):
     demo_scene.vsgl.direct_source = "NONE"
-    expect = {"no_camera": None, "no_light": "No spot, point or sun light",
-              "area_light": "skipped: Spot (area)", "empty": "No spot, point or sun light"}[case]
+    expect = {"no_camera": None, "no_light": "No light or emissive surface casts",
+              "dark_area_light": "No light or emissive surface casts",
+              "empty": "No light or emissive surface casts"}[case]
     if case == "no_camera":
         demo_scene.camera = None
     elif case == "no_light":
         bpy.data.objects.remove(bpy.data.objects["Spot"])
-    elif case == "area_light":
+        demo_scene.world = None           # the demo's dim world would light the bounce
+    elif case == "dark_area_light":       # an area light of zero size emits nothing
         bpy.data.objects["Spot"].data.type = "AREA"
+        bpy.data.objects["Spot"].data.size = 0.0
+        demo_scene.world = None
     else:
         for ob in list(demo_scene.collection.objects):
             if ob.type != "CAMERA":

@@ -30,6 +30,7 @@ def rendered_indirect(scene, path):
 
 
 def test_export_holds_the_frame_inputs(demo_scene, tmp_path):
+    demo_scene.vsgl.world_bounce = False      # the spot's face alone (the world's suns: test_area_lights.py)
     origin, gbuf, rsms = exported(demo_scene, tmp_path)
     assert gbuf is not None and len(gbuf) == 32 * 18 and gbuf.valid.any()
     assert len(rsms) == 1 and rsms[0].shape == (32, 32)

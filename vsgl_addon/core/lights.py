@@ -73,3 +73,205 @@ def sun_texel_flux(n_texels, texel_size, irradiance_rgb, sun_direction):
 def square_frustum_solid_angle(fov):
     """Solid angle of a square pyramid of full angle φ: ``4 asin(sin²(φ/2))`` (hard case 20)."""
     return 4.0 * np.arcsin(np.sin(0.5 * fov) ** 2)
+
+
+# ---- area lights and emissive patches (viewport-and-lights.md §3, principled.md §5) ----------
+
+def spread_normalization(spread):
+    """Cycles' spread constants ``(tan(s/2), k)``, ``k = 1/(tan(s/2) − s/2)`` — the Taylor form
+    ``3/(s/2)³`` below s/2 = 0.05 (``scene/light.cpp``) — or None for s ≥ π, where g ≡ 1."""
+    half = 0.5 * float(spread)
+    if half >= 0.5 * np.pi - 1e-6:
+        return None
+    half = max(half, 1e-4)
+    tan_half = np.tan(half)
+    k = 3.0 / half ** 3 if half <= 0.05 else 1.0 / (tan_half - half)
+    return float(tan_half), float(k)
+
+
+def spread_profile(cos_theta, spread):
+    """Cycles' spread attenuation ``g(θ) = max((tan(s/2) − tan θ)·k, 0)`` (``area.h``
+    ``area_light_spread_attenuation``), θ from the light's normal; 0 behind the light (one-sided).
+    ``∫ g cos θ dω = π`` over the hemisphere for every s: the spread narrows the beam, the power
+    stays P."""
+    c = asf(cos_theta)
+    front = c > 0.0
+    norm = spread_normalization(spread)
+    if norm is None:
+        return front.astype(np.float64)
+    tan_half, k = norm
+    cc = np.where(front, c, 1.0)
+    tan_t = np.sqrt(np.maximum(1.0 - cc * cc, 0.0)) / cc
+    return np.where(front, np.maximum((tan_half - tan_t) * k, 0.0), 0.0)
+
+
+def area_texel_flux(positions, centre, emit_axis, face_axis, fov, resolution, radiance_area, spread,
+                    window=1.0, near=None):
+    """Incident flux (RGB) of the texels of one perspective RSM face of an area emitter piece.
+
+    The piece (area A, radiance L, normal ``emit_axis``) seen from far away is a point of radiant
+    intensity ``I(θ) = L·A·cos θ·g(θ)`` (viewport-and-lights.md §3.1), θ between the ray and the
+    normal: ``radiance_area`` = L·A (RGB, W/sr). The texel's flux is ``I(θ)·Δω``
+    (:func:`perspective_texel_solid_angle`). ``near = (normals, polygon, area, occluding)``:
+    integrated over the piece's rectangle instead (:func:`near_field_flux`; spread π only). Also
+    returns the direction to the piece's centre.
+    """
+    omega, _ = perspective_texel_solid_angle(positions, centre, face_axis, fov, resolution, window)
+    p = asf(positions)
+    ray = normalize(p - np.asarray(centre, np.float64))
+    ce = dot(ray, np.asarray(emit_axis, np.float64))
+    intensity = np.maximum(ce, 0.0) * spread_profile(ce, spread) * omega
+    flux = intensity[..., None] * np.asarray(radiance_area, np.float64)
+    if near is not None and spread_normalization(spread) is None:
+        flux = near_field_flux(flux, p, *near[:1], centre, emit_axis, *near[1:])
+    return flux, -ray
+
+
+def disk_strata(k):
+    """k² points of the unit disk, one per cell of a k×k grid of the square mapped to the disk by
+    Shirley and Chiu's concentric map (equal-area: every cell maps to a region of area π/k²)."""
+    t = (np.arange(k) + 0.5) / k * 2.0 - 1.0
+    a, b = (x.ravel() for x in np.meshgrid(t, t, indexing="ij"))
+    first = np.abs(a) > np.abs(b)
+    r = np.where(first, a, b)
+    safe = np.where(r == 0.0, 1.0, r)
+    phi = np.where(first, 0.25 * np.pi * b / safe, 0.5 * np.pi - 0.25 * np.pi * a / safe)
+    return np.stack([r * np.cos(phi), r * np.sin(phi)], -1)
+
+
+def area_light_pieces(shape, size_u, size_v, k):
+    """The k×k stratified pieces of a Blender area light: offsets ``(k², 2)`` from its centre along
+    its local X and Y, and the area of each (the light's area A / k²: A = su·sv, or π/4·su·sv for
+    DISK and ELLIPSE, principled.md §5). Rectangles are cut into a k×k grid, ellipses into k²
+    equal-area cells of the concentric map."""
+    if shape in ("DISK", "ELLIPSE"):
+        area = 0.25 * np.pi * size_u * size_v
+        off = disk_strata(k) * 0.5 * np.array([size_u, size_v])
+    else:
+        area = size_u * size_v
+        t = ((np.arange(k) + 0.5) / k - 0.5)
+        a, b = (x.ravel() for x in np.meshgrid(t, t, indexing="ij"))
+        off = np.stack([a * size_u, b * size_v], -1)
+    return off, area / (k * k)
+
+
+#: pieces rule for a narrow spread: a piece no wider than NEAR_FIELD_RATIO × the beam's width at the
+#: distance within which NEAR_FIELD_QUANTILE of the flux lands; at most NEAR_FIELD_MAX per side
+NEAR_FIELD_RATIO = 1.0
+NEAR_FIELD_QUANTILE = 0.1
+NEAR_FIELD_MAX = 4
+
+
+def weighted_quantile(values, weights, q):
+    """The q-quantile of ``values`` under non-negative ``weights`` (0 if they sum to 0)."""
+    v, w = np.asarray(values, np.float64).ravel(), np.asarray(weights, np.float64).ravel()
+    keep = w > 0
+    if not keep.any():
+        return 0.0
+    order = np.argsort(v[keep])
+    c = np.cumsum(w[keep][order])
+    return float(v[keep][order][min(int(np.searchsorted(c, q * c[-1])), c.size - 1)])
+
+
+def near_field_splits(size, spread, distances, weights, ratio=NEAR_FIELD_RATIO, quantile=NEAR_FIELD_QUANTILE,
+                      k_max=NEAR_FIELD_MAX):
+    """Pieces per side k of an emitter of largest side ``size``.
+
+    Spread π (a Lambertian emitter): 1 — :func:`near_field_flux` integrates each texel's flux over
+    the emitter's rectangle, exact at any distance, so the far-field error pieces would fix is not
+    there (measured: more pieces only coarsen each piece's RSM and VSGL budget,
+    docs/area_lights.md). A narrower spread s is a beam as wide as the light itself near it, not a
+    cone from its centre, and has no such closed form: the smallest k with
+    ``size/k ≤ ratio·d_q·2 tan(s/2)``, d_q the flux-weighted ``quantile`` of the distances from
+    its centre to the texels it lights (its far-field RSM), clamped to [1, k_max].
+    """
+    norm = spread_normalization(spread)
+    if norm is None or size <= 0.0:
+        return 1
+    limit = ratio * weighted_quantile(distances, weights, quantile) * 2.0 * norm[0]
+    if not (limit > 0.0):
+        return k_max
+    return int(min(max(np.ceil(size / limit - 1e-9), 1), k_max))
+
+
+def polygon_irradiance(x, n, verts):
+    """Irradiance per unit radiance at points ``x`` (N, 3) with normals ``n`` from a uniform
+    Lambertian convex polygon ``verts`` (V, 3), unoccluded: Lambert's formula
+    ``E/L = ½ Σ_j acos(R̂_j·R̂_{j+1}) · n·(R̂_j × R̂_{j+1})/|R̂_j × R̂_{j+1}|`` (Arvo 1995, Eq. 5)
+    over the polygon clipped to the points' upper hemisphere (Sutherland–Hodgman against the
+    tangent plane); R̂_j the unit vectors from x to the clipped vertices."""
+    x, n = asf(x), asf(n)
+    v = np.asarray(verts, np.float64)
+    nv = v.shape[0]
+    rel = v[None, :, :] - x[:, None, :]                        # (N, V, 3)
+    s = np.einsum("nvk,nk->nv", rel, n)
+    cand, keep = [], []
+    for i in range(nv):
+        j = (i + 1) % nv
+        si, sj = s[:, i], s[:, j]
+        cand.append(rel[:, i])
+        keep.append(si > 0.0)
+        t = si / np.where(si != sj, si - sj, 1.0)
+        cand.append(rel[:, i] + t[:, None] * (rel[:, j] - rel[:, i]))
+        keep.append((si > 0.0) != (sj > 0.0))
+    cand, keep = np.stack(cand, 1), np.stack(keep, 1)           # (N, 2V, 3) in polygon order
+    order = np.argsort(~keep, axis=1, kind="stable")             # the kept ones first, in order
+    pts = np.take_along_axis(cand, order[:, :, None], 1)
+    count = keep.sum(1)
+    r = normalize(pts)
+    m = pts.shape[1]
+    idx = np.arange(m)[None, :]
+    nxt = np.where(idx + 1 < count[:, None], idx + 1, 0)
+    r1 = np.take_along_axis(r, nxt[:, :, None], 1)
+    cr = np.cross(r, r1)
+    ln = np.linalg.norm(cr, axis=-1)
+    ang = np.arccos(np.clip(np.einsum("nmk,nmk->nm", r, r1), -1.0, 1.0))
+    term = np.where(ln > 1e-12, ang * np.einsum("nmk,nk->nm", cr, n) / np.where(ln > 1e-12, ln, 1.0), 0.0)
+    term = np.where(idx < count[:, None], term, 0.0)
+    return np.where(count >= 3, 0.5 * np.abs(term.sum(1)), 0.0)
+
+
+def piece_rectangle(centre, right, up, area, aspect):
+    """The corners of a rectangle of ``area`` and side ratio ``aspect`` (u/v) about ``centre`` in the
+    plane (right, up): the polygon a piece's near-field flux is integrated over."""
+    hu = 0.5 * np.sqrt(area * aspect)
+    hv = 0.5 * np.sqrt(area / aspect)
+    c, r, u = (np.asarray(a, np.float64) for a in (centre, right, up))
+    return np.array([c - hu * r - hv * u, c + hu * r - hv * u, c + hu * r + hv * u, c - hu * r + hv * u])
+
+
+#: an emissive surface's contact shadow reaches this fraction of its size off its plane
+CONTACT_SHADOW = 0.25
+
+
+def near_field_flux(flux_far, positions, normals, centre, emit_axis, polygon, area, occluding=False,
+                    cos_floor=1e-3):
+    """A texel's flux from a piece integrated over the piece's extent: the far-field flux
+    ``L·A·cos θ_e·Δω`` times ``E_polygon/E_point``, E_point = L·A·cos θ_e·cos θ_x/d² the point's
+    irradiance — i.e. the polygon's irradiance times the texel's area Δω·d²/cos θ_x — exact for a
+    Lambertian piece (spread π) at any distance, unoccluded. Behind the piece: 0 (one-sided).
+
+    ``occluding`` (an emissive surface, opaque, unlike a light): a texel within
+    :data:`CONTACT_SHADOW` × the piece's size of its plane has its bounce scaled by
+    ``1 − w·E_polygon/(πL)``, w = 1 up to half that distance, falling to 0 there — E_polygon/(πL) is the
+    share of its cosine-weighted hemisphere the emitter covers: the emitter's shadow on what it
+    lights at contact (a ceiling just above a lamp panel bounces nothing past it), which visibility
+    maps at cluster centres lifted off the surface cannot resolve; farther out the maps see the
+    emitter themselves. The ray-cast brute force needs none of it."""
+    p, nrm = asf(positions), normalize(asf(normals))
+    c = np.asarray(centre, np.float64)
+    d_vec = p - c
+    d2 = np.maximum(np.einsum("nk,nk->n", d_vec, d_vec), 1e-30)
+    ray = d_vec / np.sqrt(d2)[:, None]
+    cos_e = ray @ np.asarray(emit_axis, np.float64)
+    cos_x = np.maximum(-np.einsum("nk,nk->n", ray, nrm), cos_floor)
+    e_point = area * np.maximum(cos_e, 0.0) * cos_x / d2
+    front = (d_vec @ np.asarray(emit_axis, np.float64)) > 0.0
+    e_poly = np.where(front, polygon_irradiance(p, nrm, polygon), 0.0)
+    ratio = np.where(e_point > 0.0, e_poly / np.where(e_point > 0.0, e_point, 1.0), 0.0)
+    if occluding:
+        poly = np.asarray(polygon, np.float64)
+        size = max(float(np.linalg.norm(poly[1] - poly[0])), float(np.linalg.norm(poly[3] - poly[0])))
+        w = np.clip(2.0 - 2.0 * np.abs(d_vec @ np.asarray(emit_axis, np.float64)) / (CONTACT_SHADOW * size), 0.0, 1.0)
+        ratio = ratio * np.clip(1.0 - w * e_poly / np.pi, 0.0, 1.0)
+    return flux_far * ratio[:, None]

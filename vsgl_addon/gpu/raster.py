@@ -8,7 +8,7 @@ base lobe's Fresnel coefficients (target ``fresnel``, its IOR in position.w), fo
 the texel reflects per unit incident flux. A float32 target holds positions
 exactly enough once they are relative to a local origin (vsgl-math.md H8). With
 ``material=True`` a second pass writes the raw Principled inputs to four more targets (for the
-oracles; a framebuffer holds at most six).
+oracles) and the emitted radiance to a fifth (a framebuffer holds at most six).
 The GLSL backend reads these textures where they are; the numpy backend reads them back.
 Rows are bottom-to-top, as Blender's passes store them.
 """
@@ -92,6 +92,7 @@ void main()
   out_m1 = m1;
   out_m2 = m2;
   out_m3 = m3;
+  out_emit = vec4(b.emission, 0.0);
 #else
   if (flags.y > 0.5) {
     /* an RSM texel: what it reflects per unit incident flux (core/principled.texel_weights); a
@@ -125,8 +126,8 @@ void main()
 """
 TARGETS = ("position", "normal", "albedo", "spec", "fresnel")
 #: the raw Principled inputs (core.principled.Principled.packed; m3.w the closure's weight), for
-#: the oracles' read-back
-MATERIAL_TARGETS = ("m0", "m1", "m2", "m3")
+#: the oracles' read-back, and the emitted radiance (emitters.py measures emissive patches with it)
+MATERIAL_TARGETS = ("m0", "m1", "m2", "m3", "emission")
 ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2"), ("col0", "VEC4"),
               ("col1", "VEC4"), ("tan", "VEC4"), ("obj", "VEC2"))
 
@@ -177,7 +178,7 @@ def _create(compiled, raw):
     for i, (name, kind) in enumerate(ATTRIBUTES):
         info.vertex_in(i, kind, name)
     info.vertex_out(iface)
-    outs = ("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3") if raw
+    outs = ("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3", "out_emit") if raw
                            else ("out_nor", "out_albedo", "out_spec", "out_fres"))
     for i, name in enumerate(outs):
         info.fragment_out(i, "VEC4", name)

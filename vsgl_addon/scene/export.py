@@ -13,6 +13,7 @@ import numpy as np
 
 from .materials import material_warnings
 from .lights import export_lights
+from .world import export_world
 
 
 #: an object's ray visibility as bits (Cycles ``object_ray_visibility``): hidden from diffuse rays,
@@ -50,6 +51,8 @@ class SceneSnapshot:
     images: dict = field(default_factory=dict)
     #: per-corner ray visibility bits (:data:`RAY_BITS`) of the object, or None (all visible)
     ray_class: np.ndarray | None = None
+    #: the name of each object-table row (messages)
+    object_names: list = field(default_factory=list)
 
     @property
     def n_triangles(self):
@@ -254,8 +257,9 @@ def _corner_attributes(rows, mesh, compiled, out, sel_offset):
             out["tan"][sel_offset + sel] = mesh["tangents"][needs.tangent][sel]
 
 
-def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
-    """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph.
+def export_scene(depsgraph, width, height, region=None, world_samples=0) -> SceneSnapshot:
+    """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph;
+    with ``world_samples`` the world too, as that many suns (scene/world.py).
 
     ``width × height`` is the full frame (resolution percentage applied). ``region`` is
     ``(x, y, w, h)``, the render border in pixels of that frame (bottom-left origin), or None:
@@ -292,6 +296,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
         got["rows"] = ids[np.clip(got["mat"], 0, len(ids) - 1)]
         got["object"] = object_row(obj, inst, inst.matrix_world, got["texspace"])
         got["class"] = ray_class(obj)
+        got["name"] = obj.name
         meshes.append(got)
     warnings += material_warnings(uniq, compiled)
     total = sum(len(m["p"]) for m in meshes)
@@ -329,7 +334,9 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
             if ref.key not in images:
                 images[ref.key] = image_pixels(ref.image)
     lights, light_warnings = export_lights(depsgraph)
-    warnings += light_warnings
+    suns, world_warnings = export_world(scene, world_samples)
+    lights += suns
+    warnings += light_warnings + world_warnings
     camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
     if camera_warning:
         warnings.append(camera_warning)
@@ -337,7 +344,7 @@ def export_scene(depsgraph, width, height, region=None) -> SceneSnapshot:
         width, height = region[2], region[3]
     return SceneSnapshot(positions, normals, compiled, lights, camera, width, height, warnings,
                          rows, attributes, obj_rows, objects, images,
-                         corner_class if np.any(corner_class) else None)
+                         corner_class if np.any(corner_class) else None, [m["name"] for m in meshes])
 
 
 PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "

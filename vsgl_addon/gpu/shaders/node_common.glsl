@@ -35,6 +35,7 @@ struct Bsdf {
   vec3 coat_tint;
   float weight;
   vec3 normal;            /* world shading normal */
+  vec3 emission;          /* emitted radiance, W/(m²·sr) (not scaled by weight: a light source) */
 };
 
 /* colour → float: the luminance of Blender 5.0's default working space, Linear Rec. 709 (the
@@ -98,6 +99,7 @@ Bsdf bsdf_principled(vec3 base, float metallic, float roughness, float ior, floa
   b.coat_tint = max(coat_tint, vec3(0.0));
   b.weight = 1.0;
   b.normal = node_normal_or_default(normal);
+  b.emission = vec3(0.0);
   return b;
 }
 
@@ -116,10 +118,13 @@ Bsdf bsdf_none()
   return b;
 }
 
-/* an Emission (or Holdout, Transparent …): reflects nothing here (its light is not a VSGL source) */
-Bsdf bsdf_emission()
+/* an Emission shader: reflects nothing; emits radiance Color·Strength W/(m²·sr) on both sides
+ * (Cycles' emission closure; an emissive patch, emitters.py) */
+Bsdf bsdf_emission(vec3 color, float strength)
 {
-  return bsdf_none();
+  Bsdf b = bsdf_none();
+  b.emission = max(color, vec3(0.0)) * max(strength, 0.0);
+  return b;
 }
 
 /* w_a·a + w_b·b: the weights add, every parameter is their weighted mean (an approximation of
@@ -127,12 +132,15 @@ Bsdf bsdf_emission()
  * reflects nothing) */
 Bsdf bsdf_blend(Bsdf a, float wa, Bsdf b, float wb)
 {
+  /* emission adds with the mix's own factors, whatever either side reflects */
+  vec3 emission = wa * a.emission + wb * b.emission;
   wa *= max(a.weight, 0.0);
   wb *= max(b.weight, 0.0);
   float w = wa + wb;
   if (!(w > 0.0)) {
     Bsdf o = a;
     o.weight = 0.0;
+    o.emission = emission;
     return o;
   }
   float fa = wa / w, fb = wb / w;
@@ -149,6 +157,7 @@ Bsdf bsdf_blend(Bsdf a, float wa, Bsdf b, float wb)
   o.weight = w;
   vec3 n = node_safe_normalize(fa * a.normal + fb * b.normal);
   o.normal = dot(n, n) > 0.0 ? n : g_N;
+  o.emission = emission;
   return o;
 }
 

@@ -4,7 +4,40 @@
  * reads flux and the direction to the light from textures (RSMs given as arrays); 0 computes them
  * from the light: light_params = (texel plane size 2tan(φ/2)/N, cos(spot/2), blend width, kind),
  * kind 0 point, 1 spot, 2 sun (light_rgb is then the flux per texel and face_axis the sun's
- * direction). */
+ * direction), 3 an area piece (light_rgb = L·A, emit_axis its normal, light_params.yz its spread
+ * (tan(s/2), k), y < 0 for none: core/lights.area_texel_flux). */
+/* E/L at x (normal n) from the rectangle (centre c, half sides along r and u), clipped to x's
+ * upper hemisphere: Lambert's formula (core/lights.polygon_irradiance) */
+float rect_irradiance(vec3 x, vec3 n, vec3 c, vec3 r, vec3 u)
+{
+  vec3 v[4] = vec3[4](c - r - u - x, c + r - u - x, c + r + u - x, c - r + u - x);
+  vec3 q[8];
+  int m = 0;
+  for (int i = 0; i < 4; i++) {
+    vec3 a = v[i], b = v[(i + 1) % 4];
+    float sa = dot(a, n), sb = dot(b, n);
+    if (sa > 0.0) {
+      q[m++] = a;
+    }
+    if ((sa > 0.0) != (sb > 0.0)) {
+      q[m++] = a + (sa / (sa - sb)) * (b - a);
+    }
+  }
+  if (m < 3) {
+    return 0.0;
+  }
+  float e = 0.0;
+  for (int j = 0; j < m; j++) {
+    vec3 a = normalize(q[j]), b = normalize(q[(j + 1) % m]);
+    vec3 cr = cross(a, b);
+    float l = length(cr);
+    if (l > 1e-12) {
+      e += acos(clamp(dot(a, b), -1.0, 1.0)) * dot(cr, n) / l;
+    }
+  }
+  return 0.5 * abs(e);
+}
+
 void main()
 {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
@@ -22,7 +55,7 @@ void main()
   flux = texelFetch(r_flux, px, 0).rgb;
   to_light = safe_normalize(texelFetch(r_tolight, px, 0).xyz, vec3(0.0, 0.0, 1.0));
 #else
-  if (light_params.w > 1.5) {
+  if (abs(light_params.w - 2.0) < 0.5) {
     flux = light_rgb;
     to_light = -face_axis;
   }
@@ -31,7 +64,33 @@ void main()
     float c = dot(ray, face_axis);
     /* Δω = (2 tan(φ/2)/N)² c³ (core/lights.perspective_texel_solid_angle) */
     float omega = c > 0.0 ? light_params.x * light_params.x * c * c * c : 0.0;
-    if (light_params.w > 0.5) {
+    if (light_params.w > 2.5) {
+      /* I(θ) = L·A·cos θ·g(θ), g = max((tan(s/2) − tan θ)·k, 0) (Cycles area.h) */
+      float ce = dot(ray, emit_axis.xyz);
+      float g = ce > 0.0 ? 1.0 : 0.0;
+      if (ce > 0.0 && light_params.y >= 0.0) {
+        float tan_t = sqrt(max(1.0 - ce * ce, 0.0)) / ce;
+        g = max((light_params.y - tan_t) * light_params.z, 0.0);
+      }
+      omega *= max(ce, 0.0) * g;
+      if (light_params.y < 0.0 && emit_right.w > 0.0 && ce > 0.0) {
+        /* near field: the piece's rectangle's irradiance over the point's (core/lights.near_field_flux) */
+        vec3 d = p4.xyz - light_pos;
+        float d2 = max(dot(d, d), 1e-30);
+        float area = 4.0 * emit_right.w * emit_axis.w;
+        float cos_x = max(-dot(ray, n), 1e-3);
+        float e_point = area * ce * cos_x / d2;
+        vec3 r = emit_right.xyz * emit_right.w, u = cross(emit_axis.xyz, emit_right.xyz) * emit_axis.w;
+        float e_poly = dot(d, emit_axis.xyz) > 0.0 ? rect_irradiance(p4.xyz, n, light_pos, r, u) : 0.0;
+        omega *= e_point > 0.0 ? e_poly / e_point : 0.0;
+        if (light_params.z > 0.5) {
+          /* an opaque emitter's contact shadow (core/lights.near_field_flux, CONTACT_SHADOW 0.25) */
+          float w = clamp(2.0 - 2.0 * abs(dot(d, emit_axis.xyz)) / (0.5 * max(emit_right.w, emit_axis.w)), 0.0, 1.0);
+          omega *= clamp(1.0 - w * e_poly / M_PI_F, 0.0, 1.0);
+        }
+      }
+    }
+    else if (light_params.w > 0.5) {
       float s = clamp((c - light_params.y) / light_params.z, 0.0, 1.0);
       omega *= s * s * (3.0 - 2.0 * s);
     }

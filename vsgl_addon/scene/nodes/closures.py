@@ -1,7 +1,9 @@
 """Shader nodes → ``Bsdf`` (shaders/node_common.glsl): the Principled BSDF with every input the
 BSDF model uses, Diffuse, Glossy, Metallic and Emission, and the Mix and Add Shader (their
 closures' parameters blended by weight, bsdf_blend: an approximation unless both sides are the
-same closure or one side reflects nothing)."""
+same closure or one side reflects nothing). Emission (the Emission shader, the Principled's
+Emission Color × Strength) is carried as radiance beside the closure: emissive faces become
+VSGL light sources (emitters.py)."""
 from .registry import handler
 
 
@@ -29,9 +31,23 @@ def principled(ctx, node):
             f"{i('Specular IOR Level')}, {i('Specular Tint')}, {i('Coat Weight')}, {i('Coat Roughness')}, "
             f"{i('Coat IOR')}, {i('Coat Tint')}, {_normal(ctx, node)})")
     b = ctx.var("Bsdf", expr)
+    if _emits(ctx, node, "Emission Color", "Emission Strength"):
+        # Cycles attenuates it by the sheen and coat layers above (principled.md §1.3): not modelled
+        ctx.line(f"{b}.emission = max({i('Emission Color')}, vec3(0.0)) * max({i('Emission Strength')}, 0.0);")
     if ctx.linked(node, "Alpha") or float(ctx.default(node, "Alpha")) < 1.0:
         ctx.line(f"{b}.weight = clamp({i('Alpha')}, 0.0, 1.0);")
+        ctx.line(f"{b}.emission *= {b}.weight;")
     return {"BSDF": b}
+
+
+def _emits(ctx, node, color, strength):
+    """Whether an emission's colour × strength can be non-zero (a constant zero emits nothing)."""
+    def nonzero(ident):
+        if ctx.linked(node, ident):
+            return True
+        v = ctx.default(node, ident)
+        return any(c != 0.0 for c in (v[:3] if isinstance(v, tuple) else (v,)))
+    return nonzero(color) and nonzero(strength)
 
 
 @handler("ShaderNodeBsdfDiffuse")
@@ -70,10 +86,18 @@ def metallic(ctx, node):
     return {"BSDF": ctx.var("Bsdf", expr)}
 
 
-@handler("ShaderNodeEmission", "ShaderNodeBsdfTransparent", "ShaderNodeHoldout")
+@handler("ShaderNodeEmission")
+def emission(ctx, node):
+    """Reflects nothing (weight 0 in a blend); emits Color × Strength W/(m²·sr)."""
+    if not _emits(ctx, node, "Color", "Strength"):
+        return {"Emission": "bsdf_none()"}
+    return {"Emission": ctx.var("Bsdf", f"bsdf_emission({ctx.inp(node, 'Color')}, {ctx.inp(node, 'Strength')})")}
+
+
+@handler("ShaderNodeBsdfTransparent", "ShaderNodeHoldout")
 def reflects_nothing(ctx, node):
-    """Closures with no reflection: weight 0 in a blend (an Emission's light is issue 14's)."""
-    return {out.identifier: "bsdf_emission()" for out in node.outputs}
+    """Closures with no reflection and no emission: weight 0 in a blend."""
+    return {out.identifier: "bsdf_none()" for out in node.outputs}
 
 
 @handler("ShaderNodeMixShader")

@@ -60,7 +60,7 @@ def convert(expr, src, dst, kind="RGBA"):
     if src == "vec3" and dst == "float":
         return f"node_vector_mean({expr})" if kind == "VECTOR" else f"node_luminance({expr})"
     if dst == "Bsdf":          # a value plugged into a shader socket: Cycles makes it an emission
-        return "bsdf_emission()"
+        return f"bsdf_emission({expr if src == 'vec3' else f'vec3({expr})'}, 1.0)"
     if src == "Bsdf":          # a shader plugged into a value socket: Blender gives 0
         return "0.0" if dst == "float" else "vec3(0.0)"
     return expr
@@ -93,6 +93,12 @@ class CompiledMaterial:
     @property
     def key(self):
         return hashlib.sha1(self.source.encode()).hexdigest()
+
+    @property
+    def emits(self):
+        """Whether the material can emit light (an Emission closure or a Principled emission that
+        is not constant zero): its faces are candidates for emissive patches (emitters.py)."""
+        return "bsdf_emission(" in self.source or ".emission = " in self.source
 
 
 class Context:

@@ -1,0 +1,271 @@
+"""Area emitters as VSGL light sources: area lights and emissive surfaces, cut into pieces.
+
+An area emitter radiates ``L·g(θ)`` W/(m²·sr) from one side of its area A (Cycles' area light,
+viewport-and-lights.md §3.1); far away it is a point of intensity ``I(θ) = L·A·cos θ·g(θ)``, and
+its RSM is a hemicube at its centre (light_views._emitter_faces, core.lights.area_texel_flux).
+Close to a large emitter that point is wrong: each texel's flux is integrated over the emitter's
+rectangle instead (core.lights.near_field_flux, exact at any distance for a Lambertian emitter).
+A narrow spread has no such form, so such an emitter is cut into k×k stratified pieces of area
+A/k², each its own hemicube at N/k texels a side (as many texels in all) with a share 1/k² of
+the VSGL budget; k follows from where its far-field RSM lands its flux
+(core.lights.near_field_splits).
+
+Emissive surfaces (any material whose tree emits, scene/nodes/closures.py) are grouped into
+patches: the emitting triangles of one object whose face normals share a dominant axis (±X, ±Y,
+±Z). A patch radiates as a flat emitter of its vector area ``m = Σ Aᵢ nᵢ`` (exact in every
+direction all its triangles face). Its radiance, area and pieces are measured by rasterizing the
+patch alone orthographically along m with the emission target (textured emission included): each
+texel is a piece of the patch's projected area. Cycles' mesh emission is two-sided, so an open
+patch emits from its back too (measured from behind: a Backfacing-masked emission is one-sided);
+a closed mesh's inner side lights only its own inside and is left out. Patches below :data:`WEAK_EMITTER` of the sources' total power are skipped, and at most
+:data:`MAX_PATCHES` (the strongest) are kept, with a message.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .core import lights as core_lights
+from .core.numerics import normalize
+from .light_views import light_faces, look_at, orthographic, translate
+
+#: an emissive patch carrying less than this share of all the sources' power is skipped
+WEAK_EMITTER = 0.01
+#: emissive patches kept at most (the strongest); patches measured at most (the largest)
+MAX_PATCHES = 16
+MAX_MEASURED = 64
+#: texels a side of the near-field probe and of a patch's emission measurement
+PROBE_RESOLUTION = 32
+MEASURE_RESOLUTION = 64
+LUMINANCE = np.array([0.21263912, 0.71516913, 0.07219276])
+
+
+def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
+    """The snapshot with its area lights cut into pieces and its emissive patches added as area
+    emitters; ``(snapshot, messages)``. ``raster`` is gpu.raster.rasterize, ``geometry`` the
+    frame's (pipeline._geometry); ``pieces_per_side`` overrides the near-field rule."""
+    messages = []
+    patches = emissive_patches(snapshot, raster, origin)
+    lights = [light for light in snapshot.lights if not light.get("world")]
+    world = [light for light in snapshot.lights if light.get("world")]
+    total = sum(source_power(light, snapshot) for light in lights + world) + sum(p["power"] for p in patches)
+    if patches:
+        strong = sorted((p for p in patches if p["power"] >= WEAK_EMITTER * total),
+                        key=lambda p: -p["power"])
+        kept = strong[:MAX_PATCHES]
+        dropped = [p for p in patches if not any(p is q for q in kept)]
+        if dropped:
+            share = sum(p["power"] for p in dropped) / max(total, 1e-30)
+            messages.append(f"VSGL skipped {len(dropped)} weak emissive patch(es) "
+                            f"({100 * share:.2g} % of the emitted power; a patch below "
+                            f"{100 * WEAK_EMITTER:g} % of it, or beyond the {MAX_PATCHES} strongest, "
+                            "casts no indirect light)")
+        lights += kept
+    world_power = sum(source_power(light, snapshot) for light in world)
+    if world and world_power <= WEAK_EMITTER * total:
+        messages.append(f"VSGL skipped the world's bounce ({100 * world_power / max(total, 1e-30):.2g} % "
+                        f"of all the sources' power, below {100 * WEAK_EMITTER:g} %)")
+    elif world:
+        lights += world
+    if not any(light["type"] == "AREA" for light in lights):
+        return dataclasses.replace(snapshot, lights=lights), messages
+    out = []
+    for light in lights:
+        if light["type"] == "AREA":
+            light = dict(light)
+            k = pieces_per_side or near_field_k(light, snapshot, raster, geometry, origin, fit)
+            light["pieces"] = pieces(light, k)
+        out.append(light)
+    return dataclasses.replace(snapshot, lights=out), messages
+
+
+def source_power(light, snapshot):
+    """A light's emitted power (luminance, W) for the weak-emitter rule: 4πI for point and spot
+    (the spot as if uncut), E·πR² for a sun over the scene's bounding sphere, πLA for an area."""
+    if light["type"] == "SUN":
+        lo, hi = snapshot.bounds()
+        r = 0.5 * float(np.linalg.norm(hi - lo))
+        return float(LUMINANCE @ light["irradiance"]) * np.pi * r * r
+    if light["type"] == "AREA":
+        return float(LUMINANCE @ light["radiance"]) * np.pi * light["area"]
+    return float(LUMINANCE @ light["intensity"]) * 4.0 * np.pi
+
+
+def _far_field_piece(light):
+    return {"position": np.asarray(light["position"], float), "k": 1, "area": light["area"],
+            "radiance_area": np.asarray(light["radiance"], float) * light["area"]}
+
+
+def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
+    """Pieces per side of one emitter (core.lights.near_field_splits) from its far-field RSM,
+    rasterized at :data:`PROBE_RESOLUTION`: the distances from its centre to the texels it lights,
+    weighted by their flux."""
+    from .pipeline import raster_face
+    size = float(max(light["size"]))
+    if size <= 0.0 or not snapshot.positions.shape[0] or core_lights.spread_normalization(light.get("spread", np.pi)) is None:
+        return 1            # a Lambertian emitter: one piece, its flux integrated (near_field_splits)
+    probe = dict(light, pieces=[_far_field_piece(light)])
+    dist, weight = [], []
+    for face in light_faces(probe, snapshot, origin, PROBE_RESOLUTION, fit):
+        img = raster_face(raster, geometry, face)
+        pos = img["position"][:, :3].astype(np.float64)
+        flux = face_flux_luminance(face, pos) * img["covered"]
+        dist.append(np.linalg.norm(pos - face["eye"], axis=1))
+        weight.append(flux)
+    if not dist:
+        return 1
+    return core_lights.near_field_splits(size, light.get("spread", np.pi), np.concatenate(dist),
+                                         np.concatenate(weight))
+
+
+def face_flux_luminance(face, pos):
+    from .light_views import face_flux
+    return face_flux(face, pos)[0] @ LUMINANCE
+
+
+def pieces(light, k):
+    """The k×k pieces of an emitter: an area light's stratified cells (core.lights.area_light_pieces),
+    a patch's measured texels binned into a k×k grid of its plane."""
+    if k == 1 and "texels" not in light:
+        return [_far_field_piece(light)]
+    if "texels" not in light:
+        off, area = core_lights.area_light_pieces(light["shape"], *light["size"], k)
+        right = np.asarray(light["right"], float)
+        up = np.cross(np.asarray(light["axis"], float), right)
+        la = np.asarray(light["radiance"], float) * area
+        return [{"position": light["position"] + o[0] * right + o[1] * up, "radiance_area": la, "k": k,
+                 "area": area} for o in off]
+    uv, emitted, lift, texel_area = light["texels"]    # plane coords, L·texel area, eye height
+    lo, hi = uv.min(0), uv.max(0)
+    cell = np.clip(((uv - lo) / np.maximum(hi - lo, 1e-12) * k).astype(int), 0, k - 1)
+    ids = cell[:, 0] * k + cell[:, 1]
+    right = np.asarray(light["right"], float)
+    up = np.cross(np.asarray(light["axis"], float), right)
+    out = []
+    for i in np.unique(ids):
+        sel = ids == i
+        c = uv[sel].mean(0)
+        out.append({"position": light["plane_origin"] + c[0] * right + c[1] * up + lift * light["axis"],
+                    "radiance_area": emitted[sel].sum(0), "k": k, "area": int(sel.sum()) * texel_area})
+    return out
+
+
+# ---- emissive patches ------------------------------------------------------------------------
+
+def _closed(tri):
+    """Whether triangles (T, 3, 3) form a closed surface: every edge (vertex positions rounded to
+    1e-6 of the extent) shared by exactly two of them."""
+    if len(tri) < 4:
+        return False
+    scale = max(float(np.ptp(tri.reshape(-1, 3), axis=0).max()), 1e-12) * 1e-6
+    _, vid = np.unique(np.round(tri.reshape(-1, 3) / scale).astype(np.int64), axis=0, return_inverse=True)
+    vid = vid.reshape(-1, 3)
+    edges = np.sort(np.concatenate([vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return bool(np.all(counts == 2))
+
+
+def patch_groups(snapshot):
+    """(object row, dominant-axis bin, triangle indices) of the emitting triangles, grouped."""
+    mats = snapshot.materials
+    if snapshot.material_rows is None or not any(getattr(m, "emits", False) for m in mats):
+        return []
+    rows = snapshot.material_rows[::3]
+    emits = np.array([bool(getattr(m, "emits", False)) for m in mats])[rows]
+    tris = np.nonzero(emits)[0]
+    if not tris.size:
+        return []
+    tri = snapshot.positions.reshape(-1, 3, 3)[tris]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    big = np.abs(n).argmax(1)
+    sign = np.take_along_axis(n, big[:, None], 1)[:, 0] < 0
+    axis_bin = big * 2 + sign
+    obj = snapshot.object_rows[::3][tris] if snapshot.object_rows is not None else np.zeros(tris.size, int)
+    groups = []
+    for o in np.unique(obj):
+        mine = obj == o
+        for b in np.unique(axis_bin[mine]):
+            groups.append((int(o), int(b), tris[mine & (axis_bin == b)]))
+    return groups
+
+
+def emissive_patches(snapshot, raster, origin):
+    """Every emissive patch as an area-emitter light dict (type AREA, shape PATCH) with its
+    measured power; a two-sided patch gives two (front and back)."""
+    from .pipeline import _geometry
+    groups = patch_groups(snapshot)
+    if not groups:
+        return []
+    tri_all = snapshot.positions.reshape(-1, 3, 3)
+    closed = {}
+    for o, _, _ in groups:
+        if o not in closed:
+            rows = snapshot.object_rows[::3] if snapshot.object_rows is not None else np.zeros(len(tri_all), int)
+            closed[o] = _closed(tri_all[rows == o])
+    # the largest first, at most MAX_MEASURED
+    area = [0.5 * np.linalg.norm(np.cross(tri_all[t, 1] - tri_all[t, 0], tri_all[t, 2] - tri_all[t, 0]), axis=1).sum()
+            for _, _, t in groups]
+    out = []
+    for gi in np.argsort(area)[::-1][:MAX_MEASURED]:
+        o, b, tris = groups[gi]
+        name = snapshot.object_names[o] if o < len(snapshot.object_names) else f"object {o}"
+        for side in (1.0,) if closed[o] else (1.0, -1.0):
+            patch = measure_patch(snapshot, raster, origin, tris, _geometry, side)
+            if patch is not None:
+                patch["name"] = f"{name} (emission {'XYZ'[b // 2]}{'-+'[1 - b % 2]}{' back' if side < 0 else ''})"
+                out.append(patch)
+    return out
+
+
+def measure_patch(snapshot, raster, origin, tris, geometry_of, side=1.0):
+    """Rasterize the triangles ``tris`` alone, orthographically along their vector area (``side``
+    −1: from behind, the back's own emission), with the emission target: the patch's plane frame,
+    its texels (plane coordinates, L × texel area), its eye just in front of its highest texel, or
+    None if it emits nothing."""
+    tri = snapshot.positions.reshape(-1, 3, 3)[tris]
+    m = 0.5 * side * np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).sum(0)
+    if not np.linalg.norm(m) > 0:
+        return None
+    axis = m / np.linalg.norm(m)
+    right = normalize(np.cross(axis, [0.0, 0.0, 1.0] if abs(axis[2]) < 0.9 else [1.0, 0.0, 0.0]))
+    up = np.cross(axis, right)
+    pts = tri.reshape(-1, 3)
+    centre = 0.5 * (pts.min(0) + pts.max(0))
+    rel = pts - centre
+    half = max(float(np.max(np.abs(np.stack([rel @ right, rel @ up], 1)))), 1e-6) * 1.001
+    depth = max(float(np.max(np.abs(rel @ axis))), 1e-6)
+    eye = centre + axis * (depth + half)
+    view_proj = orthographic(half, 1e-3 * half, 2.0 * (depth + half) + half) @ look_at(eye, -axis, up)
+    corners = np.repeat(tris * 3, 3) + np.tile(np.arange(3), tris.size)
+    img = raster(geometry_of(_subset(snapshot, corners), origin), view_proj @ translate(origin),
+                 MEASURE_RESOLUTION, MEASURE_RESOLUTION, eye - origin, -axis, True, read=True, material=True)
+    ok = img["covered"]
+    if not ok.any():
+        return None
+    texel_area = (2.0 * half / MEASURE_RESOLUTION) ** 2
+    emitted = img["emission"][ok, :3].astype(np.float64) * texel_area
+    if not np.any(emitted > 0):
+        return None
+    p = img["position"][ok, :3].astype(np.float64) + origin
+    rel = p - centre
+    uv = np.stack([rel @ right, rel @ up], 1)
+    lift = float(np.max(rel @ axis)) + 1e-4 * half
+    la = emitted.sum(0)
+    n_ok = int(ok.sum())
+    area = n_ok * texel_area
+    c_uv = uv.mean(0)
+    size = np.ptp(uv, axis=0)
+    return {"type": "AREA", "shape": "PATCH", "position": centre + c_uv[0] * right + c_uv[1] * up + lift * axis,
+            "axis": axis, "up": up, "right": right, "size": (float(size[0]), float(size[1])), "area": area,
+            "radiance": la / area, "spread": np.pi, "components": (1.0, 1.0), "plane_origin": centre,
+            "texels": (uv, emitted, lift, texel_area), "power": float(LUMINANCE @ la) * np.pi}
+
+
+def _subset(snapshot, corners):
+    """The snapshot restricted to the given corners (whole triangles)."""
+    pick = (lambda a: None if a is None else a[corners])
+    return dataclasses.replace(snapshot, positions=snapshot.positions[corners], normals=snapshot.normals[corners],
+                               material_rows=pick(snapshot.material_rows), object_rows=pick(snapshot.object_rows),
+                               ray_class=pick(snapshot.ray_class),
+                               attributes={k: v[corners] for k, v in snapshot.attributes.items()})
