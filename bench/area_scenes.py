@@ -156,12 +156,14 @@ def near_field(width, height, source="area", **light):
     return finish(scene, col, "near camera", 30.0, (-2.5, -3.5, 2.2), (0.9, 0.0, 0.6), width, height)
 
 
-def wall_floor(width, height, source="area", rotation=(0.0, math.radians(-90.0), 0.0), energy=300.0, **light):
+def wall_floor(width, height, source="area", rotation=(0.0, math.radians(-90.0), 0.0), energy=300.0,
+               one_sided=False, **light):
     """The unoccluded units scene (tests/blender/test_light_units.py): a white floor and a red wall
     at x = 2, lit by an area emitter at (1, 0, 1.2) whose −Z turns to +X (the wall) by default.
     ``source``: "area" (``shape``, ``size``, ``size_y``, ``spread``, ``normalize``), "emissive" (a
-    quad of the same size, Emission strength = P/(πA)), "principled" (the same through a
-    Principled BSDF's Emission), "textured" (a quad whose emission colour is a Checker Texture)."""
+    quad of the same size, Emission strength = P/(πA); ``one_sided``: black from behind),
+    "principled" (the same through a Principled BSDF's Emission), "textured" (a quad whose emission
+    colour is a Checker Texture)."""
     scene = dark_scene(f"VSGL wall floor {source}")
     col = scene.collection
     q = room_scene._quad
@@ -172,7 +174,8 @@ def wall_floor(width, height, source="area", rotation=(0.0, math.radians(-90.0),
         area_light(col, "Area", where, energy, rotation=rotation, **light)
     else:
         size, size_y = light.get("size", 1.0), light.get("size_y", light.get("size", 1.0))
-        quad = emissive_plane(col, "Panel", where, size, energy / (math.pi * size * size_y), size_y, rotation)
+        quad = emissive_plane(col, "Panel", where, size, energy / (math.pi * size * size_y), size_y, rotation,
+                              one_sided)
         if source in ("principled", "textured"):
             strength = energy / (math.pi * size * size_y)
             m = principled("wf emissive", (0.0, 0.0, 0.0), roughness=1.0, specular_level=0.0)

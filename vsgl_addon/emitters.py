@@ -97,26 +97,27 @@ def _far_field_piece(light):
             "radiance_area": np.asarray(light["radiance"], float) * light["area"]}
 
 
-def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
-    """Pieces per side of one emitter (core.lights.near_field_splits) from its far-field RSM,
-    rasterized at :data:`PROBE_RESOLUTION`: the distances from its centre to the texels it lights,
-    weighted by their flux."""
+def probe(light, snapshot, raster, geometry, origin, fit=True):
+    """(distances, flux weights) of the texels an emitter's far-field RSM at its centre lights,
+    rasterized at :data:`PROBE_RESOLUTION` (the near-field rules' evidence)."""
     from .pipeline import raster_face
-    size = float(max(light["size"]))
-    if size <= 0.0 or not snapshot.positions.shape[0] or core_lights.spread_normalization(light.get("spread", np.pi)) is None:
-        return 1            # a Lambertian emitter: one piece, its flux integrated (near_field_splits)
-    probe = dict(light, pieces=[_far_field_piece(light)])
-    dist, weight = [], []
-    for face in light_faces(probe, snapshot, origin, PROBE_RESOLUTION, fit):
+    dist, weight = [np.zeros(0)], [np.zeros(0)]
+    for face in light_faces(dict(light, pieces=[_far_field_piece(light)]), snapshot, origin, PROBE_RESOLUTION, fit):
         img = raster_face(raster, geometry, face)
         pos = img["position"][:, :3].astype(np.float64)
-        flux = face_flux_luminance(face, pos) * img["covered"]
         dist.append(np.linalg.norm(pos - face["eye"], axis=1))
-        weight.append(flux)
-    if not dist:
+        weight.append(face_flux_luminance(face, pos) * img["covered"])
+    return np.concatenate(dist), np.concatenate(weight)
+
+
+def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
+    """Pieces per side of one emitter (core.lights.near_field_splits): 1 for a Lambertian
+    emitter, else from where its far-field RSM lands its flux (:func:`probe`)."""
+    size = float(max(light["size"]))
+    if size <= 0.0 or not snapshot.positions.shape[0] or core_lights.spread_normalization(light.get("spread", np.pi)) is None:
         return 1
-    return core_lights.near_field_splits(size, light.get("spread", np.pi), np.concatenate(dist),
-                                         np.concatenate(weight))
+    return core_lights.near_field_splits(size, light.get("spread", np.pi),
+                                         *probe(light, snapshot, raster, geometry, origin, fit))
 
 
 def face_flux_luminance(face, pos):

@@ -66,7 +66,7 @@ def _rsm_faces(light, lo, hi):
                  "axis": light["axis"], "ortho": True, "radius": radius, "near": 0.0, "eye": None}]
     if light["type"] == "AREA":
         return [dict(f, piece=piece) for piece in light["pieces"]
-                for f in _emitter_faces(light, piece["position"], corners)]
+                for f in _emitter_faces(light, piece.get("eye", piece["position"]), corners)]
     far = max(float(np.max(np.linalg.norm(corners - light["position"], axis=1))) * 1.01, 1e-6)
     near = far * 1e-4
     if light["type"] == "SPOT":
@@ -187,6 +187,7 @@ def light_faces(light, snapshot, origin, resolution, fit=True):
         face["eye"] = (np.zeros(3) if ortho else np.asarray(f["eye"], float) - origin)
         if "piece" in f:
             face["piece"] = f["piece"]
+            face["centre"] = np.asarray(f["piece"]["position"], float) - origin
             face["budget_share"] = 1.0 / f["piece"]["k"] ** 2
         elif "budget_share" in light:          # the world's suns share one light's budget
             face["budget_share"] = light["budget_share"]
@@ -212,7 +213,7 @@ def face_light_uniforms(face):
         half = 0.5 * np.array([np.linalg.norm(corners[1] - corners[0]), np.linalg.norm(corners[3] - corners[0])])
         return light_uniforms("area", face["eye"], face["axis"], face["piece"]["radiance_area"], plane,
                               emitter=(light["axis"], light.get("spread", np.pi), light["right"], half,
-                                       face.get("emitter_occludes", False)))
+                                       face.get("emitter_occludes", False), face["centre"]))
     texel, spot = _face_terms(face)
     if texel is not None:
         return light_uniforms("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * texel ** 2)
@@ -227,7 +228,7 @@ def piece_polygon(face):
     right = np.asarray(light["right"], float)
     up = np.cross(np.asarray(light["axis"], float), right)
     su, sv = light["size"]
-    return core_lights.piece_rectangle(face["eye"], right, up, piece["area"], max(su, 1e-9) / max(sv, 1e-9)), piece["area"]
+    return core_lights.piece_rectangle(face["centre"], right, up, piece["area"], max(su, 1e-9) / max(sv, 1e-9)), piece["area"]
 
 
 def face_flux(face, pos, nor=None):

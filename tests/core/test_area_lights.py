@@ -81,22 +81,26 @@ def test_polygon_irradiance_matches_quadrature(x, n):
 
 
 def test_near_field_flux_is_the_far_field_far_away_and_exact_near():
+    """L·E·dA with dA = Δω·d²/cos θ_x from the eye: the far field L·A·cos θ_e·Δω far away, the
+    quadrature of the rectangle's irradiance near it, from the piece's centre or a moved eye."""
     c, ax = np.zeros(3), np.array([0.0, 0.0, -1.0])
     sq = L.piece_rectangle(c, [1, 0, 0], [0, -1, 0], 1.0, 1.0)
-    pos = np.array([[0.0, 0.0, -50.0], [0.2, 0.1, -0.1]])
-    nrm = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
-    far = np.ones((2, 3))
-    out = L.near_field_flux(far, pos, nrm, c, ax, sq, 1.0)
-    assert out[0, 0] == pytest.approx(1.0, rel=1e-3)
-    # near: flux/(far flux) = E_polygon / E_point
-    d = pos[1] - c
-    e_point = 1.0 * (-d[2] / np.linalg.norm(d)) ** 2 / (d @ d)
-    assert out[1, 0] == pytest.approx(brute_rect(pos[1], nrm[1], sq) / e_point, rel=3e-3)
-    # behind the emitter: nothing
-    assert L.near_field_flux(far[:1], np.array([[0, 0, 0.3]]), nrm[:1], c, ax, sq, 1.0)[0, 0] == 0.0
+    up = np.array([[0.0, 0.0, 1.0]])
+    one = np.ones(1)
+    far = L.near_field_flux(one, (1.0, 1.0, 1.0), np.array([[0.0, 0.0, -50.0]]), up, c, ax, sq)
+    assert far[0, 0] == pytest.approx(1.0, rel=1e-3)
+    x = np.array([0.2, 0.1, -0.1])
+    for eye in (c, np.array([0.1, 0.0, 0.3])):
+        d = x - eye
+        cos_x = -(d @ up[0]) / np.linalg.norm(d)
+        got = L.near_field_flux(one, (1.0, 1.0, 1.0), x[None], up, eye, ax, sq)[0, 0]
+        assert got == pytest.approx(brute_rect(x, up[0], sq) * (d @ d) / cos_x, rel=3e-3)
+    # behind the emitter's plane: nothing
+    assert L.near_field_flux(one, (1.0, 1.0, 1.0), np.array([[0, 0, 0.3]]), -up, c, ax, sq)[0, 0] == 0.0
     # an opaque emitter's contact shadow: a texel right above it bounces almost nothing
-    touch = L.near_field_flux(far[:1], np.array([[0.0, 0.0, -0.01]]), nrm[:1], c, ax, sq, 1.0, occluding=True)
-    free = L.near_field_flux(far[:1], np.array([[0.0, 0.0, -0.01]]), nrm[:1], c, ax, sq, 1.0)
+    at = np.array([[0.0, 0.0, -0.01]])
+    touch = L.near_field_flux(one, (1.0, 1.0, 1.0), at, up, c, ax, sq, occluding=True)
+    free = L.near_field_flux(one, (1.0, 1.0, 1.0), at, up, c, ax, sq)
     assert touch[0, 0] < 0.05 * free[0, 0]
 
 

@@ -105,26 +105,30 @@ def spread_profile(cos_theta, spread):
     return np.where(front, np.maximum((tan_half - tan_t) * k, 0.0), 0.0)
 
 
-def area_texel_flux(positions, centre, emit_axis, face_axis, fov, resolution, radiance_area, spread,
+def area_texel_flux(positions, eye, emit_axis, face_axis, fov, resolution, radiance_area, spread,
                     window=1.0, near=None):
-    """Incident flux (RGB) of the texels of one perspective RSM face of an area emitter piece.
+    """Incident flux (RGB) of the texels of one perspective RSM face of an area emitter piece,
+    rasterized from ``eye`` (the piece's centre unless moved, emitters.py).
 
-    The piece (area A, radiance L, normal ``emit_axis``) seen from far away is a point of radiant
-    intensity ``I(θ) = L·A·cos θ·g(θ)`` (viewport-and-lights.md §3.1), θ between the ray and the
-    normal: ``radiance_area`` = L·A (RGB, W/sr). The texel's flux is ``I(θ)·Δω``
-    (:func:`perspective_texel_solid_angle`). ``near = (normals, polygon, area, occluding)``:
-    integrated over the piece's rectangle instead (:func:`near_field_flux`; spread π only). Also
-    returns the direction to the piece's centre.
+    Far field: the piece (area A, radiance L, normal ``emit_axis``) is a point at the eye of
+    radiant intensity ``I(θ) = L·A·cos θ·g(θ)`` (viewport-and-lights.md §3.1), θ between the ray
+    and the normal, ``radiance_area`` = L·A (RGB, W/sr); the texel's flux is ``I(θ)·Δω``
+    (:func:`perspective_texel_solid_angle`). ``near = (normals, polygon, area, occluding)`` (spread
+    π only): the flux integrated over the piece's rectangle (:func:`near_field_flux`), which holds
+    from any eye. Also returns the direction from each texel to the piece: to the rectangle's
+    centre with ``near``, else to the eye.
     """
-    omega, _ = perspective_texel_solid_angle(positions, centre, face_axis, fov, resolution, window)
+    omega, _ = perspective_texel_solid_angle(positions, eye, face_axis, fov, resolution, window)
     p = asf(positions)
-    ray = normalize(p - np.asarray(centre, np.float64))
+    if near is not None and spread_normalization(spread) is None:
+        normals, polygon, area, occluding = near
+        radiance = np.asarray(radiance_area, np.float64) / max(float(area), 1e-30)
+        flux = near_field_flux(omega, radiance, p, normals, eye, emit_axis, polygon, occluding)
+        return flux, normalize(np.asarray(polygon, np.float64).mean(0) - p)
+    ray = normalize(p - np.asarray(eye, np.float64))
     ce = dot(ray, np.asarray(emit_axis, np.float64))
     intensity = np.maximum(ce, 0.0) * spread_profile(ce, spread) * omega
-    flux = intensity[..., None] * np.asarray(radiance_area, np.float64)
-    if near is not None and spread_normalization(spread) is None:
-        flux = near_field_flux(flux, p, *near[:1], centre, emit_axis, *near[1:])
-    return flux, -ray
+    return intensity[..., None] * np.asarray(radiance_area, np.float64), -ray
 
 
 def disk_strata(k):
@@ -244,34 +248,32 @@ def piece_rectangle(centre, right, up, area, aspect):
 CONTACT_SHADOW = 0.25
 
 
-def near_field_flux(flux_far, positions, normals, centre, emit_axis, polygon, area, occluding=False,
+def near_field_flux(omega, radiance, positions, normals, eye, emit_axis, polygon, occluding=False,
                     cos_floor=1e-3):
-    """A texel's flux from a piece integrated over the piece's extent: the far-field flux
-    ``L·A·cos θ_e·Δω`` times ``E_polygon/E_point``, E_point = L·A·cos θ_e·cos θ_x/d² the point's
-    irradiance — i.e. the polygon's irradiance times the texel's area Δω·d²/cos θ_x — exact for a
-    Lambertian piece (spread π) at any distance, unoccluded. Behind the piece: 0 (one-sided).
+    """A texel's flux from a Lambertian piece integrated over its rectangle: ``L·E·dA``, E the
+    rectangle's irradiance per unit radiance at the texel (:func:`polygon_irradiance`) and dA =
+    Δω·d²/cos θ_x the texel's area seen from ``eye`` through its solid angle ``omega`` — exact at
+    any distance, unoccluded, from any eye; far away it is the far-field ``L·A·cos θ_e·Δω``.
+    Behind the rectangle's plane: 0 (one-sided).
 
     ``occluding`` (an emissive surface, opaque, unlike a light): a texel within
     :data:`CONTACT_SHADOW` × the piece's size of its plane has its bounce scaled by
-    ``1 − w·E_polygon/(πL)``, w = 1 up to half that distance, falling to 0 there — E_polygon/(πL) is the
-    share of its cosine-weighted hemisphere the emitter covers: the emitter's shadow on what it
-    lights at contact (a ceiling just above a lamp panel bounces nothing past it), which visibility
-    maps at cluster centres lifted off the surface cannot resolve; farther out the maps see the
-    emitter themselves. The ray-cast brute force needs none of it."""
+    ``1 − w·E``/π, w = 1 up to half that distance, falling to 0 there — E/π is the share of its
+    cosine-weighted hemisphere the emitter covers: the emitter's shadow on what it lights at
+    contact (a ceiling just above a lamp panel bounces nothing past it), which visibility maps at
+    cluster centres lifted off the surface cannot resolve; farther out the maps see the emitter
+    themselves. The ray-cast brute force needs none of it."""
     p, nrm = asf(positions), normalize(asf(normals))
-    c = np.asarray(centre, np.float64)
-    d_vec = p - c
+    poly = np.asarray(polygon, np.float64)
+    axis = np.asarray(emit_axis, np.float64)
+    d_vec = p - np.asarray(eye, np.float64)
     d2 = np.maximum(np.einsum("nk,nk->n", d_vec, d_vec), 1e-30)
-    ray = d_vec / np.sqrt(d2)[:, None]
-    cos_e = ray @ np.asarray(emit_axis, np.float64)
-    cos_x = np.maximum(-np.einsum("nk,nk->n", ray, nrm), cos_floor)
-    e_point = area * np.maximum(cos_e, 0.0) * cos_x / d2
-    front = (d_vec @ np.asarray(emit_axis, np.float64)) > 0.0
-    e_poly = np.where(front, polygon_irradiance(p, nrm, polygon), 0.0)
-    ratio = np.where(e_point > 0.0, e_poly / np.where(e_point > 0.0, e_point, 1.0), 0.0)
+    cos_x = np.maximum(-np.einsum("nk,nk->n", d_vec, nrm) / np.sqrt(d2), cos_floor)
+    height = (p - poly.mean(0)) @ axis
+    e_poly = np.where(height > 0.0, polygon_irradiance(p, nrm, poly), 0.0)
+    weight = e_poly * np.asarray(omega, np.float64) * d2 / cos_x
     if occluding:
-        poly = np.asarray(polygon, np.float64)
         size = max(float(np.linalg.norm(poly[1] - poly[0])), float(np.linalg.norm(poly[3] - poly[0])))
-        w = np.clip(2.0 - 2.0 * np.abs(d_vec @ np.asarray(emit_axis, np.float64)) / (CONTACT_SHADOW * size), 0.0, 1.0)
-        ratio = ratio * np.clip(1.0 - w * e_poly / np.pi, 0.0, 1.0)
-    return flux_far * ratio[:, None]
+        w = np.clip(2.0 - 2.0 * np.abs(height) / (CONTACT_SHADOW * size), 0.0, 1.0)
+        weight = weight * np.clip(1.0 - w * e_poly / np.pi, 0.0, 1.0)
+    return weight[:, None] * np.asarray(radiance, np.float64)

@@ -39,6 +39,7 @@ def _vpl_shader(from_texture):
         info.push_constant("VEC4", "light_params")
         info.push_constant("VEC4", "emit_axis")
         info.push_constant("VEC4", "emit_right")
+        info.push_constant("VEC3", "emit_centre")
         info.define("FLUX_FROM_TEXTURE", "1" if from_texture else "0")
         info.local_group_size(LOCAL, LOCAL)
         info.compute_source(textures.shader_source("sg_lib.glsl", "vpl.glsl"))
@@ -71,10 +72,11 @@ def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=N
     area piece, whose spread goes in as (tan(s/2), k) — tan(s/2) < 0 for no spread — with its X
     axis and the half sides of its rectangle (``emitter = (normal, spread, right, (hu, hv))``:
     ``emit_axis = (normal, hv)``, ``emit_right = (right, hu)``, core.lights.near_field_flux) and
-    whether it occludes (``emitter[4]``).
+    whether it occludes and the rectangle's centre (``emitter[4:6]``; ``light_position`` is the
+    RSM's eye).
     """
     cos_half, width, code = 1.0, 1.0, {"point": 0.0, "spot": 1.0, "sun": 2.0, "area": 3.0}[kind]
-    normal, right = (0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 0.0, 0.0)
+    normal, right, centre = (0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if spot is not None:
         cos_half = float(np.cos(0.5 * spot[0]))
         width = max((1.0 - cos_half) * spot[1], 1e-8)
@@ -83,11 +85,12 @@ def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=N
         half = emitter[3]
         normal = (*map(float, emitter[0]), float(half[1]))
         right = (*map(float, emitter[2]), float(half[0]))
+        centre = tuple(map(float, emitter[5]))
         # no spread: z says whether the (opaque, emissive) emitter occludes its bounce
         cos_half, width = spread_normalization(emitter[1]) or (-1.0, 1.0 if emitter[4] else 0.0)
     return {"light_pos": tuple(map(float, light_position)), "face_axis": tuple(map(float, face_axis)),
             "light_rgb": tuple(map(float, light_rgb)), "light_params": (float(plane), cos_half, width, code),
-            "emit_axis": normal, "emit_right": right}
+            "emit_axis": normal, "emit_right": right, "emit_centre": centre}
 
 
 def _vpl(rtex, shape, uniforms):

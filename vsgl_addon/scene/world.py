@@ -69,14 +69,14 @@ def world_radiance(world):
 
 def directions(h, w):
     """Unit directions (h, w, 3) of the pixel centres of an equirectangular map (rows from −Z up)
-    and their solid angles (h, w): Cycles' ``equirectangular_to_direction``, u = atan2(y, −x)/2π + ½,
-    v = asin(z)/π + ½."""
+    and their solid angles (h, w): Cycles' ``direction_to_equirectangular`` inverted,
+    u = ½ − atan2(y, x)/2π, v = 1 − acos(z)/π (``kernel/camera/projection.h``)."""
     u = (np.arange(w) + 0.5) / w
     v = (np.arange(h) + 0.5) / h
-    phi = 2.0 * np.pi * (u - 0.5)
+    phi = np.pi - 2.0 * np.pi * u
     elev = np.pi * (v - 0.5)
     ce, se = np.cos(elev)[:, None], np.sin(elev)[:, None]
-    d = np.stack([-np.cos(phi)[None, :] * ce, np.sin(phi)[None, :] * ce, np.broadcast_to(se, (h, w))], -1)
+    d = np.stack([np.cos(phi)[None, :] * ce, np.sin(phi)[None, :] * ce, np.broadcast_to(se, (h, w))], -1)
     omega = (2.0 * np.pi / w) * (np.pi / h) * np.broadcast_to(ce, (h, w))
     return d, omega
 

@@ -65,29 +65,33 @@ void main()
     /* Δω = (2 tan(φ/2)/N)² c³ (core/lights.perspective_texel_solid_angle) */
     float omega = c > 0.0 ? light_params.x * light_params.x * c * c * c : 0.0;
     if (light_params.w > 2.5) {
-      /* I(θ) = L·A·cos θ·g(θ), g = max((tan(s/2) − tan θ)·k, 0) (Cycles area.h) */
       float ce = dot(ray, emit_axis.xyz);
-      float g = ce > 0.0 ? 1.0 : 0.0;
-      if (ce > 0.0 && light_params.y >= 0.0) {
-        float tan_t = sqrt(max(1.0 - ce * ce, 0.0)) / ce;
-        g = max((light_params.y - tan_t) * light_params.z, 0.0);
-      }
-      omega *= max(ce, 0.0) * g;
-      if (light_params.y < 0.0 && emit_right.w > 0.0 && ce > 0.0) {
-        /* near field: the piece's rectangle's irradiance over the point's (core/lights.near_field_flux) */
+      if (light_params.y < 0.0 && emit_right.w > 0.0) {
+        /* spread π: L·E·dA, E the rectangle's irradiance, dA = Δω·d²/cos θ_x from the eye
+         * (core/lights.near_field_flux) */
         vec3 d = p4.xyz - light_pos;
         float d2 = max(dot(d, d), 1e-30);
         float area = 4.0 * emit_right.w * emit_axis.w;
         float cos_x = max(-dot(ray, n), 1e-3);
-        float e_point = area * ce * cos_x / d2;
         vec3 r = emit_right.xyz * emit_right.w, u = cross(emit_axis.xyz, emit_right.xyz) * emit_axis.w;
-        float e_poly = dot(d, emit_axis.xyz) > 0.0 ? rect_irradiance(p4.xyz, n, light_pos, r, u) : 0.0;
-        omega *= e_point > 0.0 ? e_poly / e_point : 0.0;
+        float height = dot(p4.xyz - emit_centre, emit_axis.xyz);
+        float e_poly = height > 0.0 ? rect_irradiance(p4.xyz, n, emit_centre, r, u) : 0.0;
+        omega *= e_poly * d2 / (cos_x * area);
         if (light_params.z > 0.5) {
-          /* an opaque emitter's contact shadow (core/lights.near_field_flux, CONTACT_SHADOW 0.25) */
-          float w = clamp(2.0 - 2.0 * abs(dot(d, emit_axis.xyz)) / (0.5 * max(emit_right.w, emit_axis.w)), 0.0, 1.0);
+          /* an opaque emitter's contact shadow (CONTACT_SHADOW 0.25 of its size) */
+          float w = clamp(2.0 - 2.0 * abs(height) / (0.5 * max(emit_right.w, emit_axis.w)), 0.0, 1.0);
           omega *= clamp(1.0 - w * e_poly / M_PI_F, 0.0, 1.0);
         }
+        ray = safe_normalize(p4.xyz - emit_centre, ray);   /* to_light: the rectangle's centre */
+      }
+      else {
+        /* I(θ) = L·A·cos θ·g(θ), g = max((tan(s/2) − tan θ)·k, 0) (Cycles area.h) */
+        float g = ce > 0.0 ? 1.0 : 0.0;
+        if (ce > 0.0 && light_params.y >= 0.0) {
+          float tan_t = sqrt(max(1.0 - ce * ce, 0.0)) / ce;
+          g = max((light_params.y - tan_t) * light_params.z, 0.0);
+        }
+        omega *= max(ce, 0.0) * g;
       }
     }
     else if (light_params.w > 0.5) {
