@@ -104,9 +104,11 @@ def run_row(row, tmp, spp, brute_rsm):
     for method, ind, rsm in (("brute", "REFERENCE", brute_rsm), ("vsgl", "VSGL", None)):
         t = time.perf_counter()
         img, secs, backend, timings = mr.vsgl_components(scene, tmp, ind, rsm)
+        inner = interior_pixels(os.path.join(tmp, f"vsgl_{ind.lower()}.exr"), w, h)
+        x = img["diffuse"] + img["glossy"]
         out[method] = {"ratio": {k: (float(img[k].mean() / ref[k].mean()) if ref[k].mean() > 0 else None)
                                  for k in mr.COMPONENTS},
-                       "relmse": float(relmse(img["diffuse"] + img["glossy"], total)),
+                       "relmse": float(relmse(x, total)), "relmse_interior": float(relmse(x[inner], total[inner])),
                        "seconds": secs, "backend": backend, "timings": timings}
         print(f"{group:>13} | {label:<28} | {method:<5} "
               + " ".join(f"{k} {out[method]['ratio'][k]:.3f}" if out[method]["ratio"][k] is not None else f"{k} —"
@@ -115,6 +117,23 @@ def run_row(row, tmp, spp, brute_rsm):
               flush=True)
     bpy.data.scenes.remove(scene)
     return out
+
+
+def interior_pixels(path, w, h):
+    """Pixels away from silhouettes: covered, with all 8 neighbours covered and within 10 % of its
+    depth. Cycles averages a pixel's area, the raster samples its centre: at a silhouette the two
+    see different surfaces (the relMSE's largest terms on scenes whose bright surfaces have edges
+    against black)."""
+    from run import read_exr_layer
+    z = read_exr_layer(path, "Depth", ("Z",))[:, 0].reshape(h, w)
+    cov = z < 1e9
+    ok = cov.copy()
+    pad = np.pad(z, 1, constant_values=1e10)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            nb = pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+            ok &= (nb < 1e9) & (np.abs(nb - z) <= 0.1 * np.abs(z))
+    return ok.reshape(-1)
 
 
 def fmt(x):
@@ -128,13 +147,18 @@ def markdown(res):
              f"(RSM {res['brute_rsm']}², ray-cast shadows); VSGL at the defaults (RSM 128², 64 VSGLs per face, "
              f"backend {res['rows'][0]['vsgl']['backend']}). Ratios are image means over Cycles'; relMSE of "
              "diffuse + glossy against Cycles (ε = 1e-2), Cycles' own noise floor beside it.", "",
-             "| scene | source | brute diffuse | brute glossy | VSGL diffuse | VSGL glossy | relMSE brute | relMSE VSGL | Cycles noise | VSGL s |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "relMSE away from silhouettes: over the pixels whose 3×3 neighbourhood is covered and "
+             "within 10 % of their depth (Cycles averages each pixel's area, the raster samples its "
+             "centre; on scenes whose bright surfaces have edges against black those edge pixels "
+             "hold most of the error).", "",
+             "| scene | source | brute diffuse | brute glossy | VSGL diffuse | VSGL glossy | relMSE brute | relMSE VSGL | … away from silhouettes: brute, VSGL | Cycles noise | VSGL s |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in res["rows"]:
         b, v = r["brute"], r["vsgl"]
         lines.append(f"| {r['group']} | {r['label']} | {fmt(b['ratio']['diffuse'])} | {fmt(b['ratio']['glossy'])} | "
                      f"{fmt(v['ratio']['diffuse'])} | {fmt(v['ratio']['glossy'])} | {b['relmse']:.4f} | "
-                     f"{v['relmse']:.4f} | {r['cycles_noise']:.4f} | {v['seconds']:.2f} |")
+                     f"{v['relmse']:.4f} | {b['relmse_interior']:.4f}, {v['relmse_interior']:.4f} | "
+                     f"{r['cycles_noise']:.4f} | {v['seconds']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -46,7 +46,10 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     emitters; ``(snapshot, messages)``. ``raster`` is gpu.raster.rasterize, ``geometry`` the
     frame's (pipeline._geometry); ``pieces_per_side`` overrides the near-field rule."""
     messages = []
-    patches = emissive_patches(snapshot, raster, origin)
+    patches, unmeasured = emissive_patches(snapshot, raster, origin)
+    if unmeasured:
+        messages.append(f"VSGL measured the {MAX_MEASURED} largest emissive patches only; {unmeasured} smaller "
+                        "ones cast no indirect light")
     lights = [light for light in snapshot.lights if not light.get("world")]
     world = [light for light in snapshot.lights if light.get("world")]
     total = sum(source_power(light, snapshot) for light in lights + world) + sum(p["power"] for p in patches)
@@ -193,11 +196,12 @@ def patch_groups(snapshot):
 
 def emissive_patches(snapshot, raster, origin):
     """Every emissive patch as an area-emitter light dict (type AREA, shape PATCH) with its
-    measured power; a two-sided patch gives two (front and back)."""
+    measured power — a two-sided patch gives two (front and back) — and how many patches were
+    left unmeasured (beyond the :data:`MAX_MEASURED` largest)."""
     from .pipeline import _geometry
     groups = patch_groups(snapshot)
     if not groups:
-        return []
+        return [], 0
     tri_all = snapshot.positions.reshape(-1, 3, 3)
     closed = {}
     for o, _, _ in groups:
@@ -216,7 +220,7 @@ def emissive_patches(snapshot, raster, origin):
             if patch is not None:
                 patch["name"] = f"{name} (emission {'XYZ'[b // 2]}{'-+'[1 - b % 2]}{' back' if side < 0 else ''})"
                 out.append(patch)
-    return out
+    return out, max(len(groups) - MAX_MEASURED, 0)
 
 
 def measure_patch(snapshot, raster, origin, tris, geometry_of, side=1.0):

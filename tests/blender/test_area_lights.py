@@ -157,3 +157,18 @@ def test_world_bounce_matches_cycles(vsgl_module, tmp_path, world):
     scene.vsgl.world_bounce = False
     off = mr.vsgl_components(scene, str(tmp_path), "VSGL")[0]["diffuse"]
     assert off.max() == 0.0
+
+
+@pytest.mark.parametrize("case", ["square", "spread", "textured_emission"])
+def test_backends_agree_on_area_emitters(vsgl_module, tmp_path, case):
+    """The GLSL VPL kernel's area law (near-field rectangle, spread, contact shadow) against the
+    numpy one (core/lights.area_texel_flux), through the whole frame."""
+    scene = build(case)
+    out = {}
+    for backend in ("NUMPY", "GLSL"):
+        scene.vsgl.backend = backend
+        img = mr.vsgl_components(scene, str(tmp_path), "VSGL")[0]
+        out[backend] = img["diffuse"] + img["glossy"]
+    diff = np.linalg.norm(out["GLSL"] - out["NUMPY"]) / np.linalg.norm(out["NUMPY"])
+    print(f"{case}: GLSL vs numpy relative L2 {diff:.2e}")
+    assert np.abs(out["NUMPY"]).max() > 0 and diff < 2e-3
