@@ -183,8 +183,8 @@ def near_field_splits(size, spread, distances, weights, ratio=NEAR_FIELD_RATIO, 
 
     Spread π (a Lambertian emitter): 1 — :func:`near_field_flux` integrates each texel's flux over
     the emitter's rectangle, exact at any distance, so the far-field error pieces would fix is not
-    there (measured: more pieces only coarsen each piece's RSM and VSGL budget,
-    docs/area_lights.md). A narrower spread s is a beam as wide as the light itself near it, not a
+    there (measured in docs/area_lights.md: 3×3 pieces leave VSGL's near-field error where it is
+    at 2.5× the frame time, each piece's RSM and VSGL budget a ninth). A narrower spread s is a beam as wide as the light itself near it, not a
     cone from its centre, and has no such closed form: the smallest k with
     ``size/k ≤ ratio·d_q·2 tan(s/2)``, d_q the flux-weighted ``quantile`` of the distances from
     its centre to the texels it lights (its far-field RSM), clamped to [1, k_max].
