@@ -28,7 +28,7 @@ import numpy as np
 
 from .core import lights as core_lights
 from .core.numerics import normalize
-from .light_views import light_faces, look_at, orthographic, translate
+from .light_views import emitter_frame, face_flux, light_faces, look_at, orthographic, translate
 
 #: an emissive patch carrying less than this share of all the sources' power is skipped
 WEAK_EMITTER = 0.01
@@ -52,7 +52,8 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
                         "ones cast no indirect light")
     lights = [light for light in snapshot.lights if not light.get("world")]
     world = [light for light in snapshot.lights if light.get("world")]
-    total = sum(source_power(light, snapshot) for light in lights + world) + sum(p["power"] for p in patches)
+    world_power = sum(source_power(light, snapshot) for light in world)
+    total = sum(source_power(light, snapshot) for light in lights) + world_power + sum(p["power"] for p in patches)
     if patches:
         strong = sorted((p for p in patches if p["power"] >= WEAK_EMITTER * total),
                         key=lambda p: -p["power"])
@@ -65,14 +66,11 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
                             f"{100 * WEAK_EMITTER:g} % of it, or beyond the {MAX_PATCHES} strongest, "
                             "casts no indirect light)")
         lights += kept
-    world_power = sum(source_power(light, snapshot) for light in world)
     if world and world_power <= WEAK_EMITTER * total:
         messages.append(f"VSGL skipped the world's bounce ({100 * world_power / max(total, 1e-30):.2g} % "
                         f"of all the sources' power, below {100 * WEAK_EMITTER:g} %)")
     elif world:
         lights += world
-    if not any(light["type"] == "AREA" for light in lights):
-        return dataclasses.replace(snapshot, lights=lights), messages
     out = []
     for light in lights:
         if light["type"] == "AREA":
@@ -109,7 +107,7 @@ def probe(light, snapshot, raster, geometry, origin, fit=True):
         img = raster_face(raster, geometry, face)
         pos = img["position"][:, :3].astype(np.float64)
         dist.append(np.linalg.norm(pos - face["eye"], axis=1))
-        weight.append(face_flux_luminance(face, pos) * img["covered"])
+        weight.append(face_flux(face, pos)[0] @ LUMINANCE * img["covered"])
     return np.concatenate(dist), np.concatenate(weight)
 
 
@@ -123,20 +121,14 @@ def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
                                          *probe(light, snapshot, raster, geometry, origin, fit))
 
 
-def face_flux_luminance(face, pos):
-    from .light_views import face_flux
-    return face_flux(face, pos)[0] @ LUMINANCE
-
-
 def pieces(light, k):
     """The k×k pieces of an emitter: an area light's stratified cells (core.lights.area_light_pieces),
     a patch's measured texels binned into a k×k grid of its plane."""
     if k == 1 and "texels" not in light:
         return [_far_field_piece(light)]
+    right, up = emitter_frame(light)
     if "texels" not in light:
         off, area = core_lights.area_light_pieces(light["shape"], *light["size"], k)
-        right = np.asarray(light["right"], float)
-        up = np.cross(np.asarray(light["axis"], float), right)
         la = np.asarray(light["radiance"], float) * area
         return [{"position": light["position"] + o[0] * right + o[1] * up, "radiance_area": la, "k": k,
                  "area": area} for o in off]
@@ -144,8 +136,6 @@ def pieces(light, k):
     lo, hi = uv.min(0), uv.max(0)
     cell = np.clip(((uv - lo) / np.maximum(hi - lo, 1e-12) * k).astype(int), 0, k - 1)
     ids = cell[:, 0] * k + cell[:, 1]
-    right = np.asarray(light["right"], float)
-    up = np.cross(np.asarray(light["axis"], float), right)
     out = []
     for i in np.unique(ids):
         sel = ids == i
@@ -171,7 +161,7 @@ def _closed(tri):
 
 
 def patch_groups(snapshot):
-    """(object row, dominant-axis bin, triangle indices) of the emitting triangles, grouped."""
+    """(object row, dominant-axis bin, triangle indices, area) of the emitting triangles, grouped."""
     mats = snapshot.materials
     if snapshot.material_rows is None or not any(getattr(m, "emits", False) for m in mats):
         return []
@@ -185,13 +175,22 @@ def patch_groups(snapshot):
     big = np.abs(n).argmax(1)
     sign = np.take_along_axis(n, big[:, None], 1)[:, 0] < 0
     axis_bin = big * 2 + sign
-    obj = snapshot.object_rows[::3][tris] if snapshot.object_rows is not None else np.zeros(tris.size, int)
+    area = 0.5 * np.linalg.norm(n, axis=1)
+    obj = _object_rows(snapshot)[tris]
     groups = []
     for o in np.unique(obj):
         mine = obj == o
         for b in np.unique(axis_bin[mine]):
-            groups.append((int(o), int(b), tris[mine & (axis_bin == b)]))
+            sel = mine & (axis_bin == b)
+            groups.append((int(o), int(b), tris[sel], float(area[sel].sum())))
     return groups
+
+
+def _object_rows(snapshot):
+    """The object-table row of every triangle."""
+    if snapshot.object_rows is None:
+        return np.zeros(snapshot.n_triangles, int)
+    return snapshot.object_rows[::3]
 
 
 def emissive_patches(snapshot, raster, origin):
@@ -203,17 +202,12 @@ def emissive_patches(snapshot, raster, origin):
     if not groups:
         return [], 0
     tri_all = snapshot.positions.reshape(-1, 3, 3)
-    closed = {}
-    for o, _, _ in groups:
-        if o not in closed:
-            rows = snapshot.object_rows[::3] if snapshot.object_rows is not None else np.zeros(len(tri_all), int)
-            closed[o] = _closed(tri_all[rows == o])
-    # the largest first, at most MAX_MEASURED
-    area = [0.5 * np.linalg.norm(np.cross(tri_all[t, 1] - tri_all[t, 0], tri_all[t, 2] - tri_all[t, 0]), axis=1).sum()
-            for _, _, t in groups]
+    rows = _object_rows(snapshot)
+    closed = {o: _closed(tri_all[rows == o]) for o in {g[0] for g in groups}}
     out = []
-    for gi in np.argsort(area)[::-1][:MAX_MEASURED]:
-        o, b, tris = groups[gi]
+    # the largest first, at most MAX_MEASURED
+    for gi in np.argsort([g[3] for g in groups])[::-1][:MAX_MEASURED]:
+        o, b, tris, _ = groups[gi]
         name = snapshot.object_names[o] if o < len(snapshot.object_names) else f"object {o}"
         for side in (1.0,) if closed[o] else (1.0, -1.0):
             patch = measure_patch(snapshot, raster, origin, tris, _geometry, side)

@@ -83,6 +83,12 @@ def _rsm_faces(light, lo, hi):
     return out
 
 
+def emitter_frame(light):
+    """(right, up): the unit X and Y axes of an area emitter's plane, up = normal × right."""
+    right = np.asarray(light["right"], float)
+    return right, np.cross(np.asarray(light["axis"], float), right)
+
+
 def _emitter_faces(light, eye, corners):
     """The faces of one area-emitter piece at ``eye``: what it lights is the hemisphere along its
     normal (one-sided, −Z of a Blender area light), or the cone of a narrower spread.
@@ -93,8 +99,7 @@ def _emitter_faces(light, eye, corners):
     faces' windows are fitted to that half (:func:`fit_window`). Every direction of the
     hemisphere falls in exactly one face."""
     axis = np.asarray(light["axis"], float)
-    right = np.asarray(light["right"], float)
-    up = np.cross(axis, right)
+    right, up = emitter_frame(light)
     far = max(float(np.max(np.linalg.norm(corners - eye, axis=1))) * 1.01, 1e-6)
     near = far * 1e-4
     face = {"ortho": False, "radius": None, "near": near, "eye": eye}
@@ -209,8 +214,7 @@ def face_light_uniforms(face):
     light = face["light"]
     plane = 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / face["resolution"] if face["fov"] else 0.0
     if "piece" in face:
-        corners, area = piece_polygon(face)
-        half = 0.5 * np.array([np.linalg.norm(corners[1] - corners[0]), np.linalg.norm(corners[3] - corners[0])])
+        half = core_lights.rectangle_half_sides(face["piece"]["area"], _piece_aspect(light))
         return light_uniforms("area", face["eye"], face["axis"], face["piece"]["radiance_area"], plane,
                               emitter=(light["axis"], light.get("spread", np.pi), light["right"], half,
                                        face.get("emitter_occludes", False), face["centre"]))
@@ -221,14 +225,17 @@ def face_light_uniforms(face):
                           plane, spot)
 
 
+def _piece_aspect(light):
+    """The side ratio u/v of an emitter's pieces: its own."""
+    su, sv = light["size"]
+    return max(su, 1e-9) / max(sv, 1e-9)
+
+
 def piece_polygon(face):
     """(corners, area) of the rectangle an area piece's near-field flux is integrated over, in the
     frame's local coordinates (core.lights.piece_rectangle)."""
-    light, piece = face["light"], face["piece"]
-    right = np.asarray(light["right"], float)
-    up = np.cross(np.asarray(light["axis"], float), right)
-    su, sv = light["size"]
-    return core_lights.piece_rectangle(face["centre"], right, up, piece["area"], max(su, 1e-9) / max(sv, 1e-9)), piece["area"]
+    light, area = face["light"], face["piece"]["area"]
+    return core_lights.piece_rectangle(face["centre"], *emitter_frame(light), area, _piece_aspect(light)), area
 
 
 def face_flux(face, pos, nor=None):

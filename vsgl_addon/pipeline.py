@@ -131,7 +131,7 @@ def rsm_from_image(face, img):
     pos = img["position"][:, :3].astype(np.float64)
     nor = normalize(img["normal"][:, :3].astype(np.float64))
     flux, to_light = face_flux(face, pos, nor)
-    return vsgl.RSM(pos, normalize(img["normal"][:, :3].astype(np.float64)), img["albedo"][:, :3],
+    return vsgl.RSM(pos, nor, img["albedo"][:, :3],
                     img["spec"][:, :3], img["spec"][:, 3], flux * ok[:, None], to_light, (n, n), ok,
                     material=_material(img), components=face["light"].get("components", (1.0, 1.0)),
                     receivers=face.get("receivers", (1.0, 1.0)))

@@ -235,11 +235,15 @@ def polygon_irradiance(x, n, verts):
     return np.where(count >= 3, 0.5 * np.abs(term.sum(1)), 0.0)
 
 
+def rectangle_half_sides(area, aspect):
+    """(hu, hv): the half sides of a rectangle of ``area`` and side ratio ``aspect`` (u/v)."""
+    return 0.5 * np.sqrt(area * aspect), 0.5 * np.sqrt(area / aspect)
+
+
 def piece_rectangle(centre, right, up, area, aspect):
     """The corners of a rectangle of ``area`` and side ratio ``aspect`` (u/v) about ``centre`` in the
     plane (right, up): the polygon a piece's near-field flux is integrated over."""
-    hu = 0.5 * np.sqrt(area * aspect)
-    hv = 0.5 * np.sqrt(area / aspect)
+    hu, hv = rectangle_half_sides(area, aspect)
     c, r, u = (np.asarray(a, np.float64) for a in (centre, right, up))
     return np.array([c - hu * r - hv * u, c + hu * r - hv * u, c + hu * r + hv * u, c - hu * r + hv * u])
 
