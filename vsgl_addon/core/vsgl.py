@@ -92,7 +92,7 @@ class VSGLSet:
     sharpness: np.ndarray     # (K,)   η of the emission vMF
     power: np.ndarray         # (K, 3) reflected power Φ (RGB, W)
     component: np.ndarray     # (K,)   DIFFUSE or GLOSSY
-    texels: np.ndarray        # (K,)   texels in the cluster
+    texels: np.ndarray        # (K,)   texels that carry power in the cluster
     variance_floor: float = 0.0
     stats: dict = field(default_factory=dict)
     #: (K, 2) factors on the receivers' diffuse and glossy terms (0 where the texels' objects are
@@ -105,6 +105,14 @@ class VSGLSet:
     #: (K, 3) ``n̄``: the power-weighted mean of the cluster's surface normals, normalised (for a
     #: diffuse VSGL its axis ξ_e; for a glossy one the surface, not the reflection lobe); None: ξ_e
     normal: np.ndarray | None = None
+    #: (K, 6) power-weighted positional covariance ``Σ = Σω(y − μ)(y − μ)ᵀ/W`` as (xx, yy, zz,
+    #: xy, xz, yz), second pass about μ: the planar VSGLs' rectangles (core/planar.py); None:
+    #: unknown (the planar model then keeps the isotropic ball)
+    covariance: np.ndarray | None = None
+    #: (K, 3) ``Σω(y − μ)(c − c̄)/W`` with c the texel's RSM column: the direction the cluster's
+    #: rows run along in space, which orients its box (a k-d cell is a rectangle of the RSM, and a
+    #: square one has no principal axes); None: the covariance's eigenvectors
+    grid: np.ndarray | None = None
 
     def __len__(self):
         return int(self.mean.shape[0])
@@ -123,14 +131,14 @@ class VSGLSet:
         """A copy with every power multiplied by ``factor`` (linearity tests)."""
         return VSGLSet(self.origin, self.mean, self.variance, self.axis, self.sharpness,
                        self.power * factor, self.component, self.texels, self.variance_floor,
-                       dict(self.stats), self.receivers, self.lift, self.normal)
+                       dict(self.stats), self.receivers, self.lift, self.normal, self.covariance, self.grid)
 
     def about(self, origin):
         """The same VSGLs with their means re-expressed relative to ``origin``."""
         origin = np.asarray(origin, dtype=np.float64)
         return VSGLSet(origin, self.mean + (self.origin - origin), self.variance, self.axis,
                        self.sharpness, self.power, self.component, self.texels, self.variance_floor,
-                       dict(self.stats), self.receivers, self.lift, self.normal)
+                       dict(self.stats), self.receivers, self.lift, self.normal, self.covariance, self.grid)
 
     @staticmethod
     def concatenate(sets):
@@ -155,14 +163,19 @@ class VSGLSet:
             lift=None if all(s.lift is None for s in sets)
             else np.concatenate([np.zeros(len(s)) if s.lift is None else s.lift for s in sets]),
             normal=None if all(s.normal is None for s in sets)
-            else np.concatenate([s.axis if s.normal is None else s.normal for s in sets]))
+            else np.concatenate([s.axis if s.normal is None else s.normal for s in sets]),
+            covariance=None if any(s.covariance is None for s in sets)
+            else np.concatenate([s.covariance for s in sets]),
+            grid=None if any(s.grid is None for s in sets) else np.concatenate([s.grid for s in sets]))
 
 
 def empty_set(origin=(0.0, 0.0, 0.0)):
     z3 = np.zeros((0, 3))
     z1 = np.zeros(0)
+    # an empty covariance and grid, not None: concatenated with other sets it keeps their boxes
     return VSGLSet(np.asarray(origin, float), z3, z1, z3.copy(), z1.copy(), z3.copy(),
-                   np.zeros(0, np.int8), np.zeros(0, np.int64))
+                   np.zeros(0, np.int8), np.zeros(0, np.int64), covariance=np.zeros((0, 6)),
+                   grid=np.zeros((0, 3)))
 
 
 def vpl_components(rsm: RSM):
@@ -286,23 +299,33 @@ def importance_labels(shape, weight, count):
     return rectangle_labels(shape, importance_rectangles(shape, weight, count))
 
 
-def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters):
-    """Float64 power-weighted moments per cluster (§2.6), variance in a second pass about μ."""
+#: the (i, j) entries of :attr:`VSGLSet.covariance`, in its order
+COVARIANCE_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters, columns):
+    """Float64 power-weighted moments per cluster (§2.6), the covariance (and σ² = tr Σ/2) and
+    the position's covariance with the texel column (``columns``) in a second pass about μ."""
     wsum = np.bincount(labels, weights=weight, minlength=n_clusters)
     keep = wsum > 0
     safe = np.where(keep, wsum, 1.0)
     mean = np.stack([np.bincount(labels, weights=weight * positions[:, i], minlength=n_clusters)
                      for i in range(3)], -1) / safe[:, None]
     dev = positions - mean[labels]
-    var = np.bincount(labels, weights=weight * np.einsum("ij,ij->i", dev, dev),
-                      minlength=n_clusters) / (2.0 * safe)
+    cov = np.stack([np.bincount(labels, weights=weight * dev[:, i] * dev[:, j], minlength=n_clusters)
+                    for i, j in COVARIANCE_PAIRS], -1) / safe[:, None]
+    var = 0.5 * cov[:, :3].sum(-1)
+    col = np.bincount(labels, weights=weight * columns, minlength=n_clusters) / safe
+    dc = weight * (columns - col[labels])
+    grid = np.stack([np.bincount(labels, weights=dc * dev[:, i], minlength=n_clusters) for i in range(3)], -1) \
+        / safe[:, None]
     rw = weight * mean_length
     res = np.stack([np.bincount(labels, weights=rw * axis[:, i], minlength=n_clusters)
                     for i in range(3)], -1) / safe[:, None]
     pw = np.stack([np.bincount(labels, weights=power[:, i], minlength=n_clusters)
                    for i in range(3)], -1)
-    count = np.bincount(labels, minlength=n_clusters)
-    return keep, mean, var, res, pw, count
+    count = np.bincount(labels, weights=(weight > 0).astype(np.float64), minlength=n_clusters).astype(np.int64)
+    return keep, mean, var, res, pw, count, cov, grid
 
 
 def variance_floor(extent):
@@ -361,8 +384,8 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
                 raise ValueError("clustering='importance' needs a count")
             labels = importance_labels(rsm.shape, weight, max(1, int(count) // len(present)))
         n = int(labels.max()) + 1
-        keep, mean, var, res, pw, cnt = _cluster_moments(labels, power, weight, axis, mean_length,
-                                                         rel, n)
+        keep, mean, var, res, pw, cnt, cov, grid = _cluster_moments(
+            labels, power, weight, axis, mean_length, rel, n, np.arange(rsm.n_texels) % rsm.shape[1])
         r = np.linalg.norm(res, axis=-1)
         ax = np.where((r > 0)[:, None], res / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
         eta = np.minimum(to_eta(np.clip(r, 0.0, 1.0)), SHARPNESS_MAX)
@@ -374,12 +397,13 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
         lift = np.zeros(n)
         np.maximum.at(lift, labels[on], np.einsum("ij,ij->i", rel[on] - mean[labels[on]], nrm[labels[on]]))
         parts.append((mean[keep], var[keep], ax[keep], eta[keep], pw[keep],
-                      np.full(int(keep.sum()), comp, np.int8), cnt[keep], lift[keep], nrm[keep]))
+                      np.full(int(keep.sum()), comp, np.int8), cnt[keep], lift[keep], nrm[keep], cov[keep],
+                      grid[keep]))
     if not parts:
         out = empty_set(origin)
     else:
         cols = [np.concatenate(c) for c in zip(*parts)]
-        out = VSGLSet(origin, *cols[:7], lift=cols[7], normal=cols[8])
+        out = VSGLSet(origin, *cols[:7], lift=cols[7], normal=cols[8], covariance=cols[9], grid=cols[10])
     out.variance_floor = variance_floor(extent)
     out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
     return out

@@ -20,6 +20,8 @@ _SHADERS = {}
 LOCAL = 8
 GROUP = 256
 MAX_GROUPS = 65535
+#: rows of the moments kernel's output table (shaders/moments.glsl)
+MOMENT_ROWS = 8
 
 
 def _vpl_shader(from_texture):
@@ -138,7 +140,7 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
     comp_row = np.zeros((n, 4), np.float32)
     comp_row[:, 0] = comp
     clusters, tab_w, tab_h = textures.pack_table([rects, comp_row])
-    out = textures.empty(tab_w, 5 * tab_h)
+    out = textures.empty(tab_w, MOMENT_ROWS * tab_h)
     shader = _moments_shader()
     for c0 in range(0, n, MAX_GROUPS):
         shader.bind()
@@ -150,16 +152,16 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
         shader.uniform_int("tab_w", tab_w)
         shader.uniform_int("tab_h", tab_h)
         gpu.compute.dispatch(shader, min(MAX_GROUPS, n - c0), 1, 1)
-    return _table_to_set(textures.unpack_table(out, n, 5), rects, extent)
+    return _table_to_set(textures.unpack_table(out, n, MOMENT_ROWS), extent)
 
 
-def _table_to_set(tab, rects, extent):
+def _table_to_set(tab, extent):
     keep = tab[3, :, 3] > 0
     t = tab[:, keep].astype(np.float64)
-    size = (rects[keep, 1] - rects[keep, 0]) * (rects[keep, 3] - rects[keep, 2])
     return VSGLSet(np.zeros(3), t[0, :, :3], t[0, :, 3], -t[1, :, :3], t[1, :, 3], t[3, :, :3],
-                   t[2, :, 3].round().astype(np.int8), size.astype(np.int64), variance_floor(extent),
-                   lift=t[4, :, 0], normal=t[4, :, 1:4])
+                   t[2, :, 3].round().astype(np.int8), t[7, :, 3].round().astype(np.int64), variance_floor(extent),
+                   lift=t[4, :, 0], normal=t[4, :, 1:4],
+                   covariance=np.concatenate([t[5, :, :3], t[6, :, :3]], -1), grid=t[7, :, :3])
 
 
 def generate(rsm, clustering="two", level=None, count=None, origin=None, extent=None):
