@@ -7,6 +7,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 from .core.shading import DEFAULT_MODEL
 
 MODEL_ITEMS = [
+    ("planar", "Planar VSGLs", "ASG × SG of the paper, but a flat diffuse cluster lights glossy surfaces "
+     "as the rectangle it covers: continuous reflections of walls, down to their foot"),
     ("pg2015", "ASG × SG (paper)", "PG2015: anisotropic reflection lobe at the first bounce, SG light"),
     ("sg2024", "NDF filtering (2024)", "Tokuyoshi et al. 2024 NDF-filtered SG lighting with Smith masking"),
     ("sg", "SG × SG", "Isotropic reflection SG: cheapest, wrong at grazing angles"),

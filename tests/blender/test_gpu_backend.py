@@ -2,11 +2,13 @@
 
 Stated tolerances (float32 GLSL vs float64 numpy), per quantity:
 
-* shading, every receiver model except asg-asg: relative L2 of the indirect pass ≤ 2e-5 and
+* shading, every receiver model except asg-asg (planar: its boxes on the synthetic scene's
+  diffuse wall, seen by the glossy floor): relative L2 of the indirect pass ≤ 2e-5 and
   max |error| ≤ 1e-4 · max |reference|; asg-asg (3×3 eigen-decomposition in float32): 5e-4 / 2e-3;
 * generation (importance cells equal too: ties are decided at 5 significant digits): μ within 1e-6 of the RSM extent, power and J relative 1e-5 (J 2e-3:
   η = B(r) amplifies the float32 rounding of the mean length r by 1/(1 − r)), axis 1e-5,
-  η relative 2e-3;
+  η relative 2e-3; the covariance within 1e-6 of the extent², the direction of the rows
+  (VSGLSet.grid) within 1e-4 where it is defined;
 * zero NaN/Inf anywhere, including the hard cases.
 """
 import numpy as np
@@ -16,8 +18,9 @@ bpy = pytest.importorskip("bpy")
 
 from test_engine import read_exr, render_exr, rgb  # noqa: E402
 
-MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
-TOL = {"pg2015": (2e-5, 1e-4), "sg": (2e-5, 1e-4), "sg2024": (2e-5, 1e-4), "asg-asg": (5e-4, 2e-3)}
+MODELS = ("pg2015", "sg", "asg-asg", "sg2024", "planar")
+TOL = {"pg2015": (2e-5, 1e-4), "sg": (2e-5, 1e-4), "sg2024": (2e-5, 1e-4), "asg-asg": (5e-4, 2e-3),
+       "planar": (2e-5, 1e-4)}
 
 
 @pytest.fixture(scope="module")
@@ -180,6 +183,15 @@ def test_generation_parity(vsgl_pkg, clustering, kw):
     assert rel_errors(g.intensity, ref.intensity)[1] <= 2e-3
     assert (g.component == ref.component).all()
     assert g.variance_floor == pytest.approx(ref.variance_floor)
+    assert np.abs(g.covariance - ref.covariance).max() <= 1e-6 * extent ** 2
+    assert (g.texels == ref.texels).all()
+    scale = np.linalg.norm(ref.grid, axis=-1)
+    defined = scale > 1e-3 * np.sqrt(ref.variance)
+    if clustering != "texels":
+        assert defined.any()
+    cos = np.einsum("ij,ij->i", g.grid[defined], ref.grid[defined]) \
+        / (np.linalg.norm(g.grid[defined], axis=-1) * scale[defined])
+    assert np.all(cos >= 1.0 - 1e-4)
 
 
 def test_zero_power_rsm_gives_no_vsgls(vsgl_pkg):

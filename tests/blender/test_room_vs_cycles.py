@@ -112,3 +112,33 @@ def test_brute_force_room_matches_cycles(room):
 
 def test_vsgl_room_matches_cycles(room):
     check(room, "vsgl")
+
+
+def test_metal_floor_reflects_the_wall_without_streaks(vsgl_module, tmp_path):
+    """The room with its floor made metal (roughness 0.25; issue 15): the floor's reflection of the
+    lit wall. With planar VSGLs (the default) the glossy mean is within ±10 % + 3·rse of Cycles and
+    the glossy relMSE at most 0.7× that of the paper's balls (pg2015), whose reflection is a row
+    of streaks fading before the wall's foot. Measured at 64×36: relMSE 6.6e-3 (planar) against
+    1.09e-2 (pg2015), 0.60× (at the bench's 160×90: 0.0038 against 0.0082)."""
+    from bl_ext.user_default.vsgl.vsgl_addon.core.metrics import relmse
+    scene = room_scene.build_room(W, H, "metal room", floor_metallic=1.0)
+    if bpy.context.window is not None:
+        bpy.context.window.scene = scene
+    tmp = str(tmp_path)
+    halves, _ = mr.cycles_components(scene, tmp, CYCLES_SPP)
+    ref = 0.5 * (halves["glossy"][0] + halves["glossy"][1])
+    ref_mean, rse = mr.cycles_noise(*halves["glossy"])[:2]
+    out = {}
+    for model in ("planar", "pg2015"):
+        scene.vsgl.model = model
+        out[model] = mr.vsgl_components(scene, tmp, "VSGL")[0]["glossy"]
+        assert np.isfinite(out[model]).all() and (out[model] >= 0).all()
+    scene.vsgl.property_unset("model")
+    assert scene.vsgl.model == "planar"
+    err = {m: relmse(img, ref) for m, img in out.items()}
+    ratio = mr.image_mean(out["planar"]) / ref_mean
+    print(f"metal floor glossy: planar {ratio:.3f} of Cycles (rse {100 * rse:.2f} %), relMSE planar "
+          f"{err['planar']:.3e}, pg2015 {err['pg2015']:.3e}")
+    bpy.data.scenes.remove(scene)
+    assert abs(ratio - 1.0) <= TOLERANCE["vsgl"] + SIGMAS * rse
+    assert err["planar"] <= 0.7 * err["pg2015"]

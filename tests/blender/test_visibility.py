@@ -193,7 +193,7 @@ def test_ratio_parity_numpy_glsl(pkg):
     maps = _maps(pkg, vs, geom)
     w, h = 40, 24
     for scale in (1, 2):
-        ref = shading.shade(gb, vs, dtype=np.float64)
+        ref = shading.shade(gb, vs, "pg2015", dtype=np.float64)
         r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale)
         assert r.min() < 0.5                  # the blocker casts a shadow
         ref_d, ref_g = ref.diffuse * r[:, :1], ref.glossy * r[:, 1:]

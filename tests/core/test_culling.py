@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from vsgl_addon.core import culling, shading, synthetic, vsgl
-from vsgl_addon.core.numerics import normalize
+from vsgl_addon.core.numerics import normalize, onb_duff
 from vsgl_addon.core.shading import MODELS, GBuffer
 
 
@@ -25,10 +25,18 @@ def random_tile(rng, hard):
     mu = c + rng.normal(size=(k, 3)) * scale * 10 ** rng.uniform(-2, 0.5, (k, 1))
     if hard:
         mu[:4] = x[:4] + rng.normal(size=(4, 3)) * scale * 1e-4
-    vs = vsgl.VSGLSet(np.zeros(3), mu, (scale * 10 ** rng.uniform(-4, 0, k)) ** 2,
-                      normalize(rng.normal(size=(k, 3))), 10 ** rng.uniform(-3, 4, k),
+    var = (scale * 10 ** rng.uniform(-4, 0, k)) ** 2
+    # flat clusters (the planar model's boxes) of random orientation, spread and aspect, some
+    # with a little thickness
+    nrm = normalize(rng.normal(size=(k, 3)))
+    t, b = onb_duff(nrm)
+    s1, s2 = var * rng.uniform(0.5, 1.5, k), var * 10 ** rng.uniform(-3, 0, k)
+    sig = (s1[:, None, None] * t[:, :, None] * t[:, None, :] + s2[:, None, None] * b[:, :, None] * b[:, None, :]
+           + (var * rng.uniform(0, 0.03, k))[:, None, None] * nrm[:, :, None] * nrm[:, None, :])
+    cov = np.stack([sig[:, i, j] for i, j in vsgl.COVARIANCE_PAIRS], -1)
+    vs = vsgl.VSGLSet(np.zeros(3), mu, var, normalize(rng.normal(size=(k, 3))), 10 ** rng.uniform(-3, 4, k),
                       rng.uniform(0, 1, (k, 3)), rng.integers(0, 2, k).astype(np.int8), np.ones(k),
-                      variance_floor=(scale * 1e-6) ** 2)
+                      variance_floor=(scale * 1e-6) ** 2, normal=nrm, covariance=cov)
     return g, vs
 
 
@@ -37,7 +45,8 @@ def kernel_radiance(g, vs, model, rough_cutoff=None):
     floor = shading.variance_floor(vs, np.float64)
     wd, wg, _ = shading._chunk_kernel(model, "ggx", g.position, normalize(g.normal), normalize(g.view),
                                    np.clip(g.alpha, 2.0 ** -31, 1.0), vs.mean, vs.variance, floor,
-                                   -vs.axis, vs.sharpness, vs.component == vsgl.DIFFUSE, rough_cutoff)
+                                   -vs.axis, vs.sharpness, vs.component == vsgl.DIFFUSE, rough_cutoff,
+                                   box=shading.planar_boxes(vs, np.float64) if model == "planar" else None)
     j = vs.intensity
     rad = g.albedo[:, None, :] * wd[..., None] * j[None] + g.specular[:, None, :] * wg[..., None] * j[None]
     return rad.max(axis=(0, 2))

@@ -78,8 +78,11 @@ def _exact_glossy(vs, gb, ndf="ggx"):
 
 # Worst receiver error against quadrature, relative to the mirror-configuration value, over view
 # angles ≤ 57°, roughness 0.1–0.6, light offsets 0–0.2 rad and σ/d 0.025–0.15 (measured).
-GLOSSY_TOL = {"pg2015": 0.45, "sg": 0.45, "asg-asg": 0.45, "sg2024": 0.45}
-MIRROR_BAND = {"pg2015": (0.95, 1.3), "sg": (0.95, 1.3), "asg-asg": (0.95, 1.3), "sg2024": (0.9, 1.3)}
+# A VSGL without a covariance is a ball under the planar model too (tests/core/test_planar.py
+# measures its boxes).
+GLOSSY_TOL = {"pg2015": 0.45, "sg": 0.45, "asg-asg": 0.45, "sg2024": 0.45, "planar": 0.45}
+MIRROR_BAND = {"pg2015": (0.95, 1.3), "sg": (0.95, 1.3), "asg-asg": (0.95, 1.3), "sg2024": (0.9, 1.3),
+               "planar": (0.95, 1.3)}
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -112,7 +115,7 @@ def scene():
     return rsm, gb, reference.vpl_brute_force(gb, rsm)
 
 
-@pytest.mark.parametrize("model", ["pg2015", "asg-asg", "sg2024"])
+@pytest.mark.parametrize("model", ["pg2015", "asg-asg", "sg2024", "planar"])
 def test_converges_to_brute_force_as_clusters_shrink(scene, model):
     rsm, gb, ref = scene
     floor = gb.valid & (gb.normal[:, 2] > 0.5)     # receivers off the emitter plane of the wall

@@ -33,6 +33,10 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
   the filtered NDF (sg2024) — and a mirror shows at most the VSGL's radiance E·a
   (:func:`_directional_glossy`); without these every glossy receiver would keep every VSGL.
   asg-asg has no direction factor, so it culls far less.
+* Planar (pg2015 plus boxes): a flat diffuse cluster's box under a smooth receiver adds at most
+  ``coef·8π I(η)/A`` at any distance (:func:`box_bound`), 0 where the tile is behind its plane or
+  every mirror direction points away from it; flat clusters are therefore kept on the glossy
+  tiles that face them.
 ``F_D``, ``F_G`` (:data:`LOBE_FACTORS`) absorb the closed-form integrals' overshoot of the exact
 ones (the capped ASG × SG form reaches 1.157·I(κ) at κ = 1; the erfc clamped-cosine form stays
 within 1 + 10⁻⁹ of I(κ)/π); ``tests/core/test_culling.py`` checks every bound against the shading
@@ -48,6 +52,8 @@ import numpy as np
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
 from .principled import fresnel_ratio_bound
 from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral
+from .planar import BOX_REACH, box_frames
+from .shading import PAPER_LOBES
 from .vsgl import DIFFUSE, VSGLSet
 
 #: tile side in pixels (the GLSL kernel looks tiles up by ``pixel // TILE``)
@@ -56,7 +62,7 @@ TILE = 16
 REFERENCE_GRID = 32
 #: (diffuse, glossy) overshoot factors of each receiver model's closed forms over ∫G·G_V
 LOBE_FACTORS = {"pg2015": (1.0, 1.2), "sg": (1.05, 1.0), "asg-asg": (1.05, 1.2),
-                "sg2024": (1.05, 1.0)}
+                "sg2024": (1.05, 1.0), "planar": (1.0, 1.2)}
 #: low float32 bits dropped to form the threshold buckets (:func:`bucket`)
 BUCKET_SHIFT = 21
 #: radians taken off every angular gap: covers float32 acos near ±1 in the GLSL twin
@@ -216,6 +222,39 @@ def asg_direction_bound(gap, mu_c):
     return np.cos(g) * np.exp(-mu_c * np.sin(g) ** 2)
 
 
+def box_bound(coef, stats, sel, vsgls, i_eta, rough_cutoff, u, theta_t, d_min):
+    """The planar model's glossy weight of a flat Lambertian cluster (core/planar.box_glossy, ×
+    its box weight) at any pixel of the tiles ``sel``: the mass in the box ≤ 1 over the lobe's
+    share above the horizon ≥ ½, the ASG's integral ≤ 2π and Ccoef ≤ ``coef`` (tiles,) give
+    ``coef·8π I(η)/A``. It is 0 where no pixel can see the box: the tile's sphere behind its
+    plane; every mirror direction of the tile's cone pointing away from it (``z·n̄ ≥ 0``); or the
+    box outside every pixel's lobe cone — box_glossy keeps a box only within ``A + B`` of the
+    lobe axis (A = asin(R/d) its bounding sphere, B = √2·BOX_REACH·σ at most, σ² = 2α²/(1 − α²)
+    the lobe's wider variance, largest at the tile's largest α), and every pixel's axis is at
+    least ``∠(z̄, −u) − θ_z − θ_t`` from the direction to the box's centre (``u``, ``θ_t`` and
+    ``d_min`` as in :func:`pair_bounds`). Tiles whose receivers all take the rough shortcut get
+    0 (it has no box)."""
+    diffuse = np.asarray(vsgls.component) == DIFFUSE
+    normal = normalize(np.asarray(vsgls.axis if vsgls.normal is None else vsgls.normal, np.float64))
+    _, _, half, weight = box_frames(vsgls.covariance, normal, diffuse, vsgls.texels, vsgls.grid)
+    per = 8.0 * np.pi * i_eta * weight / np.maximum(4.0 * half[:, 0] * half[:, 1], 1e-300)
+    b = coef[:, None] * per[None, :]
+    height = dot(stats["centre"][sel][:, None, :] - np.asarray(vsgls.mean, np.float64)[None], normal[None])
+    behind = height + stats["radius"][sel][:, None] <= 0.0
+    z_axis, z_half = stats["z_axis"][sel][:, None, :], stats["z_half"][sel][:, None]
+    away = _angle(dot(z_axis, normal[None])) + z_half + ANGLE_SLACK <= 0.5 * np.pi
+    a2 = np.minimum(stats["alpha_max"][sel] ** 2, 1.0 - 1e-12)
+    cone_b = np.minimum(np.sqrt(2.0) * BOX_REACH * np.sqrt(2.0 * a2 / (1.0 - a2)), 0.5 * np.pi)[:, None]
+    r_box = np.hypot(half[:, 0], half[:, 1])[None, :]
+    with np.errstate(divide="ignore"):
+        cone_a = np.where(d_min > r_box, np.arcsin(np.clip(r_box / np.maximum(d_min, 1e-300), 0.0, 1.0)), np.pi)
+    outside = _angle(-dot(u, z_axis)) - z_half - theta_t - cone_a - cone_b - ANGLE_SLACK > 0.0
+    b = np.where(behind | away | outside, 0.0, b)
+    if rough_cutoff is not None:
+        b = np.where((stats["alpha_min"][sel] >= rough_cutoff)[:, None], 0.0, b)
+    return b
+
+
 def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_cutoff=None):
     """``B`` (n_tiles, K): upper bound of VSGL l's radiance (largest channel) at any covered
     pixel of each tile, module docstring. ``tiles`` restricts to those tile ids;
@@ -251,7 +290,7 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
         t1 = np.minimum(4.0 * np.pi / s2[None, :], 2.0 * np.pi / (d_min * d_min))
         tail = np.minimum(1.0 / s2[None, :], 1.0 / (np.e * half2 * d_min * d_min))
     omega = np.minimum(t1, t1 * np.exp(-eta * half2) + i_eta * tail)
-    if model == "pg2015":
+    if model in PAPER_LOBES:
         eq3 = t1 * lambert_cluster_emission(np.cos(theta0), eta) * np.maximum(cos_r, 0.0) / np.pi
         b_d = np.where(diffuse_vsgl[None, :], eq3, omega / np.pi)
     else:
@@ -264,7 +303,9 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
     # a diffuse VSGL's SG-light forms carry its clamped-cosine emission factor (≤ the ratio bound)
     em = np.where(diffuse_vsgl[None, :], lambert_emission_ratio_bound(eta, np.cos(theta0)), 1.0)
     b_g = b_g * em
-    if model != "pg2015":
+    if model == "planar" and vsgls.covariance is not None:
+        b_g = np.maximum(b_g, box_bound(coef, stats, sel, vsgls, i_eta, rough_cutoff, u, theta_t, d_min))
+    if model not in PAPER_LOBES:
         b_d = b_d * em
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)
     b = np.where((stats["count"][sel] > 0)[:, None], b, 0.0)
@@ -307,7 +348,7 @@ def _directional_glossy(model, b_g, omega, coef, stats, sel, vsgls, u, theta_t, 
     kappa = np.minimum(np.maximum(eta_v - eta, 0.0), SHARPNESS_MAX)
     with np.errstate(divide="ignore"):
         mirror = a_e * 2.0 / (np.maximum(1.0 - a_max * a_max, 0.0)[:, None] * s2[None, :])
-    if model == "pg2015":
+    if model in PAPER_LOBES:
         mu, nu = lam_h / 4.0, 0.5 * kappa
         with np.errstate(invalid="ignore"):
             mu_c = np.where(mu + nu > 0, mu * nu / np.where(mu + nu > 0, mu + nu, 1.0), 0.0)

@@ -20,6 +20,11 @@ Receiver models (``model``):
 ``asg-asg``  glossy = reflection ASG × light as an isotropic ASG (two-ASG variant of Fig. 1).
 ``sg2024``   glossy = NDF filtering (Tokuyoshi et al. 2024, Eq. 12, §4.3) times Smith G2/G1 at
              the light axis (the §4.3 recommendation); diffuse = SG × clamped cosine (2024, §3.5a).
+``planar``   pg2015, but a flat diffuse cluster lights smooth glossy receivers as the rectangle
+             of its texels (core/planar.py: the reflection lobe carried onto the cluster's plane
+             and integrated over a soft-edged box), blended back to pg2015's ball as the cluster
+             folds over an edge. Continuous reflections of walls instead of one blob per VSGL,
+             and no fade at a wall's foot (issue 15).
 ``sg`` and ``asg-asg`` also use the 2024 diffuse term.
 
 The ASG/SG receivers multiply by ``f·cos/(D/D_peak)`` at the product lobe's dominant direction
@@ -42,20 +47,24 @@ import numpy as np
 from . import brdf, principled
 from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
+from .planar import box_frames, box_glossy
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
 from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
                  sg_clamped_cosine_integral, sg_integral, sg_product, vmf_hemispherical_integral)
 from .vsgl import DIFFUSE, VSGLSet
 
-MODELS = ("pg2015", "sg", "asg-asg", "sg2024")
+MODELS = ("pg2015", "sg", "asg-asg", "sg2024", "planar")
+#: the models whose diffuse receivers take Eq. 3 and whose glossy ones the ASG × SG of Eq. 2
+PAPER_LOBES = ("pg2015", "planar")
 #: worker threads of the numpy shading loop
 DEFAULT_THREADS = min(4, os.cpu_count() or 1)
-#: Chosen by ``bench/run.py``: on all four bench scenes ``pg2015`` has the lowest relMSE against
-#: the brute-force VPL sum and against Cycles at 128 VSGLs, and is the fastest — mainly because
-#: Eq. 3 keeps diffuse VSGLs from lighting their own coplanar surface, where SG × clamped cosine
-#: of the product lobe leaks (README, "Speed against error").
-DEFAULT_MODEL = "pg2015"
+#: ``pg2015`` was chosen by ``bench/run.py`` among the paper's and 2024's lobes (lowest relMSE on
+#: all four bench scenes, and the fastest: Eq. 3 keeps diffuse VSGLs from lighting their own
+#: coplanar surface); ``planar`` is pg2015 with boxes for flat diffuse clusters under glossy
+#: receivers, chosen by ``bench/glossy_reflections.py`` (docs/glossy_reflections.md): lower
+#: glossy relMSE against Cycles on every scene measured there.
+DEFAULT_MODEL = "planar"
 
 
 @dataclass
@@ -239,7 +248,7 @@ def _glossy(model, ndf, n, v, alpha, xi_m, kappa, log_a, a):
     w_dom = normalize(u_r + kappa[..., None] * xi_m)
     coef = brdf.brdf_cos_over_ndf(nn, v[:, None, :], w_dom, alpha[:, None], ndf) \
         * reflection_cap_ratio(lx, ly, n, v, alpha, ndf)[:, None]
-    if model == "pg2015":
+    if model in PAPER_LOBES:
         integral = asg_sg_product_integral(ax[:, None], ay[:, None], az[:, None], lx[:, None],
                                            ly[:, None], xi_m, kappa)
     elif model == "sg":
@@ -275,11 +284,24 @@ def incident_sg(x, n, mu, var, floor, axis_s, eta):
     return omega_c, var_t, eta_v, xi_m, kappa, log_a
 
 
+def _box_lobe(ndf, x, n, v, al, box, eta):
+    """The planar model's glossy weights (C, K) of the boxes ``box = (normal, e1, e2, half)``
+    with ``mu`` first (core/planar.box_glossy × Ccoef at the box point the lobe meets) and that
+    direction (C, K, 3)."""
+    asg = reflection_asg(n, v, al, ndf)
+    mu, normal, e1, e2, half = box
+    wb, w = box_glossy(x, n, asg, mu, normal, e1, e2, half, eta)
+    coef = brdf.brdf_cos_over_ndf(n[:, None, :], v[:, None, :], w, al[:, None], ndf) \
+        * reflection_cap_ratio(asg[1][0], asg[1][1], n, v, al, ndf)[:, None]
+    return coef * wb, w
+
+
 def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
-                  rough_cutoff=None, coat_alpha=None, fresnel=None):
+                  rough_cutoff=None, coat_alpha=None, fresnel=None, box=None):
     """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
     and with ``coat_alpha`` (C,) those of the coat lobe too (else None). ``fresnel`` (C, 5):
     the base lobe's Fresnel per pair (:func:`principled.fresnel_ratio`; None: its lobe average).
+    ``box = (normal, e1, e2, half, weight)`` (K, ·) of the planar model (core/planar.box_frames).
 
     Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
     dt = x.dtype
@@ -294,7 +316,7 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     a = np.exp(log_a)
 
     nn = n[:, None, :]
-    if model == "pg2015":
+    if model in PAPER_LOBES:
         cos_c = np.maximum(dot(nn, omega_c), 0.0)
         # Eq. 3 with the cluster's clamped-cosine emission (sg.lambert_cluster_emission)
         dd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, axis_s[None, :, :]), eta[None, :]) \
@@ -317,11 +339,22 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
             s, r = ~rough, rough
             gl[s], w[s], t[s] = _glossy(model, ndf, n[s], v[s], al[s], xi_m[s], kappa[s], log_a[s], a[s])
             gl[r], w[r], t[r] = _rough_glossy(ndf, n[r], v[r], al[r], xi_m[r], kappa[r], a[r])
-        if fres is not None:
-            h = normalize(v[:, None, :] + w, fallback=(0.0, 0.0, 1.0))
-            ratio = principled.fresnel_ratio(fres[:, None, :], dot(h, v[:, None, :]))
-            gl = gl * (1.0 + t * (ratio - 1.0))
-        return finite_or_zero(np.where(front, gl, 0.0) * inv_var).astype(dt, copy=False)
+        gl = finite_or_zero(fresnel_of(gl, w, t, fres) * inv_var)
+        if box is not None:
+            # a flat Lambertian cluster's rectangle for the smooth receivers (the rough shortcut,
+            # and the rest of the weight, keep the ball); the Fresnel's t is the ball's κ/(κ + η_r)
+            wt = np.where(rough[:, None], 0.0, box[4][None, :]).astype(dt, copy=False)
+            if np.any(wt > 0):
+                gb, wb = _box_lobe(ndf, x, n, v, al, (mu,) + box[:4], eta)
+                gl = np.where(wt < 1.0, (1.0 - wt) * gl, 0.0) + wt * finite_or_zero(fresnel_of(gb, wb, t, fres))
+        return finite_or_zero(np.where(front, gl, 0.0)).astype(dt, copy=False)
+
+    def fresnel_of(gl, w, t, fres):
+        if fres is None:
+            return gl
+        h = normalize(v[:, None, :] + w, fallback=(0.0, 0.0, 1.0))
+        ratio = principled.fresnel_ratio(fres[:, None, :], dot(h, v[:, None, :]))
+        return gl * (1.0 + t * (ratio - 1.0))
     return (finite_or_zero(diff * inv_var).astype(dt, copy=False), lobe(alpha, fresnel),
             None if coat_alpha is None else lobe(coat_alpha))
 
@@ -339,6 +372,17 @@ def _tile_ranges(tiles, kept, chunk_pairs):
             step = max(16, chunk_pairs // c)
             ranges.extend((s, min(s + step, b)) for s in range(a, b, step))
     return ranges
+
+
+def planar_boxes(vsgls, dtype=np.float32):
+    """The planar model's per-VSGL ``(normal, e1, e2, half, weight)`` (core/planar.box_frames)
+    in ``dtype``, as :func:`_chunk_kernel` takes them; None without a covariance."""
+    if vsgls.covariance is None:
+        return None
+    normal = normalize(np.asarray(vsgls.axis if vsgls.normal is None else vsgls.normal, np.float64))
+    e1, e2, half, weight = box_frames(vsgls.covariance, normal, vsgls.component == DIFFUSE, vsgls.texels,
+                                      vsgls.grid)
+    return tuple(asf(a, dtype) for a in (normal, e1, e2, half, weight))
 
 
 def variance_floor(vsgls, dtype=np.float32):
@@ -379,6 +423,7 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     eta = asf(vsgls.sharpness, dtype)
     j = asf(vsgls.intensity, dtype)
     comp_diffuse = vsgls.component == DIFFUSE
+    box = planar_boxes(vsgls, dtype) if model == "planar" else None
     rec = None if vsgls.receivers is None else asf(vsgls.receiver_factors, dtype)
     floor = dtype.type(variance_floor(vsgls, dtype))
     chunk = max(16, int(chunk_pairs) // k)
@@ -405,7 +450,8 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         al_c = asf(np.clip(gbuffer.coat_alpha[sel], 2.0 ** -31, 1.0), dtype) if np.any(coat > 0) else None
         fres = None if gbuffer.fresnel is None else asf(gbuffer.fresnel[sel], dtype)
         wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
-                                   eta[cols], comp_diffuse[cols], rough_cutoff, al_c, fres)
+                                   eta[cols], comp_diffuse[cols], rough_cutoff, al_c, fres,
+                                   None if box is None else tuple(b[cols] for b in box))
         jd = jg = j[cols]
         if rec is not None:                      # VSGLs of objects hidden from diffuse/glossy rays
             jd, jg = jd * rec[cols, 0:1], jg * rec[cols, 1:2]

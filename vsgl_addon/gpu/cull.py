@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import culling
+from ..core.planar import BOX_REACH
 from . import textures
 
 _SHADERS = {}
@@ -95,7 +96,8 @@ def _cull_shader(model):
             info.push_constant("FLOAT", name)
         info.define("MODEL", str(MODEL_IDS[model]))
         fd, fg = culling.LOBE_FACTORS[model]
-        for name, value in (("ANGLE_SLACK", culling.ANGLE_SLACK), ("FD", fd), ("FG", fg)):
+        for name, value in (("ANGLE_SLACK", culling.ANGLE_SLACK), ("FD", fd), ("FG", fg),
+                            ("BOX_REACH", BOX_REACH)):
             info.define(name, repr(float(value)))
         info.define("BUCKET_SHIFT", str(culling.BUCKET_SHIFT))
         info.local_group_size(GROUP, 1)

@@ -12,6 +12,9 @@ import numpy as np
 
 from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
+from ..core.planar import (BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, PARALLEL_MIN,
+                           box_frames, box_radiance)
+from ..core.vsgl import DIFFUSE
 from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
 from . import cull as gpu_cull
@@ -49,6 +52,10 @@ def _shader(model, view_from_eye=True, cull=False):
             for name in ("mask_w", "q_count", "tiles_x"):   # mask layout (cull.py)
                 info.push_constant("INT", name)
         info.define("MODEL", str(MODEL_IDS[model]))
+        for name, value in (("EDGE_SOFTNESS", EDGE_SOFTNESS), ("PARALLEL_MIN", PARALLEL_MIN),
+                            ("BANDWIDTH_MIN", BANDWIDTH_MIN), ("ERF_CLIP", ERF_CLIP), ("BOX_REACH", BOX_REACH),
+                            ("FRONT_MIN", FRONT_MIN)):
+            info.define(name, repr(float(value)))        # core/planar's constants
         info.define("CULL", "1" if cull else "0")
         info.define("TILE", str(TILE))
         info.define("LOCAL_SIZE", str(LOCAL))
@@ -60,12 +67,22 @@ def _shader(model, view_from_eye=True, cull=False):
 
 
 def vsgl_table(vsgls, maps=None):
-    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η'), (map, σ²_vis)
-    in the :func:`textures.pack_table` layout: ``(texture, width, height)``; code = component +
-    2·(hidden from diffuse receivers) + 4·(hidden from glossy receivers) (``VSGLSet.receivers``);
-    row 4 each VSGL's visibility map and filter variance (:class:`core.visibility.Maps`)."""
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η'), (map, σ²_vis,
+    box weight, 2I(η)/A), (e₁, a₁), (n̄, a₂) in the :func:`textures.pack_table` layout: ``(texture, width,
+    height)``; code = component + 2·(hidden from diffuse receivers) + 4·(hidden from glossy
+    receivers) (``VSGLSet.receivers``); row 4 each VSGL's visibility map and filter variance
+    (:class:`core.visibility.Maps`); rows 5–6 and the box weight its planar rectangle
+    (core/planar.box_frames; weight 0 without a covariance and for glossy clusters)."""
     k = max(len(vsgls), 1)
-    tab = np.zeros((5, k, 4), np.float32)
+    tab = np.zeros((7, k, 4), np.float32)
+    if vsgls.covariance is not None and len(vsgls):
+        normal = normalize(vsgls.axis if vsgls.normal is None else vsgls.normal)
+        e1, _, half, weight = box_frames(vsgls.covariance, normal, vsgls.component == DIFFUSE, vsgls.texels,
+                                         vsgls.grid)
+        tab[4, :, 2] = weight
+        tab[4, :, 3] = box_radiance(vsgls.sharpness, half)
+        tab[5, :, :3], tab[5, :, 3] = e1, half[:, 0]
+        tab[6, :, :3], tab[6, :, 3] = normal, half[:, 1]
     if maps is not None and len(vsgls):
         tab[4, :, 0] = maps.index
         tab[4, :, 1] = maps.variance

@@ -55,7 +55,7 @@ float pair_bound(int k)
   float tail = min(inv_s2, omc_beta * dm2 > 0.0 ? 1.0 / (E_F * omc_beta * dm2) : FLT_MAX);
   float omega = min(t1b, t1b * exp(-eta * omc_beta) + sg_integral(eta) * tail);
   float b_d;
-#if MODEL == 0
+#if MODEL == 0 || MODEL == 4
   if ((int(t2.w + 0.5) & 1) == 0) {   /* the component bit of the code (gpu/shade.py) */
     b_d = t1b * lambert_cluster_emission(cos(theta0), eta) * max(cos_r, 0.0) / M_PI_F;
   }
@@ -79,7 +79,7 @@ float pair_bound(int k)
   float lam_h = clamp(1.0 / (a_max * a_max) - 1.0, 0.0, 0.5 * SHARPNESS_MAX);
   float kappa = min(max(eta_v - eta, 0.0), SHARPNESS_MAX);
   float bound;
-#  if MODEL == 0
+#  if MODEL == 0 || MODEL == 4
   float mu = lam_h / 4.0;
   float nu = 0.5 * kappa;
   float mu_c = mu + nu > 0.0 ? mu * (nu / (mu + nu)) : 0.0;
@@ -106,10 +106,28 @@ float pair_bound(int k)
   if ((int(t2.w + 0.5) & 1) == 0) {
     float em = lambert_emission_ratio_bound(eta, cos(theta0));
     b_g *= em;
-#if MODEL != 0
+#if MODEL != 0 && MODEL != 4
     b_d *= em;
 #endif
   }
+#if MODEL == 4
+  /* core/culling.box_bound: a flat Lambertian cluster's box at any smooth receiver of the tile */
+  float w_box = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0).z;
+  vec4 t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
+  bool behind = dot(c - t0.xyz, t6.xyz) + r <= 0.0;
+  bool away = angle_of(dot(z_axis, t6.xyz)) + z_half + ANGLE_SLACK <= 0.5 * M_PI_F;
+  float a1 = texelFetch(vsgl_tab, tp + ivec2(0, 5 * tab_h), 0).w;
+  float a2m = min(a_max * a_max, 1.0 - 1e-7);
+  float cone_b = min(1.4142135623730951 * BOX_REACH * sqrt(2.0 * a2m / (1.0 - a2m)), 0.5 * M_PI_F);
+  float r_box = sqrt(a1 * a1 + t6.w * t6.w);
+  float cone_a = d_min > r_box ? asin(clamp(r_box / d_min, 0.0, 1.0)) : M_PI_F;
+  bool outside = angle_of(-dot(u, z_axis)) - z_half - theta_t - cone_a - cone_b - ANGLE_SLACK > 0.0;
+  if (w_box > 0.0 && a_min < rough_cutoff && !behind && !away && !outside) {
+    float area = max(4.0 * a1 * t6.w, FLT_MIN);
+    b_g = max(b_g, glossy_coefficient_bound(a_min, nv_min) * min(FOUR_PI_F * sg_integral(eta) / area, FLT_MAX)
+                   * w_box);
+  }
+#endif
   float b = jmax * (rho_d * b_d + rho_s * b_g);
   return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;
 }

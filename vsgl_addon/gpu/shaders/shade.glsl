@@ -1,9 +1,9 @@
 /* One-bounce indirect radiance from a VSGL table at G-buffer pixels: the GLSL twin of
  * core/shading.py (vsgl-math.md §4; receiver model chosen by the MODEL define:
- * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024). One invocation per pixel loops over every VSGL, so no
+ * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024, 4 planar = pg2015 with core/planar's boxes for glossy). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
  * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'), 4 (visibility map, σ²_vis: read
- * by vis_ratio.glsl). A coated pixel adds a second GGX lobe (core/principled.py: the coat). */
+ * by vis_ratio.glsl; box weight, 2I(η)/A), 5 (e₁, a₁), 6 (n̄, a₂): the planar box (gpu/shade.vsgl_table). A coated pixel adds a second GGX lobe (core/principled.py: the coat). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -100,6 +100,10 @@ struct Lobe {
 #else
   vec3 rx, ry, rz;
   float rlx, rly, eta_r, cap_ratio;
+#  if MODEL == 4
+  float half_cx, half_cy, lobe_int;   /* 1/(2λx), 1/(2λy) floored, min(π/√(λxλy), 2π): box_glossy */
+  float cos_cone, sin_cone;           /* the cone of √2·BOX_REACH deviations of the wider axis */
+#  endif
 #endif
 };
 
@@ -113,6 +117,14 @@ Lobe setup_lobe(vec3 n, vec3 v, float alpha)
   reflection_asg(n, v, alpha, L.rx, L.ry, L.rz, L.rlx, L.rly);
   L.eta_r = 2.0 * sqrt(L.rlx * L.rly);
   L.cap_ratio = reflection_cap_ratio(L.rlx, L.rly, n, v, alpha);
+#  if MODEL == 4
+  L.half_cx = 0.5 / max(L.rlx, BANDWIDTH_MIN);
+  L.half_cy = 0.5 / max(L.rly, BANDWIDTH_MIN);
+  L.lobe_int = min(M_PI_F / sqrt(max(L.rlx * L.rly, FLT_MIN)), TWO_PI_F);
+  float cone = min(1.4142135623730951 * BOX_REACH * sqrt(max(L.half_cx, L.half_cy)), 0.5 * M_PI_F);
+  L.cos_cone = cos(cone);
+  L.sin_cone = sin(cone);
+#  endif
 #endif
   return L;
 }
@@ -145,7 +157,7 @@ float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a, out vec3 w
   w_dom = safe_normalize(L.eta_r * L.rz + kappa * xi, vec3(0.0, 0.0, 1.0));
   t = kappa / max(kappa + L.eta_r, FLT_MIN);
   float coef = brdf_cos_over_ndf(n, v, w_dom, L.alpha) * L.cap_ratio;
-#  if MODEL == 0
+#  if MODEL == 0 || MODEL == 4
   float integral = asg_sg_product_integral(L.rx, L.ry, L.rz, L.rlx, L.rly, xi, kappa);
 #  elif MODEL == 1
   vec3 xi2;
@@ -161,6 +173,117 @@ float lobe_weight(Lobe L, vec3 xi, float kappa, float log_a, float a, out vec3 w
   return coef * a * integral;
 #endif
 }
+
+#if MODEL == 4
+/* core/planar.box_erf: Abramowitz & Stegun 7.1.28, |error| <= 3e-7, no exponential */
+float box_erf(float x)
+{
+  float ax = min(abs(x), ERF_CLIP);
+  float p = ((((((0.0000430638 * ax + 0.0002765672) * ax + 0.0001520143) * ax + 0.0092705272) * ax
+               + 0.0422820123) * ax + 0.0705230784) * ax);
+  float q = 1.0 + p;
+  q *= q;
+  q *= q;
+  q *= q;
+  q *= q;
+  return sign(x) * (1.0 - 1.0 / q);
+}
+
+/* core/planar.interval_mass: the mass of N(m, var) in [-a, a] */
+float interval_mass(float m, float var, float a)
+{
+  float sd = sqrt(max(var, FLT_MIN));
+  if (a - abs(m) >= BOX_REACH * sd) {
+    return 1.0;     /* the interval holds BOX_REACH deviations: no erf */
+  }
+  float s = 1.4142135623730951 * sd;
+  return clamp(0.5 * (box_erf((a - m) / s) + box_erf((a + m) / s)), 0.0, 1.0);
+}
+
+/* core/planar.rectangle_mass: v's conditional Gaussian taken at u's truncated mean */
+float rectangle_mass(float u0, float v0, float cuu, float cvv, float cuv, float a1, float a2)
+{
+  cuu = max(cuu, FLT_MIN);
+  float su = sqrt(cuu);
+  float pu = interval_mass(u0, cuu, a1);
+  if (pu <= 0.0) {
+    return 0.0;     /* six deviations off the box across e1: the rest cannot add anything */
+  }
+  float ut = u0;
+  if (a1 - abs(u0) < BOX_REACH * su) {
+    float al = clamp((-a1 - u0) / su, -ERF_CLIP * 1.4142135623730951, ERF_CLIP * 1.4142135623730951);
+    float be = clamp((a1 - u0) / su, -ERF_CLIP * 1.4142135623730951, ERF_CLIP * 1.4142135623730951);
+    float phi = (exp(-0.5 * al * al) - exp(-0.5 * be * be)) * 0.3989422804014327;
+    ut = clamp(u0 + su * phi / max(pu, 1e-30), -a1, a1);
+  }
+  float slope = cuv / cuu;
+  return pu * interval_mass(v0 + slope * (ut - u0), max(cvv - cuv * slope, 0.0), a2);
+}
+
+/* core/planar.box_glossy × Ccoef (core/shading._box_lobe): lobe L's light from the soft box
+ * (t5 = (e1, a1), t6 = (n̄, a2), radiance = 2I(η)/A) of the Lambertian VSGL at mu; w_dir: the
+ * box point nearest the lobe's hit */
+float box_glossy(Lobe L, vec3 mu, vec4 t5, vec4 t6, float radiance, out vec3 w_dir)
+{
+  w_dir = L.rz;
+  vec3 rel = x - mu;
+  vec3 nb = t6.xyz;
+  vec3 e1 = t5.xyz;
+  vec3 e2 = cross(nb, e1);
+  float a1 = t5.w;
+  float a2 = t6.w;
+  float h = dot(rel, nb);
+  float zn = dot(L.rz, nb);
+  if (!(h > FRONT_MIN * max(a1, a2) && zn < 0.0)) {
+    return 0.0;     /* behind the plane, on it (to rounding), or the lobe points away */
+  }
+  /* the box's bounding sphere outside the lobe's cone (core/planar.box_glossy) */
+  float d = sqrt(max(dot(rel, rel), FLT_MIN));
+  float sin_a = min(sqrt(a1 * a1 + a2 * a2) / d, 1.0);
+  if (-dot(L.rz, rel) / d < sqrt(1.0 - sin_a * sin_a) * L.cos_cone - sin_a * L.sin_cone) {
+    return 0.0;
+  }
+  float zs = min(zn, -PARALLEL_MIN);
+  float t = h / -zs;
+  float az1 = dot(L.rz, e1);
+  float az2 = dot(L.rz, e2);
+  float u0 = dot(rel, e1) + t * az1;
+  float v0 = dot(rel, e2) + t * az2;
+  float xn = dot(L.rx, nb) / zs;
+  float yn = dot(L.ry, nb) / zs;
+  float jx1 = dot(L.rx, e1) - xn * az1;
+  float jx2 = dot(L.rx, e2) - xn * az2;
+  float jy1 = dot(L.ry, e1) - yn * az1;
+  float jy2 = dot(L.ry, e2) - yn * az2;
+  float cx = L.half_cx * t * t;
+  float cy = L.half_cy * t * t;
+  float s1 = EDGE_SOFTNESS * a1;
+  float s2 = EDGE_SOFTNESS * a2;
+  float cuu = cx * jx1 * jx1 + cy * jy1 * jy1;
+  float cvv = cx * jx2 * jx2 + cy * jy2 * jy2;
+  float cuv = cx * jx1 * jx2 + cy * jy1 * jy2;
+  float cuu_s = cuu + min(s1 * s1, cuu);
+  float cvv_s = cvv + min(s2 * s2, cvv);
+  /* the lobe's hit more than BOX_REACH deviations off the box: nothing (core/planar), decided
+   * before any erf (most boxes of a wall for a sharp lobe) */
+  if (abs(u0) - a1 > BOX_REACH * sqrt(cuu_s) || abs(v0) - a2 > BOX_REACH * sqrt(cvv_s)) {
+    return 0.0;
+  }
+  float mass = rectangle_mass(u0, v0, cuu_s, cvv_s, cuv, a1, a2);
+  if (mass <= 0.0) {
+    return 0.0;
+  }
+  /* the lobe's share above the receiver's horizon line on the plane (1 beyond the clip) */
+  float g1 = dot(n, e1);
+  float g2 = dot(n, e2);
+  float s0 = t * dot(L.rz, n);
+  float q = -s0 / sqrt(2.0 * max(g1 * g1 * cuu + 2.0 * g1 * g2 * cuv + g2 * g2 * cvv, FLT_MIN));
+  float above = q > -ERF_CLIP ? max(0.5 * erfc_f(min(q, ERF_CLIP)), 0.5) : 1.0;
+  float w = radiance * L.lobe_int * mass / above;
+  w_dir = safe_normalize(clamp(u0, -a1, a1) * e1 + clamp(v0, -a2, a2) * e2 - rel, vec3(0.0, 0.0, 1.0));
+  return brdf_cos_over_ndf(n, v, w_dir, L.alpha) * L.cap_ratio * w;
+}
+#endif
 
 /* Adds the diffuse and glossy weights × J of the VSGL at table position tp. */
 void shade_pair(ivec2 tp)
@@ -187,7 +310,7 @@ void shade_pair(ivec2 tp)
 #endif
   }
   float wd;
-#if MODEL == 0
+#if MODEL == 0 || MODEL == 4
   if ((code & 1) == 0) {
     wd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, t1.xyz), t1.w) * max(dot(n, omega_c), 0.0)
          / M_PI_F;
@@ -204,13 +327,55 @@ void shade_pair(ivec2 tp)
   if ((code & 4) == 0) {
     vec3 w_dom;
     float t;
-    wg = lobe_weight(base_lobe, xi, kappa, log_a, a, w_dom, t);
-    /* the base lobe's Fresnel at the half vector of v and the product's dominant direction, as
-     * far as this light picks a direction out of the lobe (core/shading._glossy) */
-    wg *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_dom, n), v)) - 1.0);
-    wg = finite_weight(wg * inv_var);
+    /* planar: a flat Lambertian cluster's box (weight w_box, rows 5–6) for the smooth receivers;
+     * the rough shortcut, and the rest of the weight, keep the ball (core/shading._chunk_kernel) */
+    float box_base = 0.0;
+    float box_coat = 0.0;
+#if MODEL == 4
+    vec4 t5, t6;
+    float radiance = 0.0;
+    bool smooth_base = front && base_lobe.alpha < rough_cutoff;
+    bool smooth_coat = front && has_coat && coat_lobe.alpha < rough_cutoff;
+    if (smooth_base || smooth_coat) {
+      vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
+      float w_box = t4.z;
+      radiance = t4.w;
+      if (w_box > 0.0) {
+        t5 = texelFetch(vsgl_tab, tp + ivec2(0, 5 * tab_h), 0);
+        t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
+        box_base = smooth_base ? w_box : 0.0;
+        box_coat = smooth_coat ? w_box : 0.0;
+      }
+    }
+#endif
+    if (box_base < 1.0) {
+      wg = lobe_weight(base_lobe, xi, kappa, log_a, a, w_dom, t);
+      /* the base lobe's Fresnel at the half vector of v and the product's dominant direction, as
+       * far as this light picks a direction out of the lobe (core/shading._glossy) */
+      wg *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_dom, n), v)) - 1.0);
+      wg = (1.0 - box_base) * finite_weight(wg * inv_var);
+    }
+#if MODEL == 4
+    if (box_base > 0.0) {
+      vec3 w_box;
+      float gb = box_glossy(base_lobe, t0.xyz, t5, t6, radiance, w_box);
+      if (gb > 0.0) {
+        t = kappa / max(kappa + base_lobe.eta_r, FLT_MIN);
+        gb *= 1.0 + t * (fresnel_ratio(fres, fres_eta, dot(safe_normalize(v + w_box, n), v)) - 1.0);
+        wg += box_base * finite_weight(gb);
+      }
+    }
+#endif
     if (has_coat) {
-      wc = finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var);
+      if (box_coat < 1.0) {
+        wc = (1.0 - box_coat) * finite_weight(lobe_weight(coat_lobe, xi, kappa, log_a, a, w_dom, t) * inv_var);
+      }
+#if MODEL == 4
+      if (box_coat > 0.0) {
+        vec3 w_box;
+        wc += box_coat * finite_weight(box_glossy(coat_lobe, t0.xyz, t5, t6, radiance, w_box));
+      }
+#endif
     }
   }
   acc_d += wd * t2.rgb;
