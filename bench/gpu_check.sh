@@ -23,7 +23,7 @@ VENV=${VSGL_GPU_VENV:-.venv-gpu}
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
 "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests/blender/test_gpu_backend.py tests/blender/test_visibility.py \
   tests/blender/test_node_materials.py tests/blender/test_node_textures.py tests/blender/test_node_color.py \
-  tests/blender/test_area_lights.py
+  tests/blender/test_area_lights.py tests/blender/test_room_vs_cycles.py
 "$VENV/bin/python" bench/backends.py --numpy-pixels 2048 --repeats 5 --json bench/results/backends_gpu.json
 "$VENV/bin/python" bench/savings.py --culling-only --out bench/results/gpu
 "$VENV/bin/python" bench/visibility_cost.py --sizes 480x270 1920x1080 --repeats 3 --json bench/results/gpu/visibility_cost.json

@@ -68,13 +68,14 @@ def _box(name, center_xy, size, material, collection):
     return _mesh(name, v, faces, material, collection)
 
 
-def build_room(width, height, name="VSGL room"):
+def build_room(width, height, name="VSGL room", floor_metallic=0.0):
     """Create and return the room scene at ``width × height`` (engine left at Blender's default;
-    the caller picks Cycles or VSGL)."""
+    the caller picks Cycles or VSGL); ``floor_metallic`` 1 makes the floor a grey metal (the
+    glossy-reflection scene of bench/glossy_reflections.py)."""
     scene = dark_scene(name)
     col = scene.collection
 
-    floor = principled(f"{name} floor", FLOOR_BASE, metallic=0.0, roughness=FLOOR_ROUGHNESS, ior=1.5)
+    floor = principled(f"{name} floor", FLOOR_BASE, metallic=floor_metallic, roughness=FLOOR_ROUGHNESS, ior=1.5)
     yellow = diffuse(f"{name} yellow", BACK_WALL_BASE)
     white = diffuse(f"{name} white", WALL_BASE)
     metal = principled(f"{name} blue metal", BLOCK_BASE, metallic=1.0, roughness=BLOCK_ROUGHNESS)
