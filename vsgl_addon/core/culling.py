@@ -34,9 +34,8 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
   (:func:`_directional_glossy`); without these every glossy receiver would keep every VSGL.
   asg-asg has no direction factor, so it culls far less.
 * Planar (pg2015 plus boxes): a flat diffuse cluster's box under a smooth receiver adds at most
-  ``coef·8π I(η)/A`` at any distance (:func:`box_bound`), 0 where the tile is behind its plane or
-  every mirror direction points away from it; flat clusters are therefore kept on the glossy
-  tiles that face them.
+  ``coef·8π I(η)/A`` at any distance (:func:`box_bound`), 0 where the tile is behind its plane,
+  every mirror direction points away from it or the box lies outside every pixel's lobe cone.
 ``F_D``, ``F_G`` (:data:`LOBE_FACTORS`) absorb the closed-form integrals' overshoot of the exact
 ones (the capped ASG × SG form reaches 1.157·I(κ) at κ = 1; the erfc clamped-cosine form stays
 within 1 + 10⁻⁹ of I(κ)/π); ``tests/core/test_culling.py`` checks every bound against the shading
@@ -52,8 +51,8 @@ import numpy as np
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
 from .principled import fresnel_ratio_bound
 from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral
-from .planar import BOX_REACH, box_frames
-from .shading import PAPER_LOBES
+from .planar import BOX_REACH, box_radiance
+from .shading import PAPER_LOBES, planar_boxes
 from .vsgl import DIFFUSE, VSGLSet
 
 #: tile side in pixels (the GLSL kernel looks tiles up by ``pixel // TILE``)
@@ -222,11 +221,11 @@ def asg_direction_bound(gap, mu_c):
     return np.cos(g) * np.exp(-mu_c * np.sin(g) ** 2)
 
 
-def box_bound(coef, stats, sel, vsgls, i_eta, rough_cutoff, u, theta_t, d_min):
+def box_bound(coef, stats, sel, vsgls, rough_cutoff, u, theta_t, d_min):
     """The planar model's glossy weight of a flat Lambertian cluster (core/planar.box_glossy, ×
     its box weight) at any pixel of the tiles ``sel``: the mass in the box ≤ 1 over the lobe's
     share above the horizon ≥ ½, the ASG's integral ≤ 2π and Ccoef ≤ ``coef`` (tiles,) give
-    ``coef·8π I(η)/A``. It is 0 where no pixel can see the box: the tile's sphere behind its
+    ``coef·4π·(2I(η)/A)`` (:func:`planar.box_radiance`, as the kernel takes it). It is 0 where no pixel can see the box: the tile's sphere behind its
     plane; every mirror direction of the tile's cone pointing away from it (``z·n̄ ≥ 0``); or the
     box outside every pixel's lobe cone — box_glossy keeps a box only within ``A + B`` of the
     lobe axis (A = asin(R/d) its bounding sphere, B = √2·BOX_REACH·σ at most, σ² = 2α²/(1 − α²)
@@ -234,11 +233,8 @@ def box_bound(coef, stats, sel, vsgls, i_eta, rough_cutoff, u, theta_t, d_min):
     least ``∠(z̄, −u) − θ_z − θ_t`` from the direction to the box's centre (``u``, ``θ_t`` and
     ``d_min`` as in :func:`pair_bounds`). Tiles whose receivers all take the rough shortcut get
     0 (it has no box)."""
-    diffuse = np.asarray(vsgls.component) == DIFFUSE
-    normal = normalize(np.asarray(vsgls.axis if vsgls.normal is None else vsgls.normal, np.float64))
-    _, _, half, weight = box_frames(vsgls.covariance, normal, diffuse, vsgls.texels, vsgls.grid)
-    per = 8.0 * np.pi * i_eta * weight / np.maximum(4.0 * half[:, 0] * half[:, 1], 1e-300)
-    b = coef[:, None] * per[None, :]
+    normal, _, _, half, weight = planar_boxes(vsgls, np.float64)
+    b = coef[:, None] * (4.0 * np.pi * box_radiance(np.asarray(vsgls.sharpness, np.float64), half) * weight)[None, :]
     height = dot(stats["centre"][sel][:, None, :] - np.asarray(vsgls.mean, np.float64)[None], normal[None])
     behind = height + stats["radius"][sel][:, None] <= 0.0
     z_axis, z_half = stats["z_axis"][sel][:, None, :], stats["z_half"][sel][:, None]
@@ -304,7 +300,7 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
     em = np.where(diffuse_vsgl[None, :], lambert_emission_ratio_bound(eta, np.cos(theta0)), 1.0)
     b_g = b_g * em
     if model == "planar" and vsgls.covariance is not None:
-        b_g = np.maximum(b_g, box_bound(coef, stats, sel, vsgls, i_eta, rough_cutoff, u, theta_t, d_min))
+        b_g = np.maximum(b_g, box_bound(coef, stats, sel, vsgls, rough_cutoff, u, theta_t, d_min))
     if model not in PAPER_LOBES:
         b_d = b_d * em
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)

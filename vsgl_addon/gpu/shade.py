@@ -12,11 +12,9 @@ import numpy as np
 
 from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
-from ..core.planar import (BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, PARALLEL_MIN,
-                           box_frames, box_radiance)
-from ..core.vsgl import DIFFUSE
+from ..core.planar import BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, PARALLEL_MIN, box_radiance
 from ..core.sg import lambert_emission_constants
-from ..core.shading import MODELS, Cancelled, Indirect, variance_floor
+from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, variance_floor
 from . import cull as gpu_cull
 from . import textures
 
@@ -75,10 +73,9 @@ def vsgl_table(vsgls, maps=None):
     (core/planar.box_frames; weight 0 without a covariance and for glossy clusters)."""
     k = max(len(vsgls), 1)
     tab = np.zeros((7, k, 4), np.float32)
-    if vsgls.covariance is not None and len(vsgls):
-        normal = normalize(vsgls.axis if vsgls.normal is None else vsgls.normal)
-        e1, _, half, weight = box_frames(vsgls.covariance, normal, vsgls.component == DIFFUSE, vsgls.texels,
-                                         vsgls.grid)
+    boxes = planar_boxes(vsgls, np.float64)
+    if boxes is not None and len(vsgls):
+        normal, e1, _, half, weight = boxes
         tab[4, :, 2] = weight
         tab[4, :, 3] = box_radiance(vsgls.sharpness, half)
         tab[5, :, :3], tab[5, :, 3] = e1, half[:, 0]
