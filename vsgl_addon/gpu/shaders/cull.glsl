@@ -112,7 +112,8 @@ float pair_bound(int k)
   }
 #if MODEL == 4
   /* core/culling.box_bound: a flat Lambertian cluster's box at any smooth receiver of the tile */
-  float w_box = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0).z;
+  vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
+  float w_box = t4.z;
   vec4 t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
   bool behind = dot(c - t0.xyz, t6.xyz) + r <= 0.0;
   bool away = angle_of(dot(z_axis, t6.xyz)) + z_half + ANGLE_SLACK <= 0.5 * M_PI_F;
@@ -123,9 +124,8 @@ float pair_bound(int k)
   float cone_a = d_min > r_box ? asin(clamp(r_box / d_min, 0.0, 1.0)) : M_PI_F;
   bool outside = angle_of(-dot(u, z_axis)) - z_half - theta_t - cone_a - cone_b - ANGLE_SLACK > 0.0;
   if (w_box > 0.0 && a_min < rough_cutoff && !behind && !away && !outside) {
-    float area = max(4.0 * a1 * t6.w, FLT_MIN);
-    b_g = max(b_g, glossy_coefficient_bound(a_min, nv_min) * min(FOUR_PI_F * sg_integral(eta) / area, FLT_MAX)
-                   * w_box);
+    /* 4π × the box's radiance 2I(η)/A (table row 4.w, planar.box_radiance) */
+    b_g = max(b_g, glossy_coefficient_bound(a_min, nv_min) * min(FOUR_PI_F * t4.w, FLT_MAX) * w_box);
   }
 #endif
   float b = jmax * (rho_d * b_d + rho_s * b_g);
