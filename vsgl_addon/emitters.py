@@ -29,6 +29,8 @@ import numpy as np
 from .core import lights as core_lights
 from .core.numerics import normalize
 from .light_views import emitter_frame, face_flux, light_faces, look_at, orthographic, translate
+from .scene.export import slot_material_rows
+
 
 #: an emissive patch carrying less than this share of all the sources' power is skipped
 WEAK_EMITTER = 0.01
@@ -46,7 +48,7 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     emitters; ``(snapshot, messages)``. ``raster`` is gpu.raster.rasterize, ``geometry`` the
     frame's (pipeline._geometry); ``pieces_per_side`` overrides the near-field rule."""
     messages = []
-    patches, unmeasured = emissive_patches(snapshot, raster, origin)
+    patches, unmeasured = emissive_patches(snapshot, raster, geometry, origin)
     if unmeasured:
         messages.append(f"VSGL measured the {MAX_MEASURED} largest emissive patches only; {unmeasured} smaller "
                         "ones cast no indirect light")
@@ -115,7 +117,7 @@ def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
     """Pieces per side of one emitter (core.lights.near_field_splits): 1 for a Lambertian
     emitter, else from where its far-field RSM lands its flux (:func:`probe`)."""
     size = float(max(light["size"]))
-    if size <= 0.0 or not snapshot.positions.shape[0] or core_lights.spread_normalization(light.get("spread", np.pi)) is None:
+    if size <= 0.0 or not snapshot.instances or core_lights.spread_normalization(light.get("spread", np.pi)) is None:
         return 1
     return core_lights.near_field_splits(size, light.get("spread", np.pi),
                                          *probe(light, snapshot, raster, geometry, origin, fit))
@@ -161,68 +163,56 @@ def _closed(tri):
 
 
 def patch_groups(snapshot):
-    """(object row, dominant-axis bin, triangle indices, area) of the emitting triangles, grouped."""
-    mats = snapshot.materials
-    if snapshot.material_rows is None or not any(getattr(m, "emits", False) for m in mats):
+    """(instance, dominant-axis bin, its mesh's triangle indices, area) of the emitting
+    triangles, grouped."""
+    emits = np.array([bool(getattr(m, "emits", False)) for m in snapshot.materials])
+    if not emits.any():
         return []
-    rows = snapshot.material_rows[::3]
-    emits = np.array([bool(getattr(m, "emits", False)) for m in mats])[rows]
-    tris = np.nonzero(emits)[0]
-    if not tris.size:
-        return []
-    tri = snapshot.positions.reshape(-1, 3, 3)[tris]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    big = np.abs(n).argmax(1)
-    sign = np.take_along_axis(n, big[:, None], 1)[:, 0] < 0
-    axis_bin = big * 2 + sign
-    area = 0.5 * np.linalg.norm(n, axis=1)
-    obj = _object_rows(snapshot)[tris]
     groups = []
-    for o in np.unique(obj):
-        mine = obj == o
-        for b in np.unique(axis_bin[mine]):
-            sel = mine & (axis_bin == b)
-            groups.append((int(o), int(b), tris[sel], float(area[sel].sum())))
+    for o, inst in enumerate(snapshot.instances):
+        tris = np.nonzero(emits[slot_material_rows(snapshot.meshes[inst.mesh], inst)])[0]
+        if not tris.size:
+            continue
+        tri = snapshot.instance_triangles(o, tris)
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        big = np.abs(n).argmax(1)
+        sign = np.take_along_axis(n, big[:, None], 1)[:, 0] < 0
+        axis_bin = big * 2 + sign
+        area = 0.5 * np.linalg.norm(n, axis=1)
+        for b in np.unique(axis_bin):
+            sel = axis_bin == b
+            groups.append((o, int(b), tris[sel], float(area[sel].sum())))
     return groups
 
 
-def _object_rows(snapshot):
-    """The object-table row of every triangle."""
-    if snapshot.object_rows is None:
-        return np.zeros(snapshot.n_triangles, int)
-    return snapshot.object_rows[::3]
-
-
-def emissive_patches(snapshot, raster, origin):
+def emissive_patches(snapshot, raster, geometry, origin):
     """Every emissive patch as an area-emitter light dict (type AREA, shape PATCH) with its
     measured power — a two-sided patch gives two (front and back) — and how many patches were
     left unmeasured (beyond the :data:`MAX_MEASURED` largest)."""
-    from .pipeline import _geometry
     groups = patch_groups(snapshot)
     if not groups:
         return [], 0
-    tri_all = snapshot.positions.reshape(-1, 3, 3)
-    rows = _object_rows(snapshot)
-    closed = {o: _closed(tri_all[rows == o]) for o in {g[0] for g in groups}}
+    closed = {o: _closed(snapshot.instance_triangles(o)) for o in {g[0] for g in groups}}
     out = []
     # the largest first, at most MAX_MEASURED
     for gi in np.argsort([g[3] for g in groups])[::-1][:MAX_MEASURED]:
         o, b, tris, _ = groups[gi]
-        name = snapshot.object_names[o] if o < len(snapshot.object_names) else f"object {o}"
+        name = snapshot.instances[o].name
         for side in (1.0,) if closed[o] else (1.0, -1.0):
-            patch = measure_patch(snapshot, raster, origin, tris, _geometry, side)
+            patch = measure_patch(snapshot, raster, geometry, origin, o, tris, side)
             if patch is not None:
                 patch["name"] = f"{name} (emission {'XYZ'[b // 2]}{'-+'[1 - b % 2]}{' back' if side < 0 else ''})"
                 out.append(patch)
     return out, max(len(groups) - MAX_MEASURED, 0)
 
 
-def measure_patch(snapshot, raster, origin, tris, geometry_of, side=1.0):
-    """Rasterize the triangles ``tris`` alone, orthographically along their vector area (``side``
+def measure_patch(snapshot, raster, geometry, origin, instance, tris, side=1.0):
+    """Rasterize the triangles ``tris`` of one instance alone, orthographically along their vector area (``side``
     −1: from behind, the back's own emission), with the emission target: the patch's plane frame,
     its texels (plane coordinates, L × texel area), its eye just in front of its highest texel, or
     None if it emits nothing."""
-    tri = snapshot.positions.reshape(-1, 3, 3)[tris]
+    from .pipeline import subset_geometry
+    tri = snapshot.instance_triangles(instance, tris)
     m = 0.5 * side * np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).sum(0)
     if not np.linalg.norm(m) > 0:
         return None
@@ -236,8 +226,7 @@ def measure_patch(snapshot, raster, origin, tris, geometry_of, side=1.0):
     depth = max(float(np.max(np.abs(rel @ axis))), 1e-6)
     eye = centre + axis * (depth + half)
     view_proj = orthographic(half, 1e-3 * half, 2.0 * (depth + half) + half) @ look_at(eye, -axis, up)
-    corners = np.repeat(tris * 3, 3) + np.tile(np.arange(3), tris.size)
-    img = raster(geometry_of(_subset(snapshot, corners), origin), view_proj @ translate(origin),
+    img = raster(subset_geometry(geometry, snapshot, instance, tris), view_proj @ translate(origin),
                  MEASURE_RESOLUTION, MEASURE_RESOLUTION, eye - origin, -axis, True, read=True, material=True)
     ok = img["covered"]
     if not ok.any():
@@ -259,12 +248,3 @@ def measure_patch(snapshot, raster, origin, tris, geometry_of, side=1.0):
             "axis": axis, "up": up, "right": right, "size": (float(size[0]), float(size[1])), "area": area,
             "radiance": la / area, "spread": np.pi, "components": (1.0, 1.0), "plane_origin": centre,
             "texels": (uv, emitted, lift, texel_area), "power": float(LUMINANCE @ la) * np.pi}
-
-
-def _subset(snapshot, corners):
-    """The snapshot restricted to the given corners (whole triangles)."""
-    pick = (lambda a: None if a is None else a[corners])
-    return dataclasses.replace(snapshot, positions=snapshot.positions[corners], normals=snapshot.normals[corners],
-                               material_rows=pick(snapshot.material_rows), object_rows=pick(snapshot.object_rows),
-                               ray_class=pick(snapshot.ray_class),
-                               attributes={k: v[corners] for k, v in snapshot.attributes.items()})

@@ -4,15 +4,20 @@ passes, and reports progress, stats and errors. Never calls ``bpy.ops`` and neve
 from __future__ import annotations
 
 import time
-import tracemalloc
 
 import bpy
 import numpy as np
 
 from . import backend, direct
+from .memory import FrameMemory
 from .pipeline import run_frame
 from .properties import frame_settings, world_samples
+from .scene.cache import release_render_cache, render_cache
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
+
+#: the last F12 frame's timings (export included), statistics, cache sync, peak resident memory and
+#: (with VSGL_TRACE_MEMORY=1, memory.py) peak Python memory: bench/scene_scale.py and tests read it
+LAST_FRAME = {}
 
 PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLOR"),
           ("VSGL Glossy", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"), ("Normal", 3, "XYZ", "VECTOR"))
@@ -43,7 +48,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         w, h = region[2:] if region else (self.resolution_x, self.resolution_y)
         layer = depsgraph.view_layer.name
         transparent = scene.render.film_transparent
-        tracemalloc.start()
+        memory = FrameMemory().__enter__()
         t_start = time.perf_counter()
         try:
             if panoramic(scene.camera):
@@ -51,8 +56,11 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 self.report({"WARNING"}, PANORAMIC_MESSAGE)
                 return self._write({}, w, h, layer, transparent)
             self.update_stats("", "VSGL | exporting scene")
+            t_export = time.perf_counter()
             snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region,
-                                    world_samples(scene))
+                                    world_samples(scene), cache=render_cache(scene.name, layer))
+            t_export = time.perf_counter() - t_export
+            memory.sample()
             if self.test_break():
                 return self._write({}, w, h, layer, transparent)
             stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
@@ -70,14 +78,20 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             for msg in result.messages + [m for m in (stale, why) if m]:
                 self.report({"WARNING"}, msg)
             self._write(result.passes, w, h, layer, transparent)
-            cur, peak = tracemalloc.get_traced_memory()
-            self.update_memory_stats(memory_used=cur / 2 ** 20, memory_peak=peak / 2 ** 20)
-            t = result.timings
+            used, peak, python_peak = memory.figures()
+            self.update_memory_stats(memory_used=used, memory_peak=peak)
+            t = {"export": t_export, **result.timings}
+            LAST_FRAME.clear()
+            LAST_FRAME.update(timings=t, stats=result.stats, sync=dict(snapshot.cache.last),
+                              peak_mib=python_peak, rss_mib=peak, total=time.perf_counter() - t_start)
             self.update_stats("", "VSGL | {} | {} VSGLs | raster {:.2f}s gen {:.2f}s shade {:.2f}s | total {:.2f}s"
                               .format(settings.backend, result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
                                       t.get("shade", 0), time.perf_counter() - t_start))
             print(f"VSGL timings ({settings.backend}): " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
-                  + f", VSGLs {result.stats.get('vsgls', 0)}, peak Python memory {peak / 2 ** 20:.1f} MiB"
+                  + f", VSGLs {result.stats.get('vsgls', 0)}, "
+                  + (f"peak Python memory {python_peak:.1f} MiB" if python_peak is not None
+                     else f"resident memory {peak:.0f} MiB")
+                  + _reuse_note(snapshot.cache.last, result.stats)
                   + _culling_note(result.stats))
         except Exception as exc:  # the image stays valid (black passes) and the user is told why
             from .core.shading import Cancelled
@@ -89,7 +103,15 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             self.error_set(msg)
             self._write({}, w, h, layer, transparent)
         finally:
-            tracemalloc.stop()
+            memory.__exit__(None, None, None)
+            if self._last_frame_of_job(scene):
+                release_render_cache(scene.name, layer)
+
+    def _last_frame_of_job(self, scene):
+        """A still, or an animation's last frame: the job's scene cache can go."""
+        if not self.is_animation:
+            return True
+        return scene.frame_current + max(scene.frame_step, 1) > scene.frame_end
 
     def _write(self, passes, w, h, layer, transparent=False):
         """Write every registered pass (black where missing); never NaN/Inf. With ``transparent``
@@ -134,6 +156,11 @@ def border_region(render, width, height):
     if (x0, y0, x1, y1) == (0, 0, width, height):
         return None
     return x0, y0, max(x1 - x0, 1), max(y1 - y0, 1)
+
+
+def _reuse_note(sync, stats):
+    """The timings line's scene-cache part: meshes read again."""
+    return f", meshes read {sync.get('meshes_read', 0)}/{sync.get('meshes', 0)}"
 
 
 def _culling_note(stats):

@@ -166,7 +166,8 @@ def rsm_faces(snapshot, origin, resolution, fit=True):
     Each face is a dict: ``view_proj`` (including the translation to the local frame), ``eye``,
     ``axis``, ``ortho``, ``window`` and the light data its texel flux needs (core.lights units).
     With ``fit``, faces that see no geometry are dropped and the others fitted to what they see
-    (:func:`fit_window`), so all N² texels land on lit geometry.
+    (:func:`fit_window` over the scene's window proxy, scene/export.SceneSnapshot.window_proxy),
+    so all N² texels land on lit geometry.
     """
     return [f for light in snapshot.lights for f in light_faces(light, snapshot, origin, resolution, fit)]
 
@@ -180,8 +181,8 @@ def light_faces(light, snapshot, origin, resolution, fit=True):
         res = resolution
         if "piece" in f:       # an emitter cut into k×k pieces: each face N/k, as many texels in all
             res = max(32, int(round(resolution / f["piece"]["k"])))
-        if fit and snapshot.positions.shape[0]:
-            fitted = fit_window(vp, snapshot.positions, ortho, res, f["near"], f.get("front_half", False))
+        if fit and snapshot.instances:
+            fitted = fit_window(vp, snapshot.window_proxy(), ortho, res, f["near"], f.get("front_half", False))
             if fitted is None:
                 continue
             vp = fitted[0] @ vp

@@ -16,6 +16,7 @@ from .core import culling, principled, reference, shading, vsgl
 from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
+from .scene.export import OBJECT_TEXELS, slot_material_rows
 
 
 @dataclass
@@ -67,29 +68,57 @@ class FrameResult:
     vsgls: vsgl.VSGLSet | None = None
 
 
+def instance_table(snapshot, origin):
+    """The raster's object table (instances, gpu/raster.TABLE_TEXELS, 4) float32: each row the
+    object's texels (scene/export.object_row) and then its object → frame-local matrix (3 rows of
+    [L | t − origin], formed in float64 so a far-away object keeps its precision), the rows of its
+    normal matrix L⁻ᵀ, and (ray-visibility bits, det L's sign, 0, 0)."""
+    n = len(snapshot.instances)
+    table = np.zeros((n, OBJECT_TEXELS + 7, 4), np.float64)
+    if n:
+        table[:, :OBJECT_TEXELS] = snapshot.objects
+    for i, inst in enumerate(snapshot.instances):
+        m = inst.matrix
+        lin = m[:3, :3]
+        table[i, OBJECT_TEXELS:OBJECT_TEXELS + 3, :3] = lin
+        table[i, OBJECT_TEXELS:OBJECT_TEXELS + 3, 3] = m[:3, 3] - origin
+        table[i, OBJECT_TEXELS + 3:OBJECT_TEXELS + 6, :3] = _normal_matrix(m)
+        table[i, OBJECT_TEXELS + 6, :2] = inst.ray_class, (1.0 if np.linalg.det(lin) >= 0 else -1.0)
+    return table.astype(np.float32)
+
+
 def _geometry(snapshot, origin):
-    """Per-corner float32 vertex arrays for the rasterizer (gpu/raster.ATTRIBUTES), grouped into
-    one draw call per material (its compiled shader), with the object table and the images."""
-    n = snapshot.positions.shape[0]
-    rows = snapshot.material_rows if snapshot.material_rows is not None else np.zeros(n, np.int64)
-    tri_rows = rows[::3]
-    perm = np.argsort(tri_rows, kind="stable")                 # triangles grouped by material
-    order = np.repeat(perm * 3, 3) + np.tile(np.arange(3), tri_rows.size)
-    bounds = np.searchsorted(tri_rows[perm], np.arange(len(snapshot.materials) + 1)) * 3
-    groups = [{"start": int(bounds[r]), "end": int(bounds[r + 1]), "material": snapshot.materials[r]}
-              for r in range(len(snapshot.materials)) if bounds[r + 1] > bounds[r]]
-    obj = np.zeros((n, 2), np.float32)
-    if snapshot.object_rows is not None:
-        obj[:, 0] = snapshot.object_rows
-    if snapshot.ray_class is not None:
-        obj[:, 1] = snapshot.ray_class       # the object's ray visibility bits
-    out = {"pos": (snapshot.positions - origin)[order].astype(np.float32),
-           "nor": snapshot.normals[order].astype(np.float32), "obj": obj[order],
-           "groups": groups, "images": snapshot.images, "gpu_images": {},
-           "objects": snapshot.objects, "origin": np.asarray(origin, np.float64)}
-    for name, a in snapshot.attributes.items():      # only the slots some material reads
-        out[name] = a[order]
-    return out
+    """The raster's draw list: one instanced draw per (mesh, material slot, run of instances
+    sharing the slot's material), in material order, with the object table and the images."""
+    draws = []
+    base = 0
+    runs = []
+    for inst in snapshot.instances:          # instances of one (mesh, slot materials) are contiguous
+        if runs and runs[-1][0] == (inst.mesh, inst.slot_rows):
+            runs[-1][2] += 1
+        else:
+            runs.append([(inst.mesh, inst.slot_rows), base, 1])
+        base += 1
+    for (key, slot_rows), first, count in runs:
+        mesh = snapshot.meshes[key]
+        for slot, a, b in mesh.slots:
+            row = slot_rows[min(slot, len(slot_rows) - 1)]
+            draws.append({"mesh": mesh, "slot": slot, "range": (a, b), "row": row,
+                          "material": snapshot.materials[row], "base": first, "count": count})
+    draws.sort(key=lambda d: (d["row"], d["base"]))
+    return {"draws": draws, "objects": instance_table(snapshot, origin), "images": snapshot.images,
+            "gpu_images": {}, "origin": np.asarray(origin, np.float64), "triangles": snapshot.n_triangles}
+
+
+def subset_geometry(geometry, snapshot, instance, tris):
+    """The draw list of some triangles (``tris``, mesh-local) of one instance alone, sharing
+    ``geometry``'s object table and images (emitters.py measures an emissive patch with it)."""
+    inst = snapshot.instances[instance]
+    mesh = snapshot.meshes[inst.mesh]
+    rows = slot_material_rows(mesh, inst)[tris]
+    draws = [{"mesh": mesh, "slot": None, "tris": np.ascontiguousarray(mesh.tris[tris[rows == r]]), "row": int(r),
+              "material": snapshot.materials[r], "base": instance, "count": 1} for r in np.unique(rows)]
+    return dict(geometry, draws=draws, triangles=int(len(tris)))
 
 
 def raster_face(raster, geometry, face, read=True, material=False):
@@ -199,6 +228,10 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     _check(should_stop)
     t0 = time.perf_counter()
     geometry = _geometry(snapshot, origin)
+    from .gpu.raster import upload_geometry
+    upload_geometry(geometry)
+    timings["upload"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     snapshot, emitter_messages = emitters.prepare(snapshot, raster, geometry, origin, settings.fit_rsm,
                                                   settings.emitter_pieces)
     messages += emitter_messages
@@ -253,11 +286,11 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
     vis = None
-    if settings.visibility == "maps" and len(vs) and not cvis.occlusion_possible(snapshot.positions):
+    if settings.visibility == "maps" and len(vs) and not occlusion_possible(snapshot):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
     elif settings.visibility == "maps" and len(vs):
         t0 = time.perf_counter()
-        vis = _visibility_maps(vs, geometry, extent, settings, should_stop, read=not glsl)
+        vis = _visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read=not glsl)
         timings["visibility maps"] = time.perf_counter() - t0
         stats["visibility_maps"] = vis[0].count
         _check(should_stop)
@@ -358,24 +391,79 @@ def _kernel_inputs(tex):
             "fres": tex["fresnel"]}
 
 
-def _visibility_maps(vs, geometry, extent, settings, should_stop, read):
-    """The frame's visibility maps (core/visibility.py) rasterized over its geometry — over
-    :func:`core.visibility.caster_proxy` of it above :data:`core.visibility.PROXY_TRIANGLES`
-    triangles, with a cell of :data:`~core.visibility.PROXY_SIGMAS` × the VSGLs' median σ:
+def _visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read):
+    """The frame's visibility maps (core/visibility.py) rasterized over :func:`casters`:
     ``(Maps, atlas texture)``; with ``read`` the atlas is also read back into ``Maps.atlas``
     (the numpy backend's lookup)."""
     from .gpu import visibility as gpu_vis
     maps = cvis.build_maps(vs, settings.visibility_resolution, settings.visibility_maps)
-    casters = geometry
-    if len(geometry["pos"]) > 3 * cvis.PROXY_TRIANGLES:
-        # large scenes cast from a proxy: every map draws the casters six times
-        cell = cvis.PROXY_SIGMAS * float(np.median(np.sqrt(np.maximum(vs.variance, 0.0))))
-        tri, nrm = cvis.caster_proxy(geometry["pos"], cell)
-        casters = {"pos": tri.reshape(-1, 3).astype(np.float32), "nor": np.repeat(nrm, 3, 0).astype(np.float32)}
-    atlas = gpu_vis.render_maps(casters, maps, far=4.0 * max(extent, 1e-6), should_stop=should_stop)
+    cell = cvis.PROXY_SIGMAS * float(np.median(np.sqrt(np.maximum(vs.variance, 0.0))))
+    atlas = gpu_vis.render_maps(casters(snapshot, origin, cell), maps, far=4.0 * max(extent, 1e-6),
+                                should_stop=should_stop)
     if read:
         maps.atlas = gpu_vis.download_atlas(atlas)
     return maps, atlas
+
+
+def casters(snapshot, origin, cell):
+    """What the visibility maps draw, per corner and frame-local (``pos``, ``nor`` float32): every
+    triangle with its shading normals up to :data:`core.visibility.PROXY_TRIANGLES`; above, each
+    instance's mesh as :func:`core.visibility.mesh_proxy` with a cell ``cell`` in world units,
+    coarsened by steps of √2 until the whole proxy holds at most PROXY_TRIANGLES triangles (every
+    map draws the casters six times: 32 maps of a million-triangle proxy took 4 s on llvmpipe).
+    The proxy is made in object space, once per mesh and cell: the object cell is cell / the
+    instance's largest axis scale, rounded down to a power of 2^¼ (a fixed rule, so instances of
+    one mesh at like scales share one proxy)."""
+    if snapshot.n_triangles <= cvis.PROXY_TRIANGLES:
+        tri, nor = [np.zeros((0, 3, 3))], [np.zeros((0, 3, 3))]
+        for i, inst in enumerate(snapshot.instances):
+            mesh = snapshot.meshes[inst.mesh]
+            tri.append(snapshot.instance_triangles(i) - origin)
+            nor.append(normalize(mesh.nor[mesh.tris].astype(np.float64) @ _normal_matrix(inst.matrix).T))
+        return {"pos": np.concatenate(tri).reshape(-1, 3).astype(np.float32),
+                "nor": np.concatenate(nor).reshape(-1, 3).astype(np.float32)}
+    levels = [int(np.floor(4.0 * np.log2(max(cell / max(_scale(i.matrix), 1e-30), 1e-30))))
+              for i in snapshot.instances]
+    step = 0
+    while True:          # coarser by √2 until the proxy fits the budget (its size goes as 1/cell²)
+        proxies = [_proxy(snapshot.meshes[i.mesh], q + 2 * step) for i, q in zip(snapshot.instances, levels)]
+        total = sum(len(p[1]) for p in proxies)
+        if total <= cvis.PROXY_TRIANGLES or step >= 64:
+            break
+        step += max(1, int(np.ceil(np.log2(total / cvis.PROXY_TRIANGLES))))
+    tri = [np.zeros((0, 3, 3))]
+    for inst, (verts, faces) in zip(snapshot.instances, proxies):
+        tri.append(verts[faces] @ inst.matrix[:3, :3].T + (inst.matrix[:3, 3] - origin))
+    tri = np.concatenate(tri)
+    nrm = normalize(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
+    return {"pos": tri.reshape(-1, 3).astype(np.float32), "nor": np.repeat(nrm, 3, 0).astype(np.float32)}
+
+
+def _scale(matrix):
+    return float(np.max(np.linalg.norm(np.asarray(matrix)[:3, :3], axis=0)))
+
+
+def _proxy(mesh, q):
+    """A mesh's caster proxy at the object cell 2^(q/4), made once per mesh and level."""
+    if ("proxy", q) not in mesh.derived:
+        mesh.derived[("proxy", q)] = cvis.mesh_proxy(mesh.co, mesh.tris, 2.0 ** (q / 4.0))
+    return mesh.derived[("proxy", q)]
+
+
+def _normal_matrix(matrix):
+    lin = np.asarray(matrix, np.float64)[:3, :3]
+    try:
+        return np.linalg.inv(lin).T
+    except np.linalg.LinAlgError:
+        return lin
+
+
+def occlusion_possible(snapshot):
+    """core.visibility.occlusion_possible of the scene's triangles (True beyond the triangles it
+    tests, without expanding the instances)."""
+    if snapshot.n_triangles > cvis.OCCLUSION_TEST_TRIANGLES:
+        return True
+    return cvis.occlusion_possible(snapshot.triangles())
 
 
 def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings, vis=None):

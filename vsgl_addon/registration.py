@@ -1,5 +1,6 @@
 """Register the extension's classes, properties and handlers in a fixed order (reverse on exit)."""
 from . import direct, engine, properties, ui
+from .scene import cache
 from .. import operators
 
 
@@ -8,11 +9,20 @@ class _EngineRegistration:
     def register():
         import bpy
         bpy.utils.register_class(engine.VSGLRenderEngine)
+        bpy.app.handlers.render_cancel.append(_release_caches)
 
     @staticmethod
     def unregister():
         import bpy
+        if _release_caches in bpy.app.handlers.render_cancel:
+            bpy.app.handlers.render_cancel.remove(_release_caches)
         bpy.utils.unregister_class(engine.VSGLRenderEngine)
+        cache.release_all()
+
+
+def _release_caches(*args):
+    cache.release_all(*args)
+
 
 ORDER = (properties, operators, direct, _EngineRegistration, ui)
 

@@ -394,7 +394,11 @@ def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor):
                           width, height)
 
 
-def occlusion_possible(triangles, max_triangles=20000, max_work=3e7, chunk=1 << 22):
+#: scenes of more triangles are not tested by :func:`occlusion_possible` (taken as occluding)
+OCCLUSION_TEST_TRIANGLES = 20000
+
+
+def occlusion_possible(triangles, max_triangles=OCCLUSION_TEST_TRIANGLES, max_work=3e7, chunk=1 << 22):
     """False only where no triangle can block any light path between two surface points: every
     vertex lies on or in front of every triangle's plane (front: its geometric normal), so all
     geometry lies on the boundary of the convex polytope those half-spaces bound — the inside of a
@@ -454,17 +458,51 @@ def caster_proxy(triangles, cell):
     tri = np.asarray(triangles, np.float64).reshape(-1, 3, 3)
     if len(tri) == 0 or not cell > 0:
         return tri, np.zeros((len(tri), 3))
-    corners = tri.reshape(-1, 3)
-    key = np.floor((corners - corners.min(0)) / cell).astype(np.int64)
-    _, cid = np.unique(key, axis=0, return_inverse=True)
-    cid = cid.reshape(-1)
-    count = np.bincount(cid)
-    mean = np.stack([np.bincount(cid, weights=corners[:, i]) for i in range(3)], -1) / count[:, None]
-    flat = cid.reshape(-1, 3)
-    keep = (flat[:, 0] != flat[:, 1]) & (flat[:, 1] != flat[:, 2]) & (flat[:, 0] != flat[:, 2])
-    flat = flat[keep]
-    # one triangle per set of three cells, whatever its winding or corner order
-    _, first = np.unique(np.sort(flat, 1), axis=0, return_index=True)
-    out = mean[flat[np.sort(first)]]
+    verts, faces = mesh_proxy(tri.reshape(-1, 3), np.arange(3 * len(tri)).reshape(-1, 3), cell)
+    out = verts[faces]
     nrm = np.cross(out[:, 1] - out[:, 0], out[:, 2] - out[:, 0])
     return out, nrm / np.maximum(np.linalg.norm(nrm, axis=-1, keepdims=True), 1e-300)
+
+
+#: triangles :func:`mesh_proxy` maps to cells at a time
+PROXY_CHUNK = 1 << 18
+
+
+def mesh_proxy(vertices, tris, cell):
+    """:func:`caster_proxy` of an indexed mesh (vertices (V, 3), tris (T, 3)), in its own
+    coordinates: ``(vertices (C, 3) float64, tris (M, 3))``, the cells' mean vertices and the
+    triangles that span three cells, each set of three cells once, in first-seen order. A mesh
+    is clustered once per cell size, whatever number of instances draws it (pipeline)."""
+    v = np.asarray(vertices)
+    tris = np.asarray(tris).reshape(-1, 3)
+    if len(tris) == 0 or not cell > 0:
+        return v.astype(np.float64), tris
+    lo, hi = v.min(0).astype(np.float64), v.max(0).astype(np.float64)
+    span = np.floor((hi - lo) / cell).astype(np.int64) + 1
+    if float(np.prod(span.astype(np.float64))) < 2.0 ** 62:      # one integer per cell, column by column
+        key = np.zeros(len(v), np.int64)
+        for a in range(3):
+            key *= span[a]
+            key += np.floor((v[:, a] - lo[a]) / cell).astype(np.int64)
+        _, cid = np.unique(key, return_inverse=True)
+        del key
+    else:
+        _, cid = np.unique(np.floor((v - lo) / cell).astype(np.int64), axis=0, return_inverse=True)
+    cid = cid.reshape(-1).astype(np.int32 if len(v) < 2 ** 31 else np.int64)
+    count = np.bincount(cid)
+    mean = np.stack([np.bincount(cid, weights=v[:, i].astype(np.float64)) for i in range(3)], -1) / count[:, None]
+    kept = [np.zeros((0, 3), np.int64)]
+    for start in range(0, len(tris), PROXY_CHUNK):        # in chunks: memory stays O(chunk + result)
+        flat = cid[tris[start:start + PROXY_CHUNK]]
+        keep = (flat[:, 0] != flat[:, 1]) & (flat[:, 1] != flat[:, 2]) & (flat[:, 0] != flat[:, 2])
+        kept.append(flat[keep].astype(np.int64))
+    del cid
+    flat = np.concatenate(kept)
+    # one triangle per set of three cells, whatever its winding or corner order
+    srt = np.sort(flat, 1)
+    n = np.int64(len(count))
+    if float(n) ** 3 < 2.0 ** 62:
+        _, first = np.unique((srt[:, 0] * n + srt[:, 1]) * n + srt[:, 2], return_index=True)
+    else:
+        _, first = np.unique(srt, axis=0, return_index=True)
+    return mean, flat[np.sort(first)]

@@ -28,20 +28,35 @@ _SHADERS = OrderedDict()
 SHADER_CACHE_SIZE = 512
 
 _VERT = """
+/* the instance's row of the object table (flags.x: the draw's first row; gl_InstanceID counts
+ * from 0 whatever instance_start is): texels OBJECT_TEXELS … +2 the object → frame-local matrix,
+ * +3 … +5 the normal matrix, +6 (ray-visibility bits, handedness) (pipeline.instance_table) */
+vec4 instance_texel(int row, int i)
+{
+  return texelFetch(objects, ivec2(OBJECT_TEXELS + i, row), 0);
+}
+
 void main()
 {
-  v_pos = pos;
-  v_nor = nor;
+  int row = int(flags.x + 0.5) + gl_InstanceID;
+  vec4 h = vec4(pos, 1.0);
+  vec4 m0 = instance_texel(row, 0), m1 = instance_texel(row, 1), m2 = instance_texel(row, 2);
+  v_pos = vec3(dot(m0, h), dot(m1, h), dot(m2, h));
+  vec3 n = vec3(dot(instance_texel(row, 3).xyz, nor), dot(instance_texel(row, 4).xyz, nor),
+                dot(instance_texel(row, 5).xyz, nor));
+  float n2 = dot(n, n);
+  v_nor = n2 > 0.0 ? n * inversesqrt(n2) : vec3(0.0);
+  vec4 bits = instance_texel(row, 6);
   v_uv0 = uv0;
   v_uv1 = uv1;
   v_col0 = col0;
   v_col1 = col1;
-  v_tan = tan;
-  v_obj = obj;
-  gl_Position = view_proj * vec4(pos, 1.0);
-  /* ray visibility (obj.y, scene/export.RAY_BITS): an object hidden from the camera is not in the
+  v_tan = vec4(dot(m0.xyz, tan.xyz), dot(m1.xyz, tan.xyz), dot(m2.xyz, tan.xyz), tan.w * bits.y);
+  v_obj = vec2(float(row), bits.x);
+  gl_Position = view_proj * vec4(v_pos, 1.0);
+  /* ray visibility (scene/export.RAY_BITS): an object hidden from the camera is not in the
    * G-buffer (it still bounces light) */
-  if (flags.y < 0.5 && (int(obj.y + 0.5) & 4) != 0) {
+  if (flags.y < 0.5 && (int(bits.x + 0.5) & 4) != 0) {
     gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     /* outside the clip volume: the triangle is dropped */
   }
 }
@@ -50,7 +65,7 @@ void main()
 _FRAG = """
 void main()
 {
-  /* push constants (128-byte minimum): eye.w = orthographic; flags = (—, 1 + receiver class on an
+  /* push constants (128-byte minimum): eye.w = orthographic; flags = (first instance row, 1 + receiver class on an
    * RSM face, diffuse and glossy factors of the face's light); origin = the frame's local origin */
   vec3 to_eye = eye.w > 0.5 ? -eye_axis.xyz : normalize(eye.xyz - v_pos);
   float n2 = dot(v_nor, v_nor);
@@ -129,7 +144,9 @@ TARGETS = ("position", "normal", "albedo", "spec", "fresnel")
 #: the oracles' read-back, and the emitted radiance (emitters.py measures emissive patches with it)
 MATERIAL_TARGETS = ("m0", "m1", "m2", "m3", "emission")
 ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2"), ("col0", "VEC4"),
-              ("col1", "VEC4"), ("tan", "VEC4"), ("obj", "VEC2"))
+              ("col1", "VEC4"), ("tan", "VEC4"))
+#: texels per row of the raster's object table (pipeline.instance_table)
+TABLE_TEXELS = OBJECT_TEXELS + 7
 
 
 def _shader(compiled, raw):
@@ -164,7 +181,7 @@ def _create(compiled, raw):
     iface.smooth("VEC4", "v_col0")
     iface.smooth("VEC4", "v_col1")
     iface.smooth("VEC4", "v_tan")
-    iface.flat("VEC2", "v_obj")
+    iface.flat("VEC2", "v_obj")           # (object-table row, ray-visibility bits)
     info = gpu.types.GPUShaderCreateInfo()
     info.push_constant("MAT4", "view_proj")
     info.push_constant("VEC4", "eye")
@@ -183,6 +200,7 @@ def _create(compiled, raw):
     for i, name in enumerate(outs):
         info.fragment_out(i, "VEC4", name)
     info.define("MATERIAL_TARGETS", "1" if raw else "0")
+    info.define("OBJECT_TEXELS", str(OBJECT_TEXELS))
     info.vertex_source(_VERT)
     info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *libraries(compiled.source))
                          + compiled.source + _FRAG)
@@ -235,27 +253,67 @@ def _object_texture(geometry):
     if "__objects__" not in cache:
         table = geometry.get("objects")
         if table is None or not len(table):
-            table = np.zeros((1, OBJECT_TEXELS, 4), np.float32)
-        cache["__objects__"] = upload(table, OBJECT_TEXELS, table.shape[0])
+            table = np.zeros((1, TABLE_TEXELS, 4), np.float32)
+        cache["__objects__"] = upload(table, table.shape[1], table.shape[0])
     return cache["__objects__"]
+
+
+def _vertex_buffer(mesh):
+    """The mesh's GPU vertex buffer (pos, nor and its attribute slots), made once and kept on
+    the mesh (scene/cache.MeshData.gpu) for every frame and view that draws it."""
+    import gpu
+    if "vbo" not in mesh.gpu:
+        fmt = gpu.types.GPUVertFormat()
+        arrays = {"pos": mesh.co, "nor": mesh.nor, **mesh.attributes}
+        for name, kind in ATTRIBUTES:
+            if name in arrays:
+                fmt.attr_add(id=name, comp_type="F32", len=int(kind[-1]), fetch_mode="FLOAT")
+        vbo = gpu.types.GPUVertBuf(fmt, len(mesh.co))
+        for name, _ in ATTRIBUTES:
+            if name in arrays:
+                vbo.attr_fill(name, np.ascontiguousarray(arrays[name], np.float32))
+        mesh.gpu["vbo"] = vbo
+    return mesh.gpu["vbo"]
+
+
+def _batch(draw):
+    """The GPUBatch of one draw: a slot's index range of its mesh (kept on the mesh), or a
+    subset's own triangles (``tris``, made for this draw only)."""
+    import gpu
+    mesh = draw["mesh"]
+    if draw.get("tris") is not None:
+        return gpu.types.GPUBatch(type="TRIS", buf=_vertex_buffer(mesh),
+                                  elem=gpu.types.GPUIndexBuf(type="TRIS", seq=draw["tris"]))
+    key = ("slot", draw["slot"])
+    if key not in mesh.gpu:
+        a, b = draw["range"]
+        ibo = gpu.types.GPUIndexBuf(type="TRIS", seq=mesh.tris[a:b])
+        mesh.gpu[key] = gpu.types.GPUBatch(type="TRIS", buf=_vertex_buffer(mesh), elem=ibo)
+    return mesh.gpu[key]
+
+
+def upload_geometry(geometry):
+    """Make the GPU buffers of every draw now (what a cold frame uploads; a warm one finds them)."""
+    for draw in geometry["draws"]:
+        if draw.get("tris") is None:
+            _batch(draw)
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
               material=False, receiver_class=0):
-    """Draw ``geometry`` (dict of per-vertex arrays :data:`ATTRIBUTES`) with ``view_proj``.
+    """Draw ``geometry`` (pipeline._geometry's draw list) with ``view_proj``.
 
     ``rsm``: None for the camera, else the (diffuse, glossy) factors of the face's light (an RSM
     face writes texel weights) — and only the texels of objects whose diffuse/glossy ray
     visibility bits equal ``receiver_class`` are covered. ``material``: also the raw-input targets.
 
-    ``pos`` is relative to the frame's local origin (``view_proj`` includes that translation);
-    the returned positions are in the same local frame, as is ``eye`` (camera or light position);
+    Vertices are placed by their instance's object → frame-local matrix (``view_proj`` includes
+    the translation to the local origin); the returned positions are in the same local frame, as is ``eye`` (camera or light position);
     ``eye_axis`` is the viewing direction, used for the direction to the eye when ``ortho``.
     Returns a dict with ``textures`` (name → GPUTexture, names in :data:`TARGETS`) and, when
     ``read``, the (h·w, 4) float32 arrays of every target plus the boolean ``covered`` mask.
     """
     import gpu
-    from gpu_extras.batch import batch_for_shader
     from mathutils import Matrix
 
     from .principled import lut_texture
@@ -274,22 +332,19 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
         fb = gpu.types.GPUFrameBuffer(color_slots=pass_targets, depth_slot=depth)
         with fb.bind():
             fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-            if len(geometry["pos"]):
+            if geometry["draws"]:
                 gpu.state.depth_test_set("LESS")
                 gpu.state.depth_mask_set(True)
                 gpu.state.face_culling_set("NONE")
-                for grp in geometry["groups"]:
-                    compiled = grp["material"]
+                for draw in geometry["draws"]:
+                    compiled = draw["material"]
                     shader = _shader(compiled, raw)
-                    # the compiler drops the attributes a material does not read
-                    used = [name for name, _ in shader.attrs_info_get()]
-                    sl = slice(grp["start"], grp["end"])
-                    batch = batch_for_shader(shader, "TRIS", {name: geometry[name][sl] for name in used})
+                    batch = _batch(draw)
                     shader.bind()
                     values = {"view_proj": Matrix(np.asarray(view_proj, np.float64).tolist()),
                               "eye": (*map(float, eye), 1.0 if ortho else 0.0),
                               "eye_axis": (*map(float, eye_axis), 0.0),
-                              "flags": (0.0, 0.0 if rsm is None else 1.0 + receiver_class,
+                              "flags": (float(draw["base"]), 0.0 if rsm is None else 1.0 + receiver_class,
                                         *map(float, rsm if rsm is not None else (1.0, 1.0))),
                               "origin": origin}
                     samplers = {"lut": lut, "objects": objects}
@@ -300,7 +355,7 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                             (shader.uniform_sampler if name in samplers else shader.uniform_float)(name, value)
                         except ValueError:          # not in this variant (compiled out)
                             pass
-                    batch.draw(shader)
+                    batch.draw_instanced(shader, instance_start=0, instance_count=draw["count"])
                 gpu.state.depth_test_set("NONE")
                 gpu.state.depth_mask_set(False)
         if raw:

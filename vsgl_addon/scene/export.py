@@ -1,9 +1,9 @@
 """Evaluated depsgraph → :class:`SceneSnapshot` of plain numpy arrays.
 
-The only module that reads ``bpy`` data for a frame. Meshes are taken after modifiers and with
-instancing resolved (``depsgraph.object_instances``), triangulated with ``loop_triangles``, and
-expanded per corner so custom, smooth and flat normals come through ``corner_normals`` exactly as
-Blender shades them.
+With scene/cache.py the only modules that read ``bpy`` data for a frame. Meshes are taken after
+modifiers (``depsgraph.object_instances``), triangulated with ``loop_triangles`` and kept in
+object space, once per mesh however many objects instance it (scene/cache.py); normals come
+through ``vertex_normals`` or ``corner_normals`` exactly as Blender shades them.
 """
 from __future__ import annotations
 
@@ -29,9 +29,10 @@ def ray_class(obj):
 
 @dataclass
 class SceneSnapshot:
-    #: per-corner world positions (T·3, 3) float64 and normals
-    positions: np.ndarray
-    normals: np.ndarray
+    #: the frame's meshes (key → scene/cache.MeshData, object space) and the objects drawing them
+    #: (scene/cache.Instance, in object-table order): instances stay instances
+    meshes: dict
+    instances: list
     #: the frame's compiled materials (scene/nodes CompiledMaterial), row 0 = faces without one
     materials: list
     lights: list
@@ -39,154 +40,132 @@ class SceneSnapshot:
     width: int
     height: int
     warnings: list = field(default_factory=list)
-    #: per-corner material rows
-    material_rows: np.ndarray | None = None
-    #: per-corner float32 vertex attributes the materials read (uv0, uv1 (T·3, 2); col0, col1,
-    #: tan (T·3, 4)), filled per material from the UV maps / attributes it names
-    attributes: dict = field(default_factory=dict)
-    #: per-corner row of the object table, and that table: (objects, OBJECT_TEXELS, 4) float32
-    object_rows: np.ndarray | None = None
-    objects: np.ndarray | None = None
     #: image key → (h, w, 4) float32 scene-linear associated-alpha pixels, rows bottom-to-top
     images: dict = field(default_factory=dict)
-    #: per-corner ray visibility bits (:data:`RAY_BITS`) of the object, or None (all visible)
-    ray_class: np.ndarray | None = None
-    #: the name of each object-table row (messages)
-    object_names: list = field(default_factory=list)
+    #: the scene cache it was read through (its light views are reused between frames), or None
+    cache: object = None
+    #: image key → a hash of its pixels (the light views' reuse, reuse.py)
+    image_digests: dict = field(default_factory=dict)
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def n_triangles(self):
-        return self.positions.shape[0] // 3
+        return sum(self.meshes[i.mesh].n_triangles for i in self.instances)
+
+    @property
+    def objects(self):
+        """The object table (instances, OBJECT_TEXELS, 4) float32 (:func:`object_row`)."""
+        if not self.instances:
+            return np.zeros((0, OBJECT_TEXELS, 4), np.float32)
+        return np.stack([i.row for i in self.instances])
+
+    @property
+    def object_names(self):
+        return [i.name for i in self.instances]
+
+    @property
+    def ray_class(self):
+        """Per-instance ray visibility bits (:data:`RAY_BITS`), or None (all visible)."""
+        rc = np.array([i.ray_class for i in self.instances], np.uint8)
+        return rc if np.any(rc) else None
 
     def bounds(self):
-        if self.positions.shape[0] == 0:
-            return np.zeros(3), np.zeros(3)
-        return self.positions.min(0), self.positions.max(0)
+        """(lo, hi) world bounds: exact over the vertices of meshes of at most
+        :data:`EXACT_BOUNDS_VERTICES`, the transformed object-space box of larger ones (a fixed
+        rule: a 10 M-triangle mesh is not transformed for its bounds)."""
+        if "bounds" not in self._memo:
+            pts = [bounding_points(self.meshes[i.mesh], i.matrix) for i in self.instances]
+            if not pts:
+                self._memo["bounds"] = (np.zeros(3), np.zeros(3))
+            else:
+                self._memo["bounds"] = (np.min([p.min(0) for p in pts], 0), np.max([p.max(0) for p in pts], 0))
+        return self._memo["bounds"]
+
+    def instance_triangles(self, i, tris=None):
+        """World positions (T, 3, 3) float64 of instance ``i``'s triangles (or those ``tris``)."""
+        inst = self.instances[i]
+        mesh = self.meshes[inst.mesh]
+        t = mesh.tris if tris is None else mesh.tris[tris]
+        return transform(mesh.co[t].astype(np.float64), inst.matrix)
+
+    def triangles(self):
+        """Every triangle in world space (T, 3, 3) float64, instances expanded — for the oracles
+        and small scenes only (a frame itself never expands instances)."""
+        if "triangles" not in self._memo:
+            parts = [self.instance_triangles(i) for i in range(len(self.instances))]
+            self._memo["triangles"] = np.concatenate(parts) if parts else np.zeros((0, 3, 3))
+        return self._memo["triangles"]
+
+    @property
+    def positions(self):
+        """Per-corner world positions (T·3, 3) float64 (:meth:`triangles`)."""
+        return self.triangles().reshape(-1, 3)
+
+    def window_proxy(self):
+        """Per-corner world positions (T·3, 3) of triangles that hold every triangle of the
+        scene, for fitting the RSM windows (light_views.fit_window): a mesh of at most
+        :data:`WINDOW_EXACT_TRIANGLES` as it is, a larger one as its object-space box (12
+        triangles) — all boxes when the exact ones would exceed :data:`WINDOW_BUDGET`."""
+        if "window" not in self._memo:
+            small = sum(self.meshes[i.mesh].n_triangles for i in self.instances
+                        if self.meshes[i.mesh].n_triangles <= WINDOW_EXACT_TRIANGLES)
+            parts = [np.zeros((0, 3, 3))]
+            for i, inst in enumerate(self.instances):
+                mesh = self.meshes[inst.mesh]
+                if mesh.n_triangles <= WINDOW_EXACT_TRIANGLES and small <= WINDOW_BUDGET:
+                    parts.append(self.instance_triangles(i))
+                else:
+                    parts.append(transform(box_corners(mesh.lo, mesh.hi)[BOX_TRIANGLES], inst.matrix))
+            self._memo["window"] = np.concatenate(parts).reshape(-1, 3)
+        return self._memo["window"]
+
+    def triangle_rows(self):
+        """(material row, object row) of every triangle of :meth:`triangles`, in its order."""
+        mats, objs = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for i, inst in enumerate(self.instances):
+            mats.append(slot_material_rows(self.meshes[inst.mesh], inst))
+            objs.append(np.full(len(mats[-1]), i, np.int64))
+        return np.concatenate(mats), np.concatenate(objs)
 
 
-def _attribute_vec4(attr, tri_v, tri_l, tri_f):
-    """A mesh attribute (any domain/type) → per-corner (T·3, 4) float32 (x, y, z, 1-padded)."""
-    n = len(attr.data)
-    dt = attr.data_type
-    if dt in ("FLOAT_COLOR", "BYTE_COLOR"):
-        a = np.empty(n * 4, np.float32)
-        attr.data.foreach_get("color", a)        # scene linear for byte colours too
-        a = a.reshape(n, 4)
-    elif dt in ("FLOAT_VECTOR", "FLOAT2"):
-        k = 3 if dt == "FLOAT_VECTOR" else 2
-        a = np.empty(n * k, np.float32)
-        attr.data.foreach_get("vector", a)
-        a = np.concatenate([a.reshape(n, k), np.zeros((n, 3 - k), np.float32), np.ones((n, 1), np.float32)], 1)
-    elif dt in ("FLOAT", "INT", "BOOLEAN", "INT8"):
-        a = np.empty(n, np.float32 if dt == "FLOAT" else np.int32)
-        attr.data.foreach_get("value", a)
-        a = np.concatenate([np.repeat(a.astype(np.float32)[:, None], 3, 1), np.ones((n, 1), np.float32)], 1)
-    else:
-        return None
-    index = {"POINT": tri_v, "CORNER": tri_l, "FACE": tri_f}.get(attr.domain)
-    return None if index is None else a[index]
+def slot_material_rows(mesh, inst):
+    """The material row of each of a mesh's triangles as ``inst`` draws it (slots beyond the
+    object's last take its last, as Blender does)."""
+    rows = np.zeros(mesh.n_triangles, np.int64)
+    for slot, a, b in mesh.slots:
+        rows[a:b] = inst.slot_rows[min(slot, len(inst.slot_rows) - 1)]
+    return rows
 
 
-def _tangents(me, uv_name, tri_l):
-    """Per-corner mikktspace tangents (xyz, bitangent sign) of a UV map (Mesh.calc_tangents, as
-    Cycles uses them); None when Blender cannot compute them (faces of more than 4 corners)."""
-    try:
-        me.calc_tangents(uvmap=uv_name)
-    except RuntimeError:
-        return None
-    t = np.empty(len(me.loops) * 3, np.float32)
-    me.loops.foreach_get("tangent", t)
-    sgn = np.empty(len(me.loops), np.float32)
-    me.loops.foreach_get("bitangent_sign", sgn)
-    return np.concatenate([t.reshape(-1, 3), sgn[:, None]], 1)[tri_l]
+#: meshes of at most this many vertices bound the scene exactly; larger ones by their box
+EXACT_BOUNDS_VERTICES = 4096
+#: meshes of at most this many triangles fit the RSM windows exactly (SceneSnapshot.window_proxy),
+#: while the exact triangles of all such instances stay within the budget; others by their box
+WINDOW_EXACT_TRIANGLES = 512
+WINDOW_BUDGET = 65536
+#: the 12 triangles of a box over :func:`box_corners`' order (corner index = 4x + 2y + z)
+BOX_TRIANGLES = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                          [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
 
 
-def _uv_tangents(p, uv):
-    """Per-corner tangents from each triangle's UV gradient (the fallback of :func:`_tangents`)."""
-    p = p.reshape(-1, 3, 3)
-    uv = uv.reshape(-1, 3, 2)
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    d1, d2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    inv = np.where(np.abs(det) > 1e-20, 1.0 / np.where(det == 0, 1.0, det), 0.0)[:, None]
-    t = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * inv
-    b = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * inv
-    sign = np.where(np.sum(np.cross(np.cross(e1, e2), t) * b, -1) < 0, -1.0, 1.0)
-    return np.repeat(np.concatenate([t, sign[:, None]], 1), 3, 0)
+def transform(points, matrix):
+    """Points (..., 3) through a 4×4 affine matrix (float64)."""
+    m = np.asarray(matrix, np.float64)
+    return points @ m[:3, :3].T + m[:3, 3]
 
 
-def _mesh_arrays(obj, matrix, needs):
-    """Corner positions/normals (world), per-corner material slot index and the named UV maps,
-    attributes and tangents ``needs`` (the union of its materials' Needs) asks for."""
-    me = obj.to_mesh()
-    try:
-        me.calc_loop_triangles()
-        nt = len(me.loop_triangles)
-        if nt == 0:
-            return None
-        co = np.empty(len(me.vertices) * 3, np.float32)
-        me.vertices.foreach_get("co", co)
-        tri_v = np.empty(nt * 3, np.int32)
-        me.loop_triangles.foreach_get("vertices", tri_v)
-        tri_l = np.empty(nt * 3, np.int32)
-        me.loop_triangles.foreach_get("loops", tri_l)
-        tri_f = np.empty(nt, np.int32)
-        me.loop_triangles.foreach_get("polygon_index", tri_f)
-        tri_f = np.repeat(tri_f, 3)
-        mat_i = np.empty(nt, np.int32)
-        me.loop_triangles.foreach_get("material_index", mat_i)
-        cn = np.empty(len(me.loops) * 3, np.float32)
-        me.corner_normals.foreach_get("vector", cn)
-        uvs = {}
-        active_uv = None
-        for layer in me.uv_layers:
-            if layer.name in needs["uv"] or None in needs["uv"] or layer.name in needs["tangent"] \
-                    or None in needs["tangent"] or ("attr:" + layer.name) in needs["color"]:
-                a = np.empty(len(me.loops) * 2, np.float32)
-                layer.uv.foreach_get("vector", a)
-                uvs[layer.name] = a.reshape(-1, 2)[tri_l]
-            if layer.active_render:
-                active_uv = layer.name
-        colors = {}
-        default_color = me.attributes.default_color_name or None
-        for name in needs["color"]:
-            key = default_color if name is None else (name[5:] if name.startswith("attr:") else name)
-            attr = me.attributes.get(key) if key else None
-            if attr is not None:
-                colors[name] = _attribute_vec4(attr, tri_v, tri_l, tri_f)
-            elif key in uvs:             # an Attribute node naming a UV map: (u, v, 0, 1)
-                colors[name] = np.concatenate([uvs[key], np.zeros((len(tri_l), 1), np.float32),
-                                               np.ones((len(tri_l), 1), np.float32)], 1)
-        tangents = {}
-        for name in needs["tangent"]:
-            key = active_uv if name is None else name
-            if key in uvs:
-                tangents[name] = _tangents(me, key, tri_l)
-        texspace = (np.array(me.texspace_location, np.float64), np.array(me.texspace_size, np.float64))
-    finally:
-        obj.to_mesh_clear()
-    m = np.array(matrix, dtype=np.float64)
-    p_obj = co.reshape(-1, 3).astype(np.float64)[tri_v]
-    p = p_obj @ m[:3, :3].T + m[:3, 3]
-    # normals transform with the inverse transpose of the linear part
-    lin = m[:3, :3]
-    try:
-        nmat = np.linalg.inv(lin).T
-    except np.linalg.LinAlgError:
-        nmat = lin
-    n = cn.reshape(-1, 3).astype(np.float64)[tri_l] @ nmat.T
-    nl = np.linalg.norm(n, axis=1, keepdims=True)
-    n = np.where(nl > 0, n / np.where(nl > 0, nl, 1.0), 0.0)
-    if active_uv is not None and active_uv in uvs:
-        uvs[None] = uvs[active_uv]
-    handed = 1.0 if np.linalg.det(lin) >= 0 else -1.0
-    for name, t in list(tangents.items()):
-        if t is None:                    # Blender could not: the UV gradients of each triangle
-            t = _uv_tangents(p_obj, uvs[active_uv if name is None else name]).astype(np.float32)
-        w = t[:, :3].astype(np.float64) @ lin.T
-        tangents[name] = np.concatenate([w, t[:, 3:4] * handed], 1).astype(np.float32)
-    return {"p": p, "n": n, "mat": np.repeat(mat_i, 3), "uvs": uvs, "colors": colors,
-            "tangents": tangents, "texspace": texspace}
+def box_corners(lo, hi):
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])], np.float64)
+
+
+def bounding_points(mesh, matrix):
+    """World points whose bounds hold an instance: its vertices, or its box's corners (large meshes)."""
+    if len(mesh.co) <= EXACT_BOUNDS_VERTICES:
+        pts = mesh.derived.get("used_vertices")
+        if pts is None:
+            pts = mesh.derived["used_vertices"] = mesh.co[np.unique(mesh.tris)].astype(np.float64)
+        return transform(pts, matrix)
+    return transform(box_corners(mesh.lo, mesh.hi), matrix)
 
 
 #: texels per row of the object table (node_common.glsl node_object_texel)
@@ -240,99 +219,28 @@ def hash_string(text):
     return i
 
 
-ATTRIBUTE_WIDTH = {"uv0": 2, "uv1": 2, "col0": 4, "col1": 4, "tan": 4}
-
-
-def _corner_attributes(rows, mesh, compiled, out, sel_offset):
-    """Fill the per-corner attribute slots of one object's corners from each material's Needs."""
-    for r in np.unique(rows):
-        needs = compiled[r].needs
-        sel = np.nonzero(rows == r)[0]
-        for kind, layers, slot in (("uv", mesh["uvs"], "uv"), ("color", mesh["colors"], "col")):
-            for i, name in enumerate(getattr(needs, kind)):
-                src = layers.get(name)
-                if src is not None:
-                    out[f"{slot}{i}"][sel_offset + sel] = src[sel]
-        if needs.tangent is not False and mesh["tangents"].get(needs.tangent) is not None:
-            out["tan"][sel_offset + sel] = mesh["tangents"][needs.tangent][sel]
-
-
-def export_scene(depsgraph, width, height, region=None, world_samples=0) -> SceneSnapshot:
+def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None) -> SceneSnapshot:
     """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph;
     with ``world_samples`` the world too, as that many suns (scene/world.py).
 
-    ``width × height`` is the full frame (resolution percentage applied). ``region`` is
-    ``(x, y, w, h)``, the render border in pixels of that frame (bottom-left origin), or None:
-    the snapshot is then ``w × h`` and its projection covers only those pixels (:func:`camera_view`).
+    ``cache`` (scene/cache.SceneCache) keeps meshes, materials and images between the frames
+    that share it (an F12 job's): only what ``depsgraph.updates`` reports is read again. None: a
+    private cache, everything read. ``width × height`` is the full frame (resolution percentage
+    applied). ``region`` is ``(x, y, w, h)``, the render border in pixels of that frame (bottom-left
+    origin), or None: the snapshot is then ``w × h`` and its projection covers only those pixels
+    (:func:`camera_view`).
     """
-    from .materials import compile_one
+    from .cache import SceneCache
+    private = cache is None
+    cache = SceneCache() if private else cache
     scene = depsgraph.scene_eval
-    warnings = []
-    uniq, compiled = [None], [compile_one(None)]
-
-    def row_of(m):
-        if m not in uniq:
-            uniq.append(m)
-            compiled.append(compile_one(m))
-        return uniq.index(m)
-
-    meshes = []
-    for inst in depsgraph.object_instances:
-        obj = inst.object
-        if obj.type not in {"MESH", "CURVE", "SURFACE", "META", "FONT"}:
-            continue
-        slot_rows = [row_of(s.material) for s in obj.material_slots] or [0]
-        needs = {"uv": set(), "color": set(), "tangent": set()}
-        for r in set(slot_rows):
-            nd = compiled[r].needs
-            needs["uv"].update(nd.uv)
-            needs["color"].update(nd.color)
-            if nd.tangent is not False:
-                needs["tangent"].add(nd.tangent)
-        got = _mesh_arrays(obj, inst.matrix_world, needs)
-        if got is None:
-            continue
-        ids = np.array(slot_rows, np.int64)
-        got["rows"] = ids[np.clip(got["mat"], 0, len(ids) - 1)]
-        got["object"] = object_row(obj, inst, inst.matrix_world, got["texspace"])
-        got["class"] = ray_class(obj)
-        got["name"] = obj.name
-        meshes.append(got)
-    warnings += material_warnings(uniq, compiled)
-    total = sum(len(m["p"]) for m in meshes)
-    attributes = {}
-    used = {"uv0": any(len(c.needs.uv) > 0 for c in compiled), "uv1": any(len(c.needs.uv) > 1 for c in compiled),
-            "col0": any(len(c.needs.color) > 0 for c in compiled), "col1": any(len(c.needs.color) > 1 for c in compiled),
-            "tan": any(c.needs.tangent is not False for c in compiled)}
-    for name, k in ATTRIBUTE_WIDTH.items():
-        if used[name]:
-            attributes[name] = np.zeros((total, k), np.float32)
-    off = 0
-    for m in meshes:
-        _corner_attributes(m["rows"], m, compiled, attributes, off)
-        off += len(m["p"])
-    if meshes:
-        positions = np.concatenate([m["p"] for m in meshes])
-        normals = np.concatenate([m["n"] for m in meshes])
-        rows = np.concatenate([m["rows"] for m in meshes])
-        obj_rows = np.concatenate([np.full(len(m["p"]), i, np.int32) for i, m in enumerate(meshes)])
-        corner_class = np.concatenate([np.full(len(m["p"]), m["class"], np.uint8) for m in meshes])
-        objects = np.stack([m["object"] for m in meshes])
-    else:
-        positions, normals = np.zeros((0, 3)), np.zeros((0, 3))
-        rows, obj_rows = np.zeros(0, np.int64), np.zeros(0, np.int32)
-        corner_class = np.zeros(0, np.uint8)
-        objects = np.zeros((0, OBJECT_TEXELS, 4), np.float32)
-    # NaN / degenerate triangles never reach the rasterizer (hard scenes, issue 6)
-    tri_ok = np.all(np.isfinite(positions.reshape(-1, 3, 3)), axis=(1, 2)) if len(positions) else np.zeros(0, bool)
-    keep = np.repeat(tri_ok, 3)
-    positions, normals, rows, obj_rows, corner_class = (a[keep] for a in (positions, normals, rows, obj_rows, corner_class))
-    attributes = {k: v[keep] for k, v in attributes.items()}
-    images = {}
+    meshes, instances, compiled, uniq = cache.sync(depsgraph)
+    warnings = material_warnings(uniq, compiled)
+    images, digests = {}, {}
     for c in compiled:
         for ref in c.needs.images:
             if ref.key not in images:
-                images[ref.key] = image_pixels(ref.image)
+                images[ref.key], digests[ref.key] = cache.image(ref)
     lights, light_warnings = export_lights(depsgraph)
     suns, world_warnings = export_world(scene, world_samples)
     lights += suns
@@ -342,9 +250,8 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0) -> Scen
         warnings.append(camera_warning)
     if region is not None:
         width, height = region[2], region[3]
-    return SceneSnapshot(positions, normals, compiled, lights, camera, width, height, warnings,
-                         rows, attributes, obj_rows, objects, images,
-                         corner_class if np.any(corner_class) else None, [m["name"] for m in meshes])
+    return SceneSnapshot(meshes, instances, compiled, lights, camera, width, height, warnings, images,
+                         None if private else cache, digests)
 
 
 PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "
