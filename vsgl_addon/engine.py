@@ -159,8 +159,9 @@ def border_region(render, width, height):
 
 
 def _reuse_note(sync, stats):
-    """The timings line's scene-cache part: meshes read again."""
-    return f", meshes read {sync.get('meshes_read', 0)}/{sync.get('meshes', 0)}"
+    """The timings line's scene-cache part: meshes read again, RSM faces reused."""
+    return (f", meshes read {sync.get('meshes_read', 0)}/{sync.get('meshes', 0)}, "
+            f"RSM faces reused {stats.get('rsm_faces_reused', 0)}/{stats.get('rsm_faces', 0)}")
 
 
 def _culling_note(stats):

@@ -16,6 +16,7 @@ from .core import culling, principled, reference, shading, vsgl
 from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
+from .reuse import Reuse, scene_stamp, value_key
 from .scene.export import OBJECT_TEXELS, slot_material_rows
 
 
@@ -255,11 +256,19 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if not reference and settings.visibility != "off":
         for f in faces:       # an emissive surface shadows its own bounce (core.lights.near_field_flux)
             f["emitter_occludes"] = f["light"].get("shape") == "PATCH"
+    # light views of the last frame whose inputs did not change are reused (reuse.py); never
+    # for the oracle, which reads the raw material targets
+    reuse = Reuse(None if reference or snapshot.cache is None else snapshot.cache.views,
+                  scene_stamp(snapshot, geometry))
+    keys = [value_key(f, settings.rsm_resolution, read, glsl) for f in faces]
     images = []
-    for f in faces:
+    for f, key in zip(faces, keys):
         _check(should_stop)
-        images.append(raster_face(raster, geometry, f, read=read, material=reference))
+        img = reuse.get(("raster", key))
+        images.append(img if img is not None else
+                      reuse.put(("raster", key), raster_face(raster, geometry, f, read=read, material=reference)))
     timings["raster"] = time.perf_counter() - t0
+    faces_reused = reuse.hits
     extent = scene_extent(snapshot)
     rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:
@@ -270,27 +279,33 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     for i, f in enumerate(faces):
         _check(should_stop)
         count = max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0))))
-        if glsl:
-            from .gpu import generate as gpu_generate
-            vs_f = gpu_generate.generate_textures(
-                _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
-                settings.clustering, settings.level, count, extent)
-        else:
-            vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level, count=count, extent=extent)
-        if "receivers" in f:
-            vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
+        key = ("vsgls", keys[i], settings.clustering, settings.level, count, extent)
+        vs_f = reuse.get(key)
+        if vs_f is None:
+            if glsl:
+                from .gpu import generate as gpu_generate
+                vs_f = gpu_generate.generate_textures(
+                    _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
+                    settings.clustering, settings.level, count, extent)
+            else:
+                vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level, count=count, extent=extent)
+            if "receivers" in f:
+                vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
+            reuse.put(key, vs_f)
         sets.append(vs_f)
     vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
     _check(should_stop)
-    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "pixels": surface[2],
+    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "rsm_faces_reused": faces_reused, "pixels": surface[2],
              "triangles": snapshot.n_triangles, "backend": settings.backend}
     vis = None
     if settings.visibility == "maps" and len(vs) and not occlusion_possible(snapshot):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
     elif settings.visibility == "maps" and len(vs):
         t0 = time.perf_counter()
-        vis = _visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read=not glsl)
+        key = ("visibility", tuple(keys), settings.visibility_resolution, settings.visibility_maps, extent, glsl)
+        vis = reuse.get(key) or reuse.put(key, _visibility_maps(vs, snapshot, origin, extent, settings,
+                                                                 should_stop, read=not glsl))
         timings["visibility maps"] = time.perf_counter() - t0
         stats["visibility_maps"] = vis[0].count
         _check(should_stop)
@@ -324,6 +339,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
             timings["visibility"] = time.perf_counter() - t0
     if tiles is not None:
         stats.update(_culling_stats(tiles))
+    reuse.commit()
     res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs

@@ -1,5 +1,6 @@
-"""The scene cache (scene/cache.py) through real renders: instanced meshes land where Blender's
-own geometry is, and instances are never expanded."""
+"""The scene cache (scene/cache.py) and the light views it keeps (reuse.py), through real renders:
+instanced meshes land where Blender's own geometry is, every kind of update between animation
+frames gives the image a cold render gives, and instances are never expanded."""
 import os
 import sys
 
@@ -106,6 +107,51 @@ def test_instances_land_on_blenders_geometry(demo_scene, tmp_path):
                    for o in scene.objects):
                 assert float(normal[y, x] @ n_true) > 0.999, (x, y)       # flat faces: the face normal
     assert hits > 0.5 * w * h and misses <= 0.03 * w * h
+
+
+def test_warm_frames_equal_cold_frames(demo_scene, tmp_path):
+    """One animation job whose frames change, in turn, nothing but the camera (2), an object's
+    transform (3), an object's geometry (4: a modifier) and a material (5): each frame is bit for
+    bit what a fresh render job of that frame alone gives, the camera-only frame reuses every RSM
+    face, the transform-only one re-reads no mesh, and the cold frames read everything."""
+    scene = demo_scene
+    scene.vsgl.direct_source = "NONE"
+    scene.vsgl.backend = "GLSL"
+    scene.frame_start, scene.frame_end = 1, 5
+    cam, box, sphere = scene.camera, bpy.data.objects["Diffuse Box"], bpy.data.objects["Metal Sphere"]
+    mod = sphere.modifiers.new("Cast", "CAST")
+    mat = bpy.data.materials["Blue Diffuse"]
+    base = mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"]
+    steps = [(cam, "location", 2, (-5.3, -3.2, 2.3)), (box, "location", 3, (0.9, 1.0, 0.5)),
+             (mod, "factor", 4, 0.8), (base, "default_value", 5, (0.8, 0.3, 0.1, 1.0))]
+    for owner, prop, frame, value in steps:
+        owner.keyframe_insert(prop, frame=frame - 1)
+        setattr(owner, prop, value)
+        owner.keyframe_insert(prop, frame=frame)
+    rec, paths = _frames(scene, tmp_path / "anim_")
+    assert len(rec) == 5
+    total = rec[0]["sync"]["meshes"]
+    assert rec[0]["sync"]["meshes_read"] == total and rec[0]["stats"]["rsm_faces_reused"] == 0
+    # Blender re-evaluates an object whose modifier is animated on every frame: the sphere is read
+    # again each frame, and its unchanged arrays keep the light views (content digests, reuse.py)
+    assert rec[1]["sync"]["read"] == ["Metal Sphere"]
+    assert rec[1]["stats"]["rsm_faces_reused"] == rec[1]["stats"]["rsm_faces"] > 0
+    assert "Diffuse Box" not in rec[2]["sync"]["read"] and rec[2]["stats"]["rsm_faces_reused"] == 0
+    assert "Metal Sphere" in rec[3]["sync"]["read"] and rec[3]["stats"]["rsm_faces_reused"] == 0
+    assert rec[4]["stats"]["rsm_faces_reused"] == 0
+    # likewise an animated material is compiled again every frame, and only it
+    assert all(r["sync"]["materials_recompiled"] == ["Blue Diffuse"] for r in rec[1:])
+    frames = [read_exr(p) for p in paths]
+    assert rgb(frames[0], f"{LAYER}.VSGL Indirect").max() > 0
+    for f in range(2, 6):
+        scene.frame_set(f)
+        render_exr(scene, tmp_path / f"cold_{f}.exr")
+        assert _engine().LAST_FRAME["sync"]["meshes_read"] == total
+        cold = read_exr(tmp_path / f"cold_{f}.exr")
+        for name in (f"{LAYER}.VSGL Indirect", f"{LAYER}.VSGL Glossy"):
+            assert np.array_equal(rgb(cold, name), rgb(frames[f - 1], name)), (f, name)
+        assert not np.array_equal(rgb(frames[f - 1], f"{LAYER}.VSGL Indirect"),
+                                  rgb(frames[f - 2], f"{LAYER}.VSGL Indirect")), f   # every step shows
 
 
 def test_instances_are_never_expanded(vsgl_module, tmp_path, monkeypatch):

@@ -303,6 +303,7 @@ class SceneCache:
         self.owners = {}          # key → names whose geometry update drops it
         self.materials = {}       # material name (None: no material) → CompiledMaterial
         self.images = {}          # image key → pixels
+        self.views = {}           # light views of the last frame (reuse.py)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
 
