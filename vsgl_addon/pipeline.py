@@ -17,7 +17,7 @@ from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 from .reuse import Reuse, scene_stamp, value_key
-from .scene.export import OBJECT_TEXELS, slot_material_rows
+from .scene.export import OBJECT_TEXELS, inverses, slot_material_rows
 
 
 @dataclass
@@ -78,13 +78,13 @@ def instance_table(snapshot, origin):
     table = np.zeros((n, OBJECT_TEXELS + 7, 4), np.float64)
     if n:
         table[:, :OBJECT_TEXELS] = snapshot.objects
-    for i, inst in enumerate(snapshot.instances):
-        m = inst.matrix
-        lin = m[:3, :3]
-        table[i, OBJECT_TEXELS:OBJECT_TEXELS + 3, :3] = lin
-        table[i, OBJECT_TEXELS:OBJECT_TEXELS + 3, 3] = m[:3, 3] - origin
-        table[i, OBJECT_TEXELS + 3:OBJECT_TEXELS + 6, :3] = _normal_matrix(m)
-        table[i, OBJECT_TEXELS + 6, :2] = inst.ray_class, (1.0 if np.linalg.det(lin) >= 0 else -1.0)
+        m = np.stack([i.matrix for i in snapshot.instances])
+        lin = m[:, :3, :3]
+        table[:, OBJECT_TEXELS:OBJECT_TEXELS + 3, :3] = lin
+        table[:, OBJECT_TEXELS:OBJECT_TEXELS + 3, 3] = m[:, :3, 3] - origin
+        table[:, OBJECT_TEXELS + 3:OBJECT_TEXELS + 6, :3] = np.swapaxes(inverses(lin), 1, 2)
+        table[:, OBJECT_TEXELS + 6, 0] = [i.ray_class for i in snapshot.instances]
+        table[:, OBJECT_TEXELS + 6, 1] = np.where(np.linalg.det(lin) >= 0, 1.0, -1.0)
     return table.astype(np.float32)
 
 
@@ -435,7 +435,8 @@ def casters(snapshot, origin, cell):
         for i, inst in enumerate(snapshot.instances):
             mesh = snapshot.meshes[inst.mesh]
             tri.append(snapshot.instance_triangles(i) - origin)
-            nor.append(normalize(mesh.nor[mesh.tris].astype(np.float64) @ _normal_matrix(inst.matrix).T))
+            nmat = inverses(inst.matrix[None, :3, :3])[0].T
+            nor.append(normalize(mesh.nor[mesh.tris].astype(np.float64) @ nmat.T))
         return {"pos": np.concatenate(tri).reshape(-1, 3).astype(np.float32),
                 "nor": np.concatenate(nor).reshape(-1, 3).astype(np.float32)}
     levels = [int(np.floor(4.0 * np.log2(max(cell / max(_scale(i.matrix), 1e-30), 1e-30))))
@@ -464,14 +465,6 @@ def _proxy(mesh, q):
     if ("proxy", q) not in mesh.derived:
         mesh.derived[("proxy", q)] = cvis.mesh_proxy(mesh.co, mesh.tris, 2.0 ** (q / 4.0))
     return mesh.derived[("proxy", q)]
-
-
-def _normal_matrix(matrix):
-    lin = np.asarray(matrix, np.float64)[:3, :3]
-    try:
-        return np.linalg.inv(lin).T
-    except np.linalg.LinAlgError:
-        return lin
 
 
 def occlusion_possible(snapshot):

@@ -22,6 +22,7 @@ import numpy as np
 
 #: mesh-like object types whose evaluated geometry is read (``to_mesh``)
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
+_IDENTITY = np.eye(4)
 ATTRIBUTE_WIDTH = {"uv0": 2, "uv1": 2, "col0": 4, "col1": 4, "tan": 4}
 
 
@@ -358,7 +359,7 @@ class SceneCache:
                 compiled.append(self.compiled(m))
             return uniq.index(m)
 
-        from .export import object_row, ray_class
+        from .export import inverses, object_row, ray_class
         used, read, instances = {}, [], []
         for inst in depsgraph.object_instances:
             obj = inst.object
@@ -378,7 +379,10 @@ class SceneCache:
             if not np.all(np.isfinite(matrix)):
                 continue
             instances.append(Instance(key, matrix, slot_rows, ray_class(obj), obj.name,
-                                      object_row(obj, inst, matrix, mesh.texspace)))
+                                      object_row(obj, inst, matrix, mesh.texspace, inverse=_IDENTITY)))
+        if instances:          # the world → object rows, all instances inverted in one call
+            for inst, inv in zip(instances, inverses([i.matrix for i in instances])):
+                inst.row[0:3] = inv[:3]
         for k in [k for k in self.meshes if k not in used]:
             self.meshes.pop(k)
             self.owners.pop(k, None)

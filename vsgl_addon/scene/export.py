@@ -172,17 +172,30 @@ def bounding_points(mesh, matrix):
 OBJECT_TEXELS = 10
 
 
-def object_row(obj, inst, matrix, texspace):
+def inverses(matrices):
+    """The inverses of square matrices (N, k, k) in one batched call; a singular one → identity."""
+    m = np.asarray(matrices, np.float64)
+    try:
+        return np.linalg.inv(m)
+    except np.linalg.LinAlgError:
+        out = np.empty_like(m)
+        for i, a in enumerate(m):
+            try:
+                out[i] = np.linalg.inv(a)
+            except np.linalg.LinAlgError:
+                out[i] = np.eye(m.shape[-1])
+        return out
+
+
+def object_row(obj, inst, matrix, texspace, inverse=None):
     """One row of the object table (:data:`OBJECT_TEXELS` texels, node_common.glsl): the
     world → object and object → world 3×4 matrices, location + random, colour, texture space
     location + pass index, texture space size. Random is Cycles' object random number: the
     object's random id / (2³² − 1) (scene/object.cpp), the id being an instance's random_id, or
-    for an object of its own a hash of its name (blender/object.cpp)."""
+    for an object of its own a hash of its name (blender/object.cpp). ``inverse``: the matrix's
+    inverse if known (scene/cache.py inverts every instance's at once)."""
     m = np.array(matrix, np.float64)
-    try:
-        inv = np.linalg.inv(m)
-    except np.linalg.LinAlgError:
-        inv = np.eye(4)
+    inv = inverses(m[None])[0] if inverse is None else inverse
     row = np.zeros((OBJECT_TEXELS, 4), np.float64)
     row[0:3] = inv[:3]
     row[3:6] = m[:3]
