@@ -441,8 +441,16 @@ def casters(snapshot, origin, cell):
                 "nor": np.concatenate(nor).reshape(-1, 3).astype(np.float32)}
     levels = [int(np.floor(4.0 * np.log2(max(cell / max(_scale(i.matrix), 1e-30), 1e-30))))
               for i in snapshot.instances]
+    # the first step from the meshes' areas: a surface of area A crosses ≈ 1.5·A/c² cells of side c
+    # (a cube's mean projected area is 1.5 c², Cauchy) and keeps ≈ 2 triangles per cell, never more
+    # than it has (measured on the pebble: 1.4–1.5 × 2A/c²); then coarser by √2 until it fits
+    areas = [_area(snapshot.meshes[i.mesh]) for i in snapshot.instances]
+    sizes = [snapshot.meshes[i.mesh].n_triangles for i in snapshot.instances]
     step = 0
-    while True:          # coarser by √2 until the proxy fits the budget (its size goes as 1/cell²)
+    while step < 64 and sum(min(3.0 * a / 2.0 ** ((q + 2 * step) / 2.0), t)
+                            for a, q, t in zip(areas, levels, sizes)) > cvis.PROXY_TRIANGLES:
+        step += 1
+    while True:
         proxies = [_proxy(snapshot.meshes[i.mesh], q + 2 * step) for i, q in zip(snapshot.instances, levels)]
         total = sum(len(p[1]) for p in proxies)
         if total <= cvis.PROXY_TRIANGLES or step >= 64:
@@ -458,6 +466,12 @@ def casters(snapshot, origin, cell):
 
 def _scale(matrix):
     return float(np.max(np.linalg.norm(np.asarray(matrix)[:3, :3], axis=0)))
+
+
+def _area(mesh):
+    if "area" not in mesh.derived:
+        mesh.derived["area"] = cvis.mesh_area(mesh.co, mesh.tris)
+    return mesh.derived["area"]
 
 
 def _proxy(mesh, q):

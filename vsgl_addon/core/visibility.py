@@ -468,29 +468,60 @@ def caster_proxy(triangles, cell):
 PROXY_CHUNK = 1 << 18
 
 
+def _cell_keys(v, lo, cell, span):
+    """One int64 per vertex: its grid cell, row-major over ``span`` cells a side."""
+    key = np.zeros(len(v), np.int64)
+    for a in range(3):
+        key *= span[a]
+        key += np.floor((v[:, a] - lo[a]) / cell).astype(np.int64)
+    return key
+
+
+def mesh_area(vertices, tris, samples=65536):
+    """An indexed mesh's total area, from every k-th triangle (k = T / ``samples``, rounded up)
+    scaled by T / their count: exact for meshes of at most ``samples`` triangles, a deterministic
+    estimate for larger ones (the caster proxy's first cell, pipeline.casters)."""
+    tris = np.asarray(tris).reshape(-1, 3)
+    if len(tris) == 0:
+        return 0.0
+    pick = tris[::max(1, -(-len(tris) // samples))]
+    p = np.asarray(vertices)[pick].astype(np.float64)
+    area = 0.5 * float(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=-1).sum())
+    return area * len(tris) / len(pick)
+
+
 def mesh_proxy(vertices, tris, cell):
     """:func:`caster_proxy` of an indexed mesh (vertices (V, 3), tris (T, 3)), in its own
     coordinates: ``(vertices (C, 3) float64, tris (M, 3))``, the cells' mean vertices and the
     triangles that span three cells, each set of three cells once, in first-seen order. A mesh
-    is clustered once per cell size, whatever number of instances draws it (pipeline)."""
+    is clustered once per cell size, whatever number of instances draws it (pipeline). Vertices
+    and triangles are mapped in chunks of :data:`PROXY_CHUNK`: memory stays O(V) int32 + the
+    result (a 10 M-triangle mesh in one sort and inverse took 200 MB more)."""
     v = np.asarray(vertices)
     tris = np.asarray(tris).reshape(-1, 3)
     if len(tris) == 0 or not cell > 0:
         return v.astype(np.float64), tris
     lo, hi = v.min(0).astype(np.float64), v.max(0).astype(np.float64)
     span = np.floor((hi - lo) / cell).astype(np.int64) + 1
-    if float(np.prod(span.astype(np.float64))) < 2.0 ** 62:      # one integer per cell, column by column
-        key = np.zeros(len(v), np.int64)
-        for a in range(3):
-            key *= span[a]
-            key += np.floor((v[:, a] - lo[a]) / cell).astype(np.int64)
-        _, cid = np.unique(key, return_inverse=True)
-        del key
+    chunks = range(0, len(v), PROXY_CHUNK)
+    if float(np.prod(span.astype(np.float64))) < 2.0 ** 62:      # one integer per cell
+        cells = np.unique(np.concatenate([np.unique(_cell_keys(v[s:s + PROXY_CHUNK], lo, cell, span))
+                                          for s in chunks]))
+        cid = np.empty(len(v), np.int32 if len(cells) < 2 ** 31 else np.int64)
+        for s in chunks:
+            cid[s:s + PROXY_CHUNK] = np.searchsorted(cells, _cell_keys(v[s:s + PROXY_CHUNK], lo, cell, span))
     else:
         _, cid = np.unique(np.floor((v - lo) / cell).astype(np.int64), axis=0, return_inverse=True)
-    cid = cid.reshape(-1).astype(np.int32 if len(v) < 2 ** 31 else np.int64)
-    count = np.bincount(cid)
-    mean = np.stack([np.bincount(cid, weights=v[:, i].astype(np.float64)) for i in range(3)], -1) / count[:, None]
+        cid = cid.reshape(-1)
+        cells = np.arange(int(cid.max()) + 1)
+    count = np.zeros(len(cells))
+    total = np.zeros((len(cells), 3))
+    for s in chunks:
+        c = cid[s:s + PROXY_CHUNK]
+        count += np.bincount(c, minlength=len(cells))
+        for i in range(3):
+            total[:, i] += np.bincount(c, weights=v[s:s + PROXY_CHUNK, i].astype(np.float64), minlength=len(cells))
+    mean = total / np.maximum(count, 1.0)[:, None]
     kept = [np.zeros((0, 3), np.int64)]
     for start in range(0, len(tris), PROXY_CHUNK):        # in chunks: memory stays O(chunk + result)
         flat = cid[tris[start:start + PROXY_CHUNK]]
@@ -500,7 +531,7 @@ def mesh_proxy(vertices, tris, cell):
     flat = np.concatenate(kept)
     # one triangle per set of three cells, whatever its winding or corner order
     srt = np.sort(flat, 1)
-    n = np.int64(len(count))
+    n = np.int64(len(cells))
     if float(n) ** 3 < 2.0 ** 62:
         _, first = np.unique((srt[:, 0] * n + srt[:, 1]) * n + srt[:, 2], return_index=True)
     else:

@@ -153,16 +153,18 @@ def read_mesh(obj, slot_needs, key):
         nv, nl = len(me.vertices), len(me.loops)
         # the attribute arrays are read in one copy each; loop_triangles' "loops" is the one
         # collection without a raw array (~0.15 s per million triangles)
-        co_v = _attribute(me, "position", "vector", nv * 3, np.float32).reshape(nv, 3)
+        # first, while nothing else is held: without a raw array foreach_get goes through a
+        # temporary of 8 bytes per index (measured: a 10 M-triangle mesh peaked 229 MiB higher)
         tri_loops = np.empty(nt * 3, np.int32)
         me.loop_triangles.foreach_get("loops", tri_loops)
+        co_v = _attribute(me, "position", "vector", nv * 3, np.float32).reshape(nv, 3)
         face_mat = _attribute(me, "material_index", "value", len(me.polygons), np.int32)
         if face_mat is None:
             slot = np.zeros(nt, np.int32)
         else:
             slot = np.empty(nt, np.int32)
             me.loop_triangle_polygons.foreach_get("value", slot)
-            np.take(face_mat, slot, out=slot, mode="clip")      # in place: triangle → its face's slot
+            _gather_in_place(face_mat, slot)                    # triangle → its face's slot
             del face_mat
         loop_vert = _attribute(me, ".corner_vert", "value", nl, np.int32)
         if loop_vert is None:
@@ -175,7 +177,7 @@ def read_mesh(obj, slot_needs, key):
         if me.normals_domain == "POINT" and not used:
             # shared vertices: the compact form (a smooth mesh has ~½ as many vertices as triangles)
             co = co_v
-            tris = np.take(loop_vert, tri_loops, out=tri_loops, mode="clip")   # in place: loops → vertices
+            tris = _gather_in_place(loop_vert, tri_loops)          # loops → vertices
             del loop_vert
             nor = np.empty(nv * 3, np.float32)
             me.vertex_normals.foreach_get("vector", nor)
@@ -213,6 +215,15 @@ def read_mesh(obj, slot_needs, key):
                             *(attributes[k] for k in sorted(attributes)))
     return MeshData(key, co, nor, tris, slots, attributes, texspace, pts.min(0).astype(np.float64),
                     pts.max(0).astype(np.float64), digest)
+
+
+def _gather_in_place(table, index, chunk=1 << 20):
+    """``index[:] = table[index]`` in chunks: numpy widens a whole index array to int64 first
+    (a 10 M-triangle mesh's 30 M corner indices: 229 MiB more at once)."""
+    for start in range(0, len(index), chunk):
+        part = index[start:start + chunk]
+        part[:] = table[part]
+    return index
 
 
 def _attribute(me, name, prop, n, dtype):
