@@ -24,6 +24,7 @@ bench:
 
 bench-full:
 	$(PY) bench/run.py --full
+	$(PY) bench/scene_scale.py
 	$(PY) bench/figure1.py --full
 	$(PY) bench/savings.py
 	$(PY) bench/backends.py
