@@ -12,7 +12,7 @@ scene cache keeps the meshes and the light views). Per frame it prints the engin
 timings (export, upload, raster, generate, visibility maps, visibility, shade), the wall time
 of the whole frame as Blender sees it (render_pre → render_post, the depsgraph's evaluation and
 the result's writing included), and whether the last frame — the camera back at frame 1's view,
-every light view reused — is bit for bit frame 1. A second job of the same scene, traced
+every light view reused — is bit for bit frame 1 rendered cold by a second job. That job, traced
 (``VSGL_TRACE_MEMORY=1``: tracing slows the export, so the timings come from the first), gives
 the peak Python memory of a cold and a warm frame against the mesh data itself (the scene cache's
 vertex and index arrays); the process's peak RSS is printed too.
@@ -83,11 +83,12 @@ def run_case(triangles, instances, w, h, frames, tmp):
         traced = animate(scene, engine)
     finally:
         del os.environ["VSGL_TRACE_MEMORY"]
+    cold_first = read_exr(scene.render.frame_path(frame=1))     # frame 1 again, in a fresh job
     mesh_mib = timed[0]["sync"]["mesh_bytes"] / 2 ** 20
     out = {"triangles": triangles, "instances": instances, "drawn_triangles": timed[0]["stats"].get("triangles", 0),
            "mesh_triangles": sum(len(p.vertices) - 2 for p in mesh.polygons),
            "build_s": build_s, "mesh_data_mib": mesh_mib, "frames": [],
-           "last_equals_first": bool(np.array_equal(images[0], images[-1])),
+           "last_equals_first": bool(np.array_equal(cold_first, images[-1])),
            "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
            "peak_python_mib": [r.get("peak_mib") for r in traced]}
     for r in timed:
@@ -148,15 +149,16 @@ def markdown(res):
               "the peak of Python allocations inside render() (numpy arrays included) in the cold and the warm "
               "frame, against the mesh data itself (the scene cache's vertex and index arrays); the process's peak "
               "RSS after the case (Blender's own mesh, the GPU driver's copy on llvmpipe and every earlier case "
-              "included). *Same* = the last frame (camera back at frame 1's view, every light view reused) is bit "
-              "for bit frame 1.", "",
+              "included). *Same* = the timed job's last frame (camera back at frame 1's view, every light view "
+              "reused) is bit for bit frame 1 of the traced job (cold).", "",
               "| triangles drawn | mesh data MiB | peak Python cold MiB | warm MiB | cold / mesh data | peak RSS MiB "
               "| same |", "|---|---|---|---|---|---|---|"]
     for c in res["cases"]:
         cold, warm = (c["peak_python_mib"] + [None, None])[:2]
         ratio = f"{cold / c['mesh_data_mib']:.2f}" if cold and c["mesh_data_mib"] > 1 else "—"
-        lines.append(f"| {c['drawn_triangles']:,} | {c['mesh_data_mib']:.1f} | {cold:.1f} | "
-                     f"{warm if warm is None else format(warm, '.1f')} | {ratio} | {c['max_rss_mib']:.0f} "
+        mib = (lambda x: "—" if x is None else f"{x:.1f}")
+        lines.append(f"| {c['drawn_triangles']:,} | {c['mesh_data_mib']:.1f} | {mib(cold)} | "
+                     f"{mib(warm)} | {ratio} | {c['max_rss_mib']:.0f} "
                      f"| {'yes' if c['last_equals_first'] else 'NO'} |")
     return "\n".join(lines) + "\n"
 

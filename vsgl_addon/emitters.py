@@ -29,7 +29,6 @@ import numpy as np
 from .core import lights as core_lights
 from .core.numerics import normalize
 from .light_views import emitter_frame, face_flux, light_faces, look_at, orthographic, translate
-from .scene.export import slot_material_rows
 
 
 #: an emissive patch carrying less than this share of all the sources' power is skipped
@@ -162,6 +161,13 @@ def _closed(tri):
     return bool(np.all(counts == 2))
 
 
+def closed_mesh(mesh):
+    """:func:`_closed` of a mesh in its own space, once per mesh (a transform keeps it closed)."""
+    if "closed" not in mesh.derived:
+        mesh.derived["closed"] = _closed(mesh.co[mesh.tris].astype(np.float64))
+    return mesh.derived["closed"]
+
+
 def patch_groups(snapshot):
     """(instance, dominant-axis bin, its mesh's triangle indices, area) of the emitting
     triangles, grouped."""
@@ -170,9 +176,11 @@ def patch_groups(snapshot):
         return []
     groups = []
     for o, inst in enumerate(snapshot.instances):
-        tris = np.nonzero(emits[slot_material_rows(snapshot.meshes[inst.mesh], inst)])[0]
-        if not tris.size:
+        mesh = snapshot.meshes[inst.mesh]
+        ranges = [(a, b) for slot, a, b in mesh.slots if emits[inst.slot_rows[min(slot, len(inst.slot_rows) - 1)]]]
+        if not ranges:
             continue
+        tris = np.concatenate([np.arange(a, b) for a, b in ranges])
         tri = snapshot.instance_triangles(o, tris)
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         big = np.abs(n).argmax(1)
@@ -192,7 +200,7 @@ def emissive_patches(snapshot, raster, geometry, origin):
     groups = patch_groups(snapshot)
     if not groups:
         return [], 0
-    closed = {o: _closed(snapshot.instance_triangles(o)) for o in {g[0] for g in groups}}
+    closed = {o: closed_mesh(snapshot.meshes[snapshot.instances[o].mesh]) for o in {g[0] for g in groups}}
     out = []
     # the largest first, at most MAX_MEASURED
     for gi in np.argsort([g[3] for g in groups])[::-1][:MAX_MEASURED]:

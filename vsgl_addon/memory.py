@@ -28,8 +28,9 @@ def resident_mib():
 
 
 class FrameMemory:
-    """``with FrameMemory() as mem:`` around a frame; then ``mem.figures()`` →
-    (used MiB, peak MiB, peak Python MiB or None)."""
+    """``with FrameMemory() as mem:`` around a frame; then ``mem.figures()`` → (resident MiB now,
+    the largest resident figure sampled — at the start, after the export and at the end — and the
+    peak of Python allocations in MiB, or None untraced)."""
 
     def __enter__(self):
         self.traced = tracing_requested() and not tracemalloc.is_tracing()

@@ -17,7 +17,7 @@ from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 from .reuse import Reuse, scene_stamp, value_key
-from .scene.export import OBJECT_TEXELS, inverses, slot_material_rows
+from .scene.export import OBJECT_TEXELS, normal_matrices, slot_material_rows
 
 
 @dataclass
@@ -73,7 +73,8 @@ def instance_table(snapshot, origin):
     """The raster's object table (instances, gpu/raster.TABLE_TEXELS, 4) float32: each row the
     object's texels (scene/export.object_row) and then its object → frame-local matrix (3 rows of
     [L | t − origin], formed in float64 so a far-away object keeps its precision), the rows of its
-    normal matrix L⁻ᵀ, and (ray-visibility bits, det L's sign, 0, 0)."""
+    normal matrix (scene/export.normal_matrices: ∝ L⁻ᵀ), and (ray-visibility bits, det L's sign,
+    0, 0)."""
     n = len(snapshot.instances)
     table = np.zeros((n, OBJECT_TEXELS + 7, 4), np.float64)
     if n:
@@ -82,7 +83,7 @@ def instance_table(snapshot, origin):
         lin = m[:, :3, :3]
         table[:, OBJECT_TEXELS:OBJECT_TEXELS + 3, :3] = lin
         table[:, OBJECT_TEXELS:OBJECT_TEXELS + 3, 3] = m[:, :3, 3] - origin
-        table[:, OBJECT_TEXELS + 3:OBJECT_TEXELS + 6, :3] = np.swapaxes(inverses(lin), 1, 2)
+        table[:, OBJECT_TEXELS + 3:OBJECT_TEXELS + 6, :3] = normal_matrices(lin)
         table[:, OBJECT_TEXELS + 6, 0] = [i.ray_class for i in snapshot.instances]
         table[:, OBJECT_TEXELS + 6, 1] = np.where(np.linalg.det(lin) >= 0, 1.0, -1.0)
     return table.astype(np.float32)
@@ -108,7 +109,7 @@ def _geometry(snapshot, origin):
                           "material": snapshot.materials[row], "base": first, "count": count})
     draws.sort(key=lambda d: (d["row"], d["base"]))
     return {"draws": draws, "objects": instance_table(snapshot, origin), "images": snapshot.images,
-            "gpu_images": {}, "origin": np.asarray(origin, np.float64), "triangles": snapshot.n_triangles}
+            "gpu_images": {}, "origin": np.asarray(origin, np.float64)}
 
 
 def subset_geometry(geometry, snapshot, instance, tris):
@@ -119,7 +120,7 @@ def subset_geometry(geometry, snapshot, instance, tris):
     rows = slot_material_rows(mesh, inst)[tris]
     draws = [{"mesh": mesh, "slot": None, "tris": np.ascontiguousarray(mesh.tris[tris[rows == r]]), "row": int(r),
               "material": snapshot.materials[r], "base": instance, "count": 1} for r in np.unique(rows)]
-    return dict(geometry, draws=draws, triangles=int(len(tris)))
+    return dict(geometry, draws=draws)
 
 
 def raster_face(raster, geometry, face, read=True, material=False):
@@ -256,21 +257,23 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if not reference and settings.visibility != "off":
         for f in faces:       # an emissive surface shadows its own bounce (core.lights.near_field_flux)
             f["emitter_occludes"] = f["light"].get("shape") == "PATCH"
-    # light views of the last frame whose inputs did not change are reused (reuse.py); never
-    # for the oracle, which reads the raw material targets
-    reuse = Reuse(None if reference or snapshot.cache is None else snapshot.cache.views,
-                  scene_stamp(snapshot, geometry))
-    keys = [value_key(f, settings.rsm_resolution, read, glsl) for f in faces]
+    # light views of the last frame whose inputs did not change are reused (reuse.py): a face
+    # whose VSGLs the last frame made from the same inputs is not rasterized again. Never for the
+    # oracle (it reads the raw material targets) or when the intermediates are kept (tests, export)
+    store = None if reference or keep_intermediates or snapshot.cache is None else snapshot.cache.views
+    reuse = Reuse(store, scene_stamp(snapshot, geometry))
+    extent = scene_extent(snapshot)
+    counts = [max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0)))) for f in faces]
+    keys = [value_key(f, settings.rsm_resolution, glsl, settings.clustering, settings.level, count, extent)
+            for f, count in zip(faces, counts)]
+    reused = [reuse.get(key) for key in keys]
     images = []
-    for f, key in zip(faces, keys):
+    for f, vs_f in zip(faces, reused):
         _check(should_stop)
-        img = reuse.get(("raster", key))
-        images.append(img if img is not None else
-                      reuse.put(("raster", key), raster_face(raster, geometry, f, read=read, material=reference)))
+        images.append(None if vs_f is not None else raster_face(raster, geometry, f, read=read, material=reference))
     timings["raster"] = time.perf_counter() - t0
     faces_reused = reuse.hits
-    extent = scene_extent(snapshot)
-    rsms = [rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
+    rsms = [None if img is None else rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:
         return _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop,
                                 keep_intermediates, settings.visibility != "off")
@@ -278,20 +281,19 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     sets = []
     for i, f in enumerate(faces):
         _check(should_stop)
-        count = max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0))))
-        key = ("vsgls", keys[i], settings.clustering, settings.level, count, extent)
-        vs_f = reuse.get(key)
+        vs_f = reused[i]
         if vs_f is None:
             if glsl:
                 from .gpu import generate as gpu_generate
                 vs_f = gpu_generate.generate_textures(
                     _kernel_inputs(images[i]["textures"]), (f["resolution"],) * 2, face_light_uniforms(f),
-                    settings.clustering, settings.level, count, extent)
+                    settings.clustering, settings.level, counts[i], extent)
             else:
-                vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level, count=count, extent=extent)
+                vs_f = vsgl.generate(rsms[i], settings.clustering, level=settings.level, count=counts[i],
+                                     extent=extent)
             if "receivers" in f:
                 vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
-            reuse.put(key, vs_f)
+            reuse.put(keys[i], vs_f)
         sets.append(vs_f)
     vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
@@ -303,7 +305,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
     elif settings.visibility == "maps" and len(vs):
         t0 = time.perf_counter()
-        key = ("visibility", tuple(keys), settings.visibility_resolution, settings.visibility_maps, extent, glsl)
+        key = ("visibility", tuple(keys), settings.visibility_resolution, settings.visibility_maps)
         vis = reuse.get(key) or reuse.put(key, _visibility_maps(vs, snapshot, origin, extent, settings,
                                                                  should_stop, read=not glsl))
         timings["visibility maps"] = time.perf_counter() - t0
@@ -435,8 +437,7 @@ def casters(snapshot, origin, cell):
         for i, inst in enumerate(snapshot.instances):
             mesh = snapshot.meshes[inst.mesh]
             tri.append(snapshot.instance_triangles(i) - origin)
-            nmat = inverses(inst.matrix[None, :3, :3])[0].T
-            nor.append(normalize(mesh.nor[mesh.tris].astype(np.float64) @ nmat.T))
+            nor.append(normalize(mesh.nor[mesh.tris].astype(np.float64) @ normal_matrices(inst.matrix[:3, :3]).T))
         return {"pos": np.concatenate(tri).reshape(-1, 3).astype(np.float32),
                 "nor": np.concatenate(nor).reshape(-1, 3).astype(np.float32)}
     levels = [int(np.floor(4.0 * np.log2(max(cell / max(_scale(i.matrix), 1e-30), 1e-30))))

@@ -1,4 +1,6 @@
 """Register the extension's classes, properties and handlers in a fixed order (reverse on exit)."""
+import bpy
+
 from . import direct, engine, properties, ui
 from .scene import cache
 from .. import operators
@@ -7,21 +9,24 @@ from .. import operators
 class _EngineRegistration:
     @staticmethod
     def register():
-        import bpy
         bpy.utils.register_class(engine.VSGLRenderEngine)
-        bpy.app.handlers.render_cancel.append(_release_caches)
+        for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+            handlers.append(_release_caches)
 
     @staticmethod
     def unregister():
-        import bpy
-        if _release_caches in bpy.app.handlers.render_cancel:
-            bpy.app.handlers.render_cancel.remove(_release_caches)
+        for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+            if _release_caches in handlers:
+                handlers.remove(_release_caches)
         bpy.utils.unregister_class(engine.VSGLRenderEngine)
         cache.release_all()
 
 
-def _release_caches(*args):
-    cache.release_all(*args)
+@bpy.app.handlers.persistent          # kept across file loads, as direct.py's handlers
+def _release_caches(*_):
+    """A render job that ended without its last frame (cancelled, or its last frame skipped as
+    already written) leaves its F12 cache behind: drop it (main thread, after the job)."""
+    cache.release_all()
 
 
 ORDER = (properties, operators, direct, _EngineRegistration, ui)

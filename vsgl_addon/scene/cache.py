@@ -114,8 +114,9 @@ def _tangents(me, uv_name):
 
 
 def _uv_tangents(co, tris, uv):
-    """Per-vertex tangents from each triangle's UV gradient (the fallback of :func:`_tangents`),
-    written to the triangle's three corners (loops belong to one face: no corner is shared)."""
+    """Per-loop tangents from each triangle's UV gradient (the fallback of :func:`_tangents`, for
+    faces of more than 4 corners), written to the triangle's three loops; a loop that several
+    triangles of one n-gon share keeps the last one's."""
     p, t_uv = co[tris].astype(np.float64), uv[tris].astype(np.float64)
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     d1, d2 = t_uv[:, 1] - t_uv[:, 0], t_uv[:, 2] - t_uv[:, 0]
@@ -152,9 +153,9 @@ def read_mesh(obj, slot_needs, key):
             return None
         nv, nl = len(me.vertices), len(me.loops)
         # the attribute arrays are read in one copy each; loop_triangles' "loops" is the one
-        # collection without a raw array (~0.15 s per million triangles)
-        # first, while nothing else is held: without a raw array foreach_get goes through a
-        # temporary of 8 bytes per index (measured: a 10 M-triangle mesh peaked 229 MiB higher)
+        # collection without a raw array (~0.15 s per million triangles), read first, while
+        # nothing else is held: foreach_get goes through a temporary of 8 bytes per index there
+        # (a 10 M-triangle mesh peaked 229 MiB higher)
         tri_loops = np.empty(nt * 3, np.int32)
         me.loop_triangles.foreach_get("loops", tri_loops)
         co_v = _attribute(me, "position", "vector", nv * 3, np.float32).reshape(nv, 3)
@@ -166,6 +167,8 @@ def read_mesh(obj, slot_needs, key):
             me.loop_triangle_polygons.foreach_get("value", slot)
             _gather_in_place(face_mat, slot)                    # triangle → its face's slot
             del face_mat
+            # a face beyond the object's last slot takes the last (Blender's rule), below 0 the first
+            np.clip(slot, 0, max(len(slot_needs) - 1, 0), out=slot)
         loop_vert = _attribute(me, ".corner_vert", "value", nl, np.int32)
         if loop_vert is None:
             loop_vert = np.empty(nl, np.int32)
@@ -208,13 +211,19 @@ def read_mesh(obj, slot_needs, key):
     slots = [(int(s), int(bounds[s]), int(bounds[s + 1])) for s in range(len(bounds) - 1) if bounds[s + 1] > bounds[s]]
     del slot
     referenced = np.zeros(len(co), bool)
-    referenced[tris.reshape(-1)] = True            # loose vertices do not widen the bounds
-    pts = co if referenced.all() else co[referenced]
+    referenced[tris.reshape(-1)] = True
+    if not referenced.all():
+        # loose and non-finite vertices go: bounds, window fits and caster proxies see only
+        # what is drawn (a NaN vertex made a proxy's grid NaN and its mesh cast no shadow)
+        remap = np.cumsum(referenced, dtype=np.int64).astype(np.int32) - 1
+        co, nor = co[referenced], nor[referenced]
+        attributes = {k: v[referenced] for k, v in attributes.items()}
+        tris = _gather_in_place(remap, tris.reshape(-1)).reshape(-1, 3)
     co = np.ascontiguousarray(co)
-    digest = content_digest(co, nor, tris, np.asarray([s for s, _, _ in slots]), texspace[0], texspace[1],
+    digest = content_digest(co, nor, tris, np.asarray(slots, np.int64).reshape(-1, 3), texspace[0], texspace[1],
                             *(attributes[k] for k in sorted(attributes)))
-    return MeshData(key, co, nor, tris, slots, attributes, texspace, pts.min(0).astype(np.float64),
-                    pts.max(0).astype(np.float64), digest)
+    return MeshData(key, co, nor, tris, slots, attributes, texspace, co.min(0).astype(np.float64),
+                    co.max(0).astype(np.float64), digest)
 
 
 def _gather_in_place(table, index, chunk=1 << 20):
@@ -319,9 +328,6 @@ class SceneCache:
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
 
-    def forget(self):
-        self.__init__()
-
     def _invalidate(self, depsgraph):
         """Drop what ``depsgraph.updates`` says changed: the geometry of an updated object or
         mesh, an updated material, an updated image and the materials sampling it; a node group
@@ -415,7 +421,8 @@ class SceneCache:
     def image(self, ref):
         """(pixels, digest) of a material image, read once until an update drops it."""
         from .export import image_pixels
-        if ref.key not in self.images:
+        if ref.key not in self.images or ref.image.source in ("SEQUENCE", "MOVIE"):
+            # a sequence or movie shows another frame without an update: read every frame
             px = image_pixels(ref.image)
             self.images[ref.key] = (px, content_digest(px))
         return self.images[ref.key]

@@ -119,14 +119,6 @@ class SceneSnapshot:
             self._memo["window"] = np.concatenate(parts).reshape(-1, 3)
         return self._memo["window"]
 
-    def triangle_rows(self):
-        """(material row, object row) of every triangle of :meth:`triangles`, in its order."""
-        mats, objs = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for i, inst in enumerate(self.instances):
-            mats.append(slot_material_rows(self.meshes[inst.mesh], inst))
-            objs.append(np.full(len(mats[-1]), i, np.int64))
-        return np.concatenate(mats), np.concatenate(objs)
-
 
 def slot_material_rows(mesh, inst):
     """The material row of each of a mesh's triangles as ``inst`` draws it (slots beyond the
@@ -185,6 +177,17 @@ def inverses(matrices):
             except np.linalg.LinAlgError:
                 out[i] = np.eye(m.shape[-1])
         return out
+
+
+def normal_matrices(linear):
+    """Normal matrices of linear parts (..., 3, 3): the cofactor matrix (rows r1×r2, r2×r0, r0×r1
+    of L, = det L · L⁻ᵀ) times sign(det L) — L⁻ᵀ up to a positive factor (normals are normalized
+    after), and still defined where L is singular (an object scaled flat keeps rotated normals)."""
+    m = np.asarray(linear, np.float64)
+    r0, r1, r2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
+    cof = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], -2)
+    det = np.sum(r0 * cof[..., 0, :], -1)
+    return cof * np.where(det < 0, -1.0, 1.0)[..., None, None]
 
 
 def object_row(obj, inst, matrix, texspace, inverse=None):
