@@ -199,10 +199,7 @@ def main():
     args = ap.parse_args()
     if args.report_only:
         with open(os.path.join(args.out, "scene_scale.json")) as f:
-            res = json.load(f)
-        with open(os.path.join(args.out, "scene_scale.md"), "w") as f:
-            f.write(markdown(res))
-        return plot(res, os.path.join(args.out, "scene_scale.png"))
+            return write_reports(json.load(f), args.out, json_too=False)
     w, h = map(int, args.size.split("x"))
     tmp = tempfile.mkdtemp(prefix="vsgl_scale_")
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_scale_user_"))
@@ -221,12 +218,18 @@ def main():
                   f"{f['rsm_faces']}", flush=True)
         print(f"   mesh data {case['mesh_data_mib']:.1f} MiB, peak Python (cold, warm) {case['peak_python_mib']} MiB, "
               f"peak RSS {case['max_rss_mib']:.0f} MiB, last frame == first: {case['last_equals_first']}", flush=True)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "scene_scale.json"), "w") as f:
-        json.dump(res, f, indent=1)
-    with open(os.path.join(args.out, "scene_scale.md"), "w") as f:
+    write_reports(res, args.out)
+
+
+def write_reports(res, out, json_too=True):
+    """scene_scale.{json,md,png} in ``out`` (the .md and .png alone from a saved .json)."""
+    os.makedirs(out, exist_ok=True)
+    if json_too:
+        with open(os.path.join(out, "scene_scale.json"), "w") as f:
+            json.dump(res, f, indent=1)
+    with open(os.path.join(out, "scene_scale.md"), "w") as f:
         f.write(markdown(res))
-    plot(res, os.path.join(args.out, "scene_scale.png"))
+    plot(res, os.path.join(out, "scene_scale.png"))
 
 
 if __name__ == "__main__":
