@@ -42,13 +42,71 @@ def _ico(name, location, rotation, scale, me, scene):
     return ob
 
 
+def _blender_triangles(scene):
+    """Blender's own evaluated world geometry, every instance expanded in float64 (mathutils):
+    ``(vertices, polygons, flat-shaded objects' world → object matrices)``."""
+    from mathutils import Matrix
+    verts, polys, flat = [], [], []
+    deps = bpy.context.evaluated_depsgraph_get()
+    for inst in deps.object_instances:
+        ob = inst.object
+        if ob.type != "MESH" or not len(ob.data.polygons):
+            continue
+        m = Matrix(inst.matrix_world)
+        base = len(verts)
+        verts += [m @ v.co for v in ob.data.vertices]
+        polys += [[base + i for i in p.vertices] for p in ob.data.polygons]
+        if not ob.data.polygons[0].use_smooth:
+            flat.append(m.inverted())
+    return verts, polys, flat
+
+
+def _check_depth_and_normals(scene, exr_path, w, h, flat_radius):
+    """Every covered pixel's Depth-pass point lies on Blender's world geometry (a float64 BVH of
+    :func:`_blender_triangles`), coverage matches the BVH's camera rays through pixel centres,
+    and on flat-shaded objects (points within ``flat_radius`` of their origin) the Normal pass
+    is the hit face's normal."""
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+    exr = read_exr(exr_path)
+    depth = exr[f"{LAYER}.Depth.Z"].reshape(h, w)[::-1]                 # rows bottom-to-top
+    normal = np.stack([exr[f"{LAYER}.Normal.{c}"] for c in "XYZ"], -1).reshape(h, w, 3)[::-1]
+    verts, polys, flat = _blender_triangles(scene)
+    bvh = BVHTree.FromPolygons(verts, polys, all_triangles=False, epsilon=0.0)
+    cam = scene.camera
+    proj = np.array(cam.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=w, y=h), np.float64)
+    inv = np.linalg.inv(proj @ np.array(cam.matrix_world.inverted(), np.float64))
+    eye = np.array(cam.matrix_world.translation)
+    forward = -np.array(cam.matrix_world.to_3x3().col[2])
+    hits = misses = normals = 0
+    for y in range(h):
+        for x in range(w):
+            far = inv @ np.array([(x + 0.5) / w * 2 - 1, (y + 0.5) / h * 2 - 1, 1.0, 1.0])
+            d = far[:3] / far[3] - eye
+            d /= np.linalg.norm(d)
+            loc, nrm, _, _ = bvh.ray_cast(Vector(eye), Vector(d))
+            covered = depth[y, x] < 1e9
+            if (loc is not None) != covered:
+                misses += 1
+                continue
+            if not covered:
+                continue
+            hits += 1
+            p = eye + d * depth[y, x] / float(d @ forward)
+            near = bvh.find_nearest(Vector(p))
+            assert near[3] < 1e-3, (x, y, near[3])
+            n_true = np.array(nrm) * (1 if np.dot(nrm, d) < 0 else -1)      # two-sided: towards the eye
+            if any((m @ Vector(p)).length < flat_radius for m in flat):
+                assert float(normal[y, x] @ n_true) > 0.999, (x, y)       # flat faces: the face normal
+                normals += 1
+    return hits, misses, normals
+
+
 def test_instances_land_on_blenders_geometry(demo_scene, tmp_path):
     """Three linked duplicates of one flat-shaded mesh (rotated, non-uniformly and negatively
-    scaled): the cache holds the mesh once, and every covered pixel's Depth-pass point lies on
-    Blender's own world geometry (a float64 BVH of ``matrix_world @ co``), with the Normal pass
-    the hit face's normal; coverage matches the BVH's camera rays."""
-    from mathutils import Matrix, Vector
-    from mathutils.bvhtree import BVHTree
+    scaled): the cache holds the mesh once, every covered pixel's Depth-pass point lies on
+    Blender's own world geometry, with the Normal pass the hit face's normal, and coverage
+    matches Blender's camera rays."""
     scene = demo_scene
     scene.vsgl.direct_source = "NONE"
     import bmesh
@@ -64,49 +122,66 @@ def test_instances_land_on_blenders_geometry(demo_scene, tmp_path):
     rec = dict(_engine().LAST_FRAME)
     assert rec["sync"]["mesh_names"].count("Ico") == 1                 # one mesh, three instances
     assert rec["sync"]["instances"] == 7
-    exr = read_exr(tmp_path / "f.exr")
-    w, h = 32, 18
-    depth = exr[f"{LAYER}.Depth.Z"].reshape(h, w)[::-1]                 # rows bottom-to-top
-    normal = np.stack([exr[f"{LAYER}.Normal.{c}"] for c in "XYZ"], -1).reshape(h, w, 3)[::-1]
-    deps = bpy.context.evaluated_depsgraph_get()
-    verts, polys = [], []
-    for ob in scene.objects:
-        if ob.type != "MESH":
-            continue
-        m = ob.matrix_world
-        base = len(verts)
-        verts += [m @ v.co for v in ob.data.vertices]
-        polys += [[base + i for i in p.vertices] for p in ob.data.polygons]
-    bvh = BVHTree.FromPolygons(verts, polys, all_triangles=False, epsilon=0.0)
-    cam = scene.camera
-    proj = np.array(cam.calc_matrix_camera(deps, x=w, y=h), np.float64)
-    inv = np.linalg.inv(proj @ np.array(cam.matrix_world.inverted(), np.float64))
-    eye = np.array(cam.matrix_world.translation)
-    forward = -np.array(cam.matrix_world.to_3x3().col[2])
-    hits = misses = 0
-    extent = 8.0
-    for y in range(h):
-        for x in range(w):
-            ndc = np.array([(x + 0.5) / w * 2 - 1, (y + 0.5) / h * 2 - 1, 1.0, 1.0])
-            far = inv @ ndc
-            d = far[:3] / far[3] - eye
-            d /= np.linalg.norm(d)
-            loc, nrm, _, _ = bvh.ray_cast(Vector(eye), Vector(d))
-            covered = depth[y, x] < 1e9
-            if (loc is not None) != covered:
-                misses += 1
-                continue
-            if not covered:
-                continue
-            hits += 1
-            p = eye + d * depth[y, x] / float(d @ forward)
-            near = bvh.find_nearest(Vector(p))
-            assert near[3] < 1e-4 * extent, (x, y, near[3])
-            n_true = np.array(nrm) * (1 if np.dot(nrm, d) < 0 else -1)      # two-sided: towards the eye
-            if any(o.name.startswith("Ico") and (Matrix(o.matrix_world).inverted() @ Vector(p)).length < 0.5
-                   for o in scene.objects):
-                assert float(normal[y, x] @ n_true) > 0.999, (x, y)       # flat faces: the face normal
-    assert hits > 0.5 * w * h and misses <= 0.03 * w * h
+    hits, misses, normals = _check_depth_and_normals(scene, tmp_path / "f.exr", 32, 18, 0.5)
+    assert hits > 0.5 * 32 * 18 and misses <= 0.03 * 32 * 18 and normals > 0
+
+
+def test_geometry_nodes_instances_text_and_curves(demo_scene, tmp_path):
+    """Geometry Nodes instances (16 cubes on a grid's points), a text and a bevelled curve: the
+    16 instances share one mesh, the text and the curve are read once each (Blender lists them
+    and, again, the mesh they generate: they were drawn twice before) and all of it lands on
+    Blender's own evaluated geometry."""
+    scene = demo_scene
+    scene.vsgl.direct_source = "NONE"
+    src = bpy.data.objects.new("Scatter Source", bpy.data.meshes.new("Scatter Cube"))
+    import bmesh
+    bm = bmesh.new()
+    bmesh.ops.create_cube(bm, size=1.0)
+    bm.to_mesh(src.data)
+    bm.free()
+    src.location = (0.0, 0.0, -30.0)                    # out of view: only its instances are seen
+    scene.collection.objects.link(src)
+    ng = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
+    ng.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    ng.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    out = ng.nodes.new("NodeGroupOutput")
+    grid = ng.nodes.new("GeometryNodeMeshGrid")
+    grid.inputs["Vertices X"].default_value = grid.inputs["Vertices Y"].default_value = 4
+    grid.inputs["Size X"].default_value = grid.inputs["Size Y"].default_value = 2.0
+    scatter = ng.nodes.new("GeometryNodeInstanceOnPoints")
+    scatter.inputs["Scale"].default_value = (0.25, 0.25, 0.25)
+    info = ng.nodes.new("GeometryNodeObjectInfo")
+    info.inputs["Object"].default_value = src
+    ng.links.new(grid.outputs["Mesh"], scatter.inputs["Points"])
+    ng.links.new(info.outputs["Geometry"], scatter.inputs["Instance"])
+    ng.links.new(scatter.outputs["Instances"], out.inputs["Geometry"])
+    host = bpy.data.objects.new("Scatter Host", bpy.data.meshes.new("Scatter Host"))
+    host.location = (-0.5, 0.0, 0.3)
+    host.modifiers.new("Scatter", "NODES").node_group = ng
+    scene.collection.objects.link(host)
+    text = bpy.data.objects.new("Label", bpy.data.curves.new("Label", "FONT"))
+    text.data.body, text.data.extrude, text.data.size = "VSGL", 0.05, 0.6
+    text.location, text.rotation_euler = (-1.0, -1.5, 0.8), (1.4, 0.0, -0.9)
+    scene.collection.objects.link(text)
+    curve = bpy.data.curves.new("Ring", "CURVE")
+    curve.dimensions, curve.bevel_depth = "3D", 0.08
+    spline = curve.splines.new("POLY")
+    spline.points.add(7)
+    for i, pt in enumerate(spline.points):
+        a = 2 * np.pi * i / 8
+        pt.co = (0.6 * np.cos(a), 0.6 * np.sin(a), 0.0, 1.0)
+    spline.use_cyclic_u = True
+    ring = bpy.data.objects.new("Ring", curve)
+    ring.location = (-2.0, 1.0, 1.0)
+    scene.collection.objects.link(ring)
+    render_exr(scene, tmp_path / "f.exr")
+    rec = dict(_engine().LAST_FRAME)
+    names = rec["sync"]["mesh_names"]
+    assert names.count("Scatter Cube") == 2            # the source object's mesh, the instances' mesh
+    assert rec["sync"]["read"].count("Label") == 1 and rec["sync"]["read"].count("Ring") == 1
+    assert rec["sync"]["instances"] == 4 + 1 + 16 + 2     # demo, source, scattered cubes, text, ring
+    hits, misses, _ = _check_depth_and_normals(scene, tmp_path / "f.exr", 32, 18, 0.0)
+    assert hits > 0.5 * 32 * 18 and misses <= 0.03 * 32 * 18
 
 
 @pytest.mark.parametrize("backend", ["GLSL", "NUMPY"])

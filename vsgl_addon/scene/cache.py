@@ -22,6 +22,8 @@ import numpy as np
 
 #: mesh-like object types whose evaluated geometry is read (``to_mesh``)
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
+#: types whose evaluated mesh Blender also lists as an instance they generate (SceneCache.sync)
+CURVE_TYPES = {"CURVE", "SURFACE", "FONT"}
 _IDENTITY = np.eye(4)
 ATTRIBUTE_WIDTH = {"uv0": 2, "uv1": 2, "col0": 4, "col1": 4, "tan": 4}
 
@@ -376,30 +378,29 @@ class SceneCache:
                 compiled.append(self.compiled(m))
             return uniq.index(m)
 
-        from .export import inverses, object_row, ray_class
+        from .export import inverses
         used, read, instances = {}, [], []
+        # a curve, surface or text object is listed itself and, since Blender 3, its evaluated
+        # mesh again as an instance it generates: it is read from that instance only (both were
+        # drawn before, coinciding), so its own entry waits until the loop has seen its instances
+        deferred, generators = [], set()
         for inst in depsgraph.object_instances:
             obj = inst.object
             if obj.type not in GEOMETRY_TYPES:
                 continue
-            slot_rows = tuple(row_of(s.material) for s in obj.material_slots) or (0,)
-            key = _geometry_key(obj, _needs_signature([compiled[r].needs for r in slot_rows]))
-            mesh = used.get(key) or self.meshes.get(key)
-            if mesh is None and key not in used:
-                mesh = read_mesh(obj, [compiled[r].needs for r in slot_rows], key)
-                read.append(obj.name)
-                self.owners[key] = _owners(obj)
-            used[key] = mesh
-            if mesh is None:
+            if inst.is_instance and inst.instance_object is not None:
+                generators.add(inst.instance_object.name)
+            elif obj.type in CURVE_TYPES:
+                deferred.append(obj)
                 continue
-            matrix = np.array(inst.matrix_world, np.float64)
-            if not np.all(np.isfinite(matrix)):
-                continue
-            instances.append(Instance(key, matrix, slot_rows, ray_class(obj), obj.name,
-                                      object_row(obj, inst, matrix, mesh.texspace, inverse=_IDENTITY)))
+            self._add(obj, inst, row_of, compiled, used, read, instances)
+        for obj in deferred:
+            if obj.name not in generators:
+                self._add(obj, None, row_of, compiled, used, read, instances)
         if instances:          # the world → object rows, all instances inverted in one call
             for inst, inv in zip(instances, inverses([i.matrix for i in instances])):
                 inst.row[0:3] = inv[:3]
+
         for k in [k for k in self.meshes if k not in used]:
             self.meshes.pop(k)
             self.owners.pop(k, None)
@@ -417,6 +418,25 @@ class SceneCache:
                      "mesh_bytes": sum(m.nbytes for m in self.meshes.values())}
         meshes = {k: self.meshes[k] for k in dict.fromkeys(i.mesh for i in instances)}
         return meshes, instances, compiled, uniq
+
+    def _add(self, obj, inst, row_of, compiled, used, read, instances):
+        """One drawn object (``inst`` None: an object of its own, not an instance): its mesh
+        from the cache or read now, and its instance row."""
+        from .export import object_row, ray_class
+        slot_rows = tuple(row_of(s.material) for s in obj.material_slots) or (0,)
+        key = _geometry_key(obj, _needs_signature([compiled[r].needs for r in slot_rows]))
+        mesh = used.get(key) or self.meshes.get(key)
+        if mesh is None and key not in used:
+            mesh = read_mesh(obj, [compiled[r].needs for r in slot_rows], key)
+            read.append(obj.name)
+            self.owners[key] = _owners(obj)
+        used[key] = mesh
+        if mesh is None:
+            return
+        matrix = np.array(obj.matrix_world if inst is None else inst.matrix_world, np.float64)
+        if np.all(np.isfinite(matrix)):
+            instances.append(Instance(key, matrix, slot_rows, ray_class(obj), obj.name,
+                                      object_row(obj, inst, matrix, mesh.texspace, inverse=_IDENTITY)))
 
     def image(self, ref):
         """(pixels, digest) of a material image, read once until an update drops it."""

@@ -195,7 +195,8 @@ def object_row(obj, inst, matrix, texspace, inverse=None):
     world → object and object → world 3×4 matrices, location + random, colour, texture space
     location + pass index, texture space size. Random is Cycles' object random number: the
     object's random id / (2³² − 1) (scene/object.cpp), the id being an instance's random_id, or
-    for an object of its own a hash of its name (blender/object.cpp). ``inverse``: the matrix's
+    for an object of its own (``inst`` None or not an instance) a hash of its name
+    (blender/object.cpp). ``inverse``: the matrix's
     inverse if known (scene/cache.py inverts every instance's at once)."""
     m = np.array(matrix, np.float64)
     inv = inverses(m[None])[0] if inverse is None else inverse
@@ -203,7 +204,7 @@ def object_row(obj, inst, matrix, texspace, inverse=None):
     row[0:3] = inv[:3]
     row[3:6] = m[:3]
     row[6, :3] = m[:3, 3]
-    rid = int(inst.random_id) if inst.is_instance else hash_uint2(hash_string(obj.name), 0)
+    rid = int(inst.random_id) if inst is not None and inst.is_instance else hash_uint2(hash_string(obj.name), 0)
     row[6, 3] = (rid & 0xFFFFFFFF) / float(0xFFFFFFFF)
     row[7] = tuple(obj.color)
     row[8, :3], row[8, 3] = texspace[0], float(obj.pass_index)
