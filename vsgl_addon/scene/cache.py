@@ -400,7 +400,6 @@ class SceneCache:
         if instances:          # the world → object rows, all instances inverted in one call
             for inst, inv in zip(instances, inverses([i.matrix for i in instances])):
                 inst.row[0:3] = inv[:3]
-
         for k in [k for k in self.meshes if k not in used]:
             self.meshes.pop(k)
             self.owners.pop(k, None)
