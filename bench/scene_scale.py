@@ -1,7 +1,7 @@
 """Frame cost against scene size: export, upload, raster and the rest, cold and warm, with memory.
 
-    .venv/bin/python bench/scene_scale.py [--cases 1e4x1,1e5x1,1e6x1,1e7x1,1e8x1000,1e6x1000]
-                                          [--size 480x270] [--frames 3] [--out docs]
+    .venv/bin/python bench/scene_scale.py [--cases 1e4x1,1e5x1,1e6x1,1e7x1,1e6x1000,1e8x1000]
+                                          [--size 480x270] [--frames 3] [--out docs] [--report-only]
 
 Each case ``TxN`` is bench/scale_scene.py's room with N linked copies of one pebble mesh of T/N
 triangles (T triangles drawn in all), rendered through the installed engine (F12's path:
@@ -17,7 +17,8 @@ every light view reused — is bit for bit frame 1 rendered cold by a second job
 the peak Python memory of a cold and a warm frame against the mesh data itself (the scene cache's
 vertex and index arrays); the process's peak RSS is printed too.
 
-Writes ``scene_scale.{md,json,png}`` into ``--out``.
+Writes ``scene_scale.{md,json,png}`` into ``--out`` (``--report-only``: the .md and .png again from
+the .json). About 10 minutes on 2 cores with llvmpipe.
 """
 import argparse
 import json
