@@ -163,9 +163,7 @@ def _closed(tri):
 
 def closed_mesh(mesh):
     """:func:`_closed` of a mesh in its own space, once per mesh (a transform keeps it closed)."""
-    if "closed" not in mesh.derived:
-        mesh.derived["closed"] = _closed(mesh.co[mesh.tris].astype(np.float64))
-    return mesh.derived["closed"]
+    return mesh.derive("closed", lambda: _closed(mesh.co[mesh.tris].astype(np.float64)))
 
 
 def patch_groups(snapshot):
@@ -177,7 +175,7 @@ def patch_groups(snapshot):
     groups = []
     for o, inst in enumerate(snapshot.instances):
         mesh = snapshot.meshes[inst.mesh]
-        ranges = [(a, b) for slot, a, b in mesh.slots if emits[inst.slot_rows[min(slot, len(inst.slot_rows) - 1)]]]
+        ranges = [(a, b) for slot, a, b in mesh.slots if emits[inst.material_row(slot)]]
         if not ranges:
             continue
         tris = np.concatenate([np.arange(a, b) for a, b in ranges])

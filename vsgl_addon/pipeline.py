@@ -101,10 +101,10 @@ def _geometry(snapshot, origin):
         else:
             runs.append([(inst.mesh, inst.slot_rows), base, 1])
         base += 1
-    for (key, slot_rows), first, count in runs:
+    for (key, _), first, count in runs:
         mesh = snapshot.meshes[key]
         for slot, a, b in mesh.slots:
-            row = slot_rows[min(slot, len(slot_rows) - 1)]
+            row = snapshot.instances[first].material_row(slot)
             draws.append({"mesh": mesh, "slot": slot, "range": (a, b), "row": row,
                           "material": snapshot.materials[row], "base": first, "count": count})
     draws.sort(key=lambda d: (d["row"], d["base"]))
@@ -470,16 +470,12 @@ def _scale(matrix):
 
 
 def _area(mesh):
-    if "area" not in mesh.derived:
-        mesh.derived["area"] = cvis.mesh_area(mesh.co, mesh.tris)
-    return mesh.derived["area"]
+    return mesh.derive("area", lambda: cvis.mesh_area(mesh.co, mesh.tris))
 
 
 def _proxy(mesh, q):
     """A mesh's caster proxy at the object cell 2^(q/4), made once per mesh and level."""
-    if ("proxy", q) not in mesh.derived:
-        mesh.derived[("proxy", q)] = cvis.mesh_proxy(mesh.co, mesh.tris, 2.0 ** (q / 4.0))
-    return mesh.derived[("proxy", q)]
+    return mesh.derive(("proxy", q), lambda: cvis.mesh_proxy(mesh.co, mesh.tris, 2.0 ** (q / 4.0)))
 
 
 def occlusion_possible(snapshot):

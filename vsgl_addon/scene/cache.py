@@ -24,7 +24,6 @@ import numpy as np
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 #: types whose evaluated mesh Blender also lists as an instance they generate (SceneCache.sync)
 CURVE_TYPES = {"CURVE", "SURFACE", "FONT"}
-_IDENTITY = np.eye(4)
 ATTRIBUTE_WIDTH = {"uv0": 2, "uv1": 2, "col0": 4, "col1": 4, "tan": 4}
 
 
@@ -38,7 +37,7 @@ class MeshData:
     arrays, so a mesh Blender re-evaluated to the same values is known to be unchanged."""
     key: tuple
     co: np.ndarray
-    nor: np.ndarray | None
+    nor: np.ndarray
     tris: np.ndarray
     slots: list
     attributes: dict
@@ -55,8 +54,13 @@ class MeshData:
 
     @property
     def nbytes(self):
-        arrays = [self.co, self.tris, self.nor] + list(self.attributes.values())
-        return int(sum(a.nbytes for a in arrays if a is not None))
+        return int(sum(a.nbytes for a in [self.co, self.tris, self.nor, *self.attributes.values()]))
+
+    def derive(self, key, make):
+        """``make()`` once per mesh and ``key`` (bounds points, closedness, area, caster proxies)."""
+        if key not in self.derived:
+            self.derived[key] = make()
+        return self.derived[key]
 
 
 @dataclass
@@ -70,6 +74,11 @@ class Instance:
     ray_class: int
     name: str
     row: np.ndarray
+
+    def material_row(self, slot):
+        """The material row a mesh slot is drawn with: a slot beyond the object's last takes the
+        last, as Blender does (read_mesh clips the slots already; this keeps every caller safe)."""
+        return self.slot_rows[min(slot, len(self.slot_rows) - 1)]
 
 
 def _needs_signature(needs_list):
@@ -193,7 +202,7 @@ def read_mesh(obj, slot_needs, key):
             nor = np.empty(nl * 3, np.float32)
             me.corner_normals.foreach_get("vector", nor)
             tris = tri_loops
-            attributes = _loop_attributes(me, obj, slot_needs, used, loop_vert, tris.reshape(-1, 3), slot, co)
+            attributes = _loop_attributes(me, slot_needs, used, loop_vert, tris.reshape(-1, 3), slot, co)
         texspace = (np.array(me.texspace_location, np.float64), np.array(me.texspace_size, np.float64))
     finally:
         obj.to_mesh_clear()
@@ -247,7 +256,7 @@ def _attribute(me, name, prop, n, dtype):
     return out
 
 
-def _loop_attributes(me, obj, slot_needs, used, loop_vert, tris, slot, co):
+def _loop_attributes(me, slot_needs, used, loop_vert, tris, slot, co):
     """The per-loop attribute slots ``used`` (uv0 … tan) filled from each slot material's Needs."""
     nl = len(loop_vert)
     want_uv = {name for nd in slot_needs for name in list(nd.uv) + ([nd.tangent] if nd.tangent is not False else [])}
@@ -325,7 +334,7 @@ class SceneCache:
         self.meshes = {}          # key → MeshData
         self.owners = {}          # key → names whose geometry update drops it
         self.materials = {}       # material name (None: no material) → CompiledMaterial
-        self.images = {}          # image key → pixels
+        self.images = {}          # image key → (pixels, digest)
         self.views = {}           # light views of the last frame (reuse.py)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
@@ -397,7 +406,7 @@ class SceneCache:
         for obj in deferred:
             if obj.name not in generators:
                 self._add(obj, None, row_of, compiled, used, read, instances)
-        if instances:          # the world → object rows, all instances inverted in one call
+        if instances:          # object_row's world → object rows: every instance inverted in one call
             for inst, inv in zip(instances, inverses([i.matrix for i in instances])):
                 inst.row[0:3] = inv[:3]
         for k in [k for k in self.meshes if k not in used]:
@@ -423,10 +432,11 @@ class SceneCache:
         from the cache or read now, and its instance row."""
         from .export import object_row, ray_class
         slot_rows = tuple(row_of(s.material) for s in obj.material_slots) or (0,)
-        key = _geometry_key(obj, _needs_signature([compiled[r].needs for r in slot_rows]))
+        slot_needs = [compiled[r].needs for r in slot_rows]
+        key = _geometry_key(obj, _needs_signature(slot_needs))
         mesh = used.get(key) or self.meshes.get(key)
         if mesh is None and key not in used:
-            mesh = read_mesh(obj, [compiled[r].needs for r in slot_rows], key)
+            mesh = read_mesh(obj, slot_needs, key)
             read.append(obj.name)
             self.owners[key] = _owners(obj)
         used[key] = mesh
@@ -435,7 +445,7 @@ class SceneCache:
         matrix = np.array(obj.matrix_world if inst is None else inst.matrix_world, np.float64)
         if np.all(np.isfinite(matrix)):
             instances.append(Instance(key, matrix, slot_rows, ray_class(obj), obj.name,
-                                      object_row(obj, inst, matrix, mesh.texspace, inverse=_IDENTITY)))
+                                      object_row(obj, inst, matrix, mesh.texspace)))
 
     def image(self, ref):
         """(pixels, digest) of a material image, read once until an update drops it."""
@@ -466,6 +476,6 @@ def release_render_cache(scene_name, layer_name=None):
     _RENDER_CACHES.pop((scene_name, layer_name), None)
 
 
-def release_all(*_):
+def release_all():
     """Drop every F12 cache (the render_cancel handler: an animation stopped before its last frame)."""
     _RENDER_CACHES.clear()

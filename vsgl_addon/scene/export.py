@@ -121,11 +121,10 @@ class SceneSnapshot:
 
 
 def slot_material_rows(mesh, inst):
-    """The material row of each of a mesh's triangles as ``inst`` draws it (slots beyond the
-    object's last take its last, as Blender does)."""
+    """The material row of each of a mesh's triangles as ``inst`` draws it."""
     rows = np.zeros(mesh.n_triangles, np.int64)
     for slot, a, b in mesh.slots:
-        rows[a:b] = inst.slot_rows[min(slot, len(inst.slot_rows) - 1)]
+        rows[a:b] = inst.material_row(slot)
     return rows
 
 
@@ -152,11 +151,8 @@ def box_corners(lo, hi):
 
 def bounding_points(mesh, matrix):
     """World points whose bounds hold an instance: its vertices, or its box's corners (large meshes)."""
-    if len(mesh.co) <= EXACT_BOUNDS_VERTICES:
-        pts = mesh.derived.get("used_vertices")
-        if pts is None:
-            pts = mesh.derived["used_vertices"] = mesh.co[np.unique(mesh.tris)].astype(np.float64)
-        return transform(pts, matrix)
+    if len(mesh.co) <= EXACT_BOUNDS_VERTICES:       # every cached vertex is a triangle's (read_mesh)
+        return transform(mesh.derive("vertices64", lambda: mesh.co.astype(np.float64)), matrix)
     return transform(box_corners(mesh.lo, mesh.hi), matrix)
 
 
@@ -190,18 +186,16 @@ def normal_matrices(linear):
     return cof * np.where(det < 0, -1.0, 1.0)[..., None, None]
 
 
-def object_row(obj, inst, matrix, texspace, inverse=None):
+def object_row(obj, inst, matrix, texspace):
     """One row of the object table (:data:`OBJECT_TEXELS` texels, node_common.glsl): the
     world → object and object → world 3×4 matrices, location + random, colour, texture space
     location + pass index, texture space size. Random is Cycles' object random number: the
     object's random id / (2³² − 1) (scene/object.cpp), the id being an instance's random_id, or
     for an object of its own (``inst`` None or not an instance) a hash of its name
-    (blender/object.cpp). ``inverse``: the matrix's
-    inverse if known (scene/cache.py inverts every instance's at once)."""
+    (blender/object.cpp). Texels 0–2, world → object, are left to SceneCache.sync, which
+    inverts every instance's matrix in one call (:func:`inverses`)."""
     m = np.array(matrix, np.float64)
-    inv = inverses(m[None])[0] if inverse is None else inverse
     row = np.zeros((OBJECT_TEXELS, 4), np.float64)
-    row[0:3] = inv[:3]
     row[3:6] = m[:3]
     row[6, :3] = m[:3, 3]
     rid = int(inst.random_id) if inst is not None and inst.is_instance else hash_uint2(hash_string(obj.name), 0)
