@@ -1,7 +1,7 @@
 """Set up / remove the EEVEE direct-light twin scene and its compositor group."""
 import bpy
 
-from ..vsgl_addon import direct
+from ..vsgl_addon import eevee_twin
 
 
 class VSGL_OT_setup_direct(bpy.types.Operator):
@@ -11,7 +11,7 @@ class VSGL_OT_setup_direct(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        twin = direct.setup(context.scene)
+        twin = eevee_twin.setup(context.scene)
         self.report({"INFO"}, f"EEVEE direct pass from scene '{twin.name}'")
         return {"FINISHED"}
 
@@ -23,7 +23,7 @@ class VSGL_OT_remove_direct(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        direct.remove(context.scene)
+        eevee_twin.remove(context.scene)
         return {"FINISHED"}
 
 

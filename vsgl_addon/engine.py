@@ -8,7 +8,7 @@ import time
 import bpy
 import numpy as np
 
-from . import backend, direct
+from . import backend, eevee_twin
 from .memory import FrameMemory
 from .pipeline import run_frame
 from .properties import frame_settings, world_samples
@@ -63,7 +63,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             memory.sample()
             if self.test_break():
                 return self._write({}, w, h, layer, transparent)
-            stale = direct.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
+            stale = eevee_twin.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
             from .gpu.raster import rasterize
             settings = frame_settings(scene)
             why = None

@@ -1,7 +1,7 @@
 """Register the extension's classes, properties and handlers in a fixed order (reverse on exit)."""
 import bpy
 
-from . import direct, engine, properties, ui
+from . import eevee_twin, engine, properties, ui
 from .scene import cache
 from .. import operators
 
@@ -22,14 +22,14 @@ class _EngineRegistration:
         cache.release_all()
 
 
-@bpy.app.handlers.persistent          # kept across file loads, as direct.py's handlers
+@bpy.app.handlers.persistent          # kept across file loads, as eevee_twin.py's handlers
 def _release_caches(*_):
     """A render job that ended without its last frame (cancelled, or its last frame skipped as
     already written) leaves its F12 cache behind: drop it (main thread, after the job)."""
     cache.release_all()
 
 
-ORDER = (properties, operators, direct, _EngineRegistration, ui)
+ORDER = (properties, operators, eevee_twin, _EngineRegistration, ui)
 
 def register():
     for m in ORDER:

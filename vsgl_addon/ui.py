@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import direct
+from . import eevee_twin
 
 ENGINE = "VSGL"
 # generic panels that make no sense for VSGL
@@ -80,7 +80,7 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
         lay.prop(s, "indirect")
         lay.prop(s, "direct_source")
         if s.direct_source == "EEVEE":
-            problem = direct.twin_problem(context.scene)
+            problem = eevee_twin.twin_problem(context.scene)
             row = lay.row()
             row.operator("vsgl.setup_direct", icon="SCENE_DATA")
             row.operator("vsgl.remove_direct", icon="X")
