@@ -104,20 +104,26 @@ def remove(scene):
         bpy.data.scenes.remove(twin)
 
 
+NOT_SET_UP = "EEVEE direct pass is not set up (Render Properties > VSGL > Set Up EEVEE Direct)"
+NO_COMPOSITING = "Compositing is off: the EEVEE direct pass is not added"
+FALLBACK = ("VSGL drew the direct light itself: the EEVEE twin is not set up or compositing is off "
+            "(Render Properties > VSGL > Set Up EEVEE Direct for EEVEE's)")
+
+
 def twin_problem(scene):
-    """None if the EEVEE direct pass is set up and in sync, else a message (read-only check)."""
+    """None if the EEVEE direct pass is set up and in sync, else a message (read-only check):
+    :data:`NOT_SET_UP` and :data:`NO_COMPOSITING` mean nothing adds EEVEE's light."""
     twin = get_twin(scene)
     tree = scene.compositing_node_group
     if twin is None or tree is None or not tree.get("vsgl_group"):
-        return ("EEVEE direct pass is not set up (Render Properties > VSGL > Set Up EEVEE Direct): "
-                "the image holds the VSGL indirect term only")
+        return NOT_SET_UP
     r, tr = scene.render, twin.render
     if (r.resolution_x, r.resolution_y, r.resolution_percentage) != (tr.resolution_x, tr.resolution_y,
                                                                        tr.resolution_percentage) \
             or twin.camera != scene.camera:
         return "EEVEE direct twin is out of sync with the scene: run Set Up EEVEE Direct again"
     if not scene.render.use_compositing:
-        return "Compositing is off: the EEVEE direct pass is not added"
+        return NO_COMPOSITING
     return None
 
 

@@ -20,7 +20,8 @@ from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
 LAST_FRAME = {}
 
 PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLOR"),
-          ("VSGL Glossy", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"), ("Normal", 3, "XYZ", "VECTOR"))
+          ("VSGL Glossy", 3, "RGB", "COLOR"), ("VSGL Direct", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"),
+          ("Normal", 3, "XYZ", "VECTOR"))
 
 
 class VSGLRenderEngine(bpy.types.RenderEngine):
@@ -55,17 +56,25 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 # nothing to rasterize: say so, and write the same black frame every time
                 self.report({"WARNING"}, PANORAMIC_MESSAGE)
                 return self._write({}, w, h, layer, transparent)
+            settings = frame_settings(scene)
+            stale = None
+            if scene.vsgl.direct_source == "EEVEE":
+                stale = eevee_twin.twin_problem(scene)
+                if stale in (eevee_twin.NOT_SET_UP, eevee_twin.NO_COMPOSITING):
+                    # nothing would add EEVEE's direct light: VSGL draws its own, and says so
+                    settings.direct = True
+                    self.report({"INFO"}, eevee_twin.FALLBACK)
+                    stale = None
             self.update_stats("", "VSGL | exporting scene")
             t_export = time.perf_counter()
             snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region,
-                                    world_samples(scene), cache=render_cache(scene.name, layer))
+                                    world_samples(scene), cache=render_cache(scene.name, layer),
+                                    world=settings.direct)
             t_export = time.perf_counter() - t_export
             memory.sample()
             if self.test_break():
                 return self._write({}, w, h, layer, transparent)
-            stale = eevee_twin.twin_problem(scene) if scene.vsgl.direct_source == "EEVEE" else None
             from .gpu.raster import rasterize
-            settings = frame_settings(scene)
             why = None
             if settings.indirect == "reference":
                 settings.backend = "numpy"   # the brute-force VPL sum is the core's (numpy) reference

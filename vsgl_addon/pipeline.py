@@ -6,13 +6,15 @@ the float32 shading path hold far from the world origin (vsgl-math.md H8).
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import emitters
+from . import direct_light, emitters
 from .core import culling, principled, reference, shading, vsgl
+from .core import direct as core_direct
 from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
@@ -39,6 +41,10 @@ class FrameSettings:
     visibility_resolution: int = 32  # cube-face side of each visibility map
     visibility_maps: int = 32       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
+    direct: bool = False            # the VSGL direct path: lights (RSM depths as shadows), world, emission
+    area_samples: int = 4           # elements per side of each area piece in the direct path (direct_light.py)
+    transparent: bool = False       # Film > Transparent: no world behind geometry, alpha = coverage
+    present: bool = False           # keep the composited image on the GPU (FrameResult.image; the viewport)
 
 
 NO_SOURCE = ("No light or emissive surface casts VSGL indirect light: indirect passes are black "
@@ -67,6 +73,7 @@ class FrameResult:
     rsms: list = field(default_factory=list)
     gbuffer: shading.GBuffer | None = None
     vsgls: vsgl.VSGLSet | None = None
+    image: object = None            # with FrameSettings.present: the RGBA GPUTexture of the frame
 
 
 def instance_table(snapshot, origin):
@@ -173,10 +180,11 @@ def _camera_view_proj(snapshot, origin):
     return cam["projection"] @ np.linalg.inv(cam["world"]) @ translate(origin)
 
 
-def raster_camera(snapshot, raster, origin, geometry, read=True, material=False):
+def raster_camera(snapshot, raster, origin, geometry, read=True, material=False, emission=False):
     cam = snapshot.camera
     return raster(geometry, _camera_view_proj(snapshot, origin), snapshot.width, snapshot.height,
-                  cam["position"] - origin, cam["forward"], cam["ortho"], read=read, material=material)
+                  cam["position"] - origin, cam["forward"], cam["ortho"], read=read, material=material,
+                  emission=emission)
 
 
 def gbuffer_from_image(snapshot, origin, img):
@@ -213,7 +221,11 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
 
     ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
     ``render()``); both take the same raster, clusters and σ² floor. ``should_stop`` is polled
-    between stages, RSM faces and shading chunks (raises :class:`shading.Cancelled`).
+    between stages, RSM faces and shading chunks (raises :class:`shading.Cancelled`). With
+    ``settings.direct`` the frame also has the VSGL direct path (direct_light.py, core/direct.py):
+    the passes then hold ``VSGL Direct`` and a ``Combined`` of direct + indirect + emission over
+    the world; with ``settings.present`` (GLSL) that image stays on the GPU as ``FrameResult.image``
+    and no pass is read back.
     """
     w, h = snapshot.width, snapshot.height
     zeros = np.zeros((w * h, 3), np.float32)
@@ -226,6 +238,8 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         return FrameResult(_passes(zeros, zeros, None, w, h), timings, {}, messages)
     reference = settings.indirect == "reference"
     glsl = settings.backend == "glsl" and not reference
+    direct = settings.direct and not reference
+    present = direct and glsl and settings.present
     read = not glsl or keep_intermediates
     _check(should_stop)
     t0 = time.perf_counter()
@@ -237,52 +251,57 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     snapshot, emitter_messages = emitters.prepare(snapshot, raster, geometry, origin, settings.fit_rsm,
                                                   settings.emitter_pieces)
     messages += emitter_messages
-    if not snapshot.lights:
+    if not snapshot.lights and not direct:
         messages.append(NO_SOURCE)
-    cam_img = raster_camera(snapshot, raster, origin, geometry, read=read, material=reference)
+    cam_img = raster_camera(snapshot, raster, origin, geometry, read=read, material=reference, emission=direct)
+    surface = None
     if read:
         gbuf = gbuffer_from_image(snapshot, origin, cam_img)
         surface = _surface_passes(gbuf.position, gbuf.normal, gbuf.valid, snapshot, origin)
     else:
-        # the GLSL path reads back only what the Depth and Normal passes need, and turns it into
-        # those passes at once (4K: every full-frame array is 130 MB)
-        from .gpu.textures import download
-        pos = download(cam_img["textures"]["position"])
-        valid = pos[:, 3] > 0.5
-        nrm = download(cam_img["textures"]["normal"])
-        surface = _surface_passes(pos[:, :3], nrm[:, :3], valid, snapshot, origin)
-        del pos, nrm
         gbuf = None
+        if not present:
+            # the GLSL path reads back only what the Depth and Normal passes need, and turns it into
+            # those passes at once (4K: every full-frame array is 130 MB)
+            from .gpu.textures import download
+            pos = download(cam_img["textures"]["position"])
+            valid = pos[:, 3] > 0.5
+            nrm = download(cam_img["textures"]["normal"])
+            surface = _surface_passes(pos[:, :3], nrm[:, :3], valid, snapshot, origin)
+            del pos, nrm
     faces = receiver_faces(snapshot, rsm_faces(snapshot, origin, settings.rsm_resolution, settings.fit_rsm))
     if not reference and settings.visibility != "off":
         for f in faces:       # an emissive surface shadows its own bounce (core.lights.near_field_flux)
             f["emitter_occludes"] = f["light"].get("shape") == "PATCH"
     # light views of the last frame whose inputs did not change are reused (reuse.py): a face
-    # whose VSGLs the last frame made from the same inputs is not rasterized again. Never for the
-    # oracle (it reads the raw material targets) or when the intermediates are kept (tests, export)
-    store = None if reference or keep_intermediates or snapshot.cache is None else snapshot.cache.views
+    # whose VSGLs (and, for the direct path, shadow depth) the last frame made from the same inputs
+    # is not rasterized again. Never for the oracle (it reads the raw material targets) or when
+    # the intermediates are kept (tests, export)
+    store = settings_store(snapshot, reference or keep_intermediates)
     reuse = Reuse(store, scene_stamp(snapshot, geometry))
     extent = scene_extent(snapshot)
     counts = [max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0)))) for f in faces]
     keys = [value_key(f, settings.rsm_resolution, glsl, settings.clustering, settings.level, count, extent)
             for f, count in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
+    if direct:           # a face reused without its shadow depth is rasterized again
+        reused = [v if v is not None and v.get("depth") is not None else None for v in reused]
     images = []
-    for f, vs_f in zip(faces, reused):
+    for f, view in zip(faces, reused):
         _check(should_stop)
-        images.append(None if vs_f is not None else raster_face(raster, geometry, f, read=read, material=reference))
+        images.append(None if view is not None else raster_face(raster, geometry, f, read=read, material=reference))
     timings["raster"] = time.perf_counter() - t0
-    faces_reused = reuse.hits
+    faces_reused = sum(v is not None for v in reused)
     rsms = [None if img is None else rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:
         return _reference_frame(snapshot, gbuf, rsms, faces, origin, timings, messages, should_stop,
                                 keep_intermediates, settings.visibility != "off")
     t0 = time.perf_counter()
-    sets = []
+    sets, depths = [], []
     for i, f in enumerate(faces):
         _check(should_stop)
-        vs_f = reused[i]
-        if vs_f is None:
+        view = reused[i]
+        if view is None:
             if glsl:
                 from .gpu import generate as gpu_generate
                 vs_f = gpu_generate.generate_textures(
@@ -293,13 +312,19 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
                                      extent=extent)
             if "receivers" in f:
                 vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
-            reuse.put(keys[i], vs_f)
-        sets.append(vs_f)
+            view = {"vsgls": vs_f, "depth": None}
+            if direct:
+                from .gpu.direct import depth_tile
+                view["depth"] = depth_tile(images[i]["textures"]["position"], f)
+            reuse.put(keys[i], view)
+        sets.append(view["vsgls"])
+        depths.append(view["depth"])
     vs = vsgl.VSGLSet.concatenate(sets)
     timings["generate"] = time.perf_counter() - t0
     _check(should_stop)
-    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "rsm_faces_reused": faces_reused, "pixels": surface[2],
-             "triangles": snapshot.n_triangles, "backend": settings.backend}
+    stats = {"vsgls": len(vs), "rsm_faces": len(faces), "rsm_faces_reused": faces_reused,
+             "pixels": surface[2] if surface is not None else None, "triangles": snapshot.n_triangles,
+             "backend": settings.backend}
     vis = None
     if settings.visibility == "maps" and len(vs) and not occlusion_possible(snapshot):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
@@ -311,12 +336,36 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         timings["visibility maps"] = time.perf_counter() - t0
         stats["visibility_maps"] = vis[0].count
         _check(should_stop)
+    cam = snapshot.camera
+    eye = (cam["position"] - origin, cam["forward"], cam["ortho"])
+    world = _world(snapshot) if direct else None
+    light_samples = shadow = None
+    if direct:
+        picked, ranges = direct_light.shadow_faces(faces)
+        light_samples = direct_light.samples(snapshot.lights, ranges, origin, settings.area_samples)
+        shadow = direct_light.face_table(faces, picked, [depths[i] for i in picked])
+        stats["direct_samples"] = len(light_samples)
+    image = None
     if glsl:
         images.clear()           # the RSM textures are no longer needed (GPU memory)
-        cam = snapshot.camera
-        eye = (cam["position"] - origin, cam["forward"], cam["ortho"])
-        ind, tiles = _shade_glsl(cam_img.pop("textures"), w, h, vs, settings, should_stop, progress,
-                                 eye, timings, vis)
+        kernel_in = _kernel_inputs(cam_img["textures"])
+        out, tiles = _shade_glsl(kernel_in, w, h, vs, settings, should_stop, progress, eye, timings, vis)
+        passes = {}
+        if direct:
+            from .gpu import direct as gpu_direct
+            t0 = time.perf_counter()
+            lit = gpu_direct.direct_textures(kernel_in, w, h, light_samples, shadow, _world_textures(world),
+                                             eye)
+            image = gpu_direct.composite(kernel_in, cam_img["textures"]["emission"], lit, out, w, h,
+                                         _world_textures(world),
+                                         np.linalg.inv(_camera_view_proj(snapshot, origin)), eye,
+                                         settings.transparent)
+            timings["direct"] = time.perf_counter() - t0
+            if not present:
+                passes = _read_direct(lit, image)
+        kernel_in.clear()        # free the G-buffer textures before the read-backs
+        cam_img["textures"].clear()
+        ind = None if present else _read_indirect(out, w, h)
     else:
         tiles = None
         if settings.cull_tolerance is not None and len(vs):
@@ -339,13 +388,93 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
             ind.diffuse = (ind.diffuse * full[:, 0:1]).astype(ind.diffuse.dtype)
             ind.glossy = (ind.glossy * full[:, 1:2]).astype(ind.glossy.dtype)
             timings["visibility"] = time.perf_counter() - t0
+        passes = {}
+        if direct:
+            t0 = time.perf_counter()
+            passes = _direct_numpy(gbuf, cam_img["emission"], ind, light_samples, shadow, world, snapshot, origin,
+                                   settings.transparent)
+            timings["direct"] = time.perf_counter() - t0
     if tiles is not None:
         stats.update(_culling_stats(tiles))
     reuse.commit()
-    res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h), timings, stats, messages)
+    if present:
+        return FrameResult({}, timings, stats, messages, image=image)
+    res = FrameResult(_passes(ind.diffuse, ind.glossy, surface, w, h, passes), timings, stats, messages)
     if keep_intermediates:
         res.rsms, res.gbuffer, res.vsgls = rsms, gbuf, vs
     return res
+
+
+def settings_store(snapshot, private):
+    """The reuse store of a frame (reuse.py): the scene cache's, or None (nothing reused)."""
+    return None if private or snapshot.cache is None else snapshot.cache.views
+
+
+def _world(snapshot):
+    """``(radiance, entry)`` of the snapshot's world, or None: ``entry["sh"]`` its SH irradiance
+    coefficients (core/direct.world_sh), made once per map (by a BLAKE2b digest of its pixels) and
+    kept on the scene cache with the GPU textures (:func:`_world_textures`)."""
+    if snapshot.world is None:
+        return None
+    import hashlib
+    radiance = np.ascontiguousarray(snapshot.world)
+    key = (radiance.shape, hashlib.blake2b(radiance.tobytes(), digest_size=16).hexdigest())
+    kept = {} if snapshot.cache is None else snapshot.cache.world
+    if kept.get("key") != key:
+        from .scene.world import directions
+        kept.clear()
+        kept.update(key=key, sh=core_direct.world_sh(radiance, *directions(*radiance.shape[:2])))
+    return radiance, kept
+
+
+def _world_textures(world):
+    """The world's GPU textures (gpu/direct.world_textures) with whether there is a world, made
+    once per world map and kept with its coefficients."""
+    from .gpu.direct import world_textures
+    if world is None:
+        return world_textures(None, None), False
+    radiance, entry = world
+    if "textures" not in entry:
+        entry["textures"] = world_textures(radiance, entry["sh"])
+    return entry["textures"], True
+
+
+def _read_indirect(out, w, h):
+    from .gpu.textures import download
+    if out is None:
+        return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32))
+    diffuse = np.ascontiguousarray(download(out[0])[:, :3])
+    glossy = np.ascontiguousarray(download(out[1])[:, :3])
+    return shading.Indirect(diffuse, glossy)
+
+
+def _read_direct(lit, image):
+    """``VSGL Direct`` and ``Combined`` read back from the GPU direct path."""
+    from .gpu.textures import download
+    d = download(lit[0])[:, :3] + download(lit[1])[:, :3]
+    return {"VSGL Direct": np.ascontiguousarray(d), "Combined": download(image)}
+
+
+def _direct_numpy(gbuf, emission, ind, light_samples, shadow, world, snapshot, origin, transparent):
+    """``VSGL Direct`` and ``Combined`` of the numpy backend (core/direct.py; gpu/shaders/composite.glsl's twin)."""
+    from .gpu.textures import download
+    arrays = dataclasses.replace(shadow, depth=[download(t)[:, 0].reshape(t.height, t.width) for t in shadow.depth])
+    dd, dg = core_direct.direct(gbuf, light_samples, arrays)
+    if world is not None:
+        ad, ag = core_direct.ambient(gbuf, world[0], world[1]["sh"])
+        dd, dg = dd + ad, dg + ag
+    lit = dd + dg
+    covered = gbuf.valid
+    combined = np.zeros((len(gbuf), 4))
+    combined[:, :3] = np.where(covered[:, None], lit + ind.diffuse + ind.glossy + emission[:, :3], 0.0)
+    if world is not None and not transparent and not covered.all():
+        cam = snapshot.camera
+        dirs = core_direct.view_directions(np.linalg.inv(_camera_view_proj(snapshot, origin)),
+                                           cam["position"] - origin, cam["forward"], cam["ortho"],
+                                           snapshot.width, snapshot.height)
+        combined[~covered, :3] = core_direct.equirect_lookup(world[0], dirs[~covered])
+    combined[:, 3] = covered if transparent else 1.0
+    return {"VSGL Direct": lit.astype(np.float32), "Combined": np.nan_to_num(combined).astype(np.float32)}
 
 
 def _culling_stats(tiles):
@@ -486,18 +615,16 @@ def occlusion_possible(snapshot):
     return cvis.occlusion_possible(snapshot.triangles())
 
 
-def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings, vis=None):
-    """GLSL shading straight from the camera raster textures (VSGL means are frame-local), with
-    tile culling on the GPU when the settings ask for it and the visibility ratio from ``vis``
-    (:func:`_visibility_maps`) applied on the GPU: ``(Indirect, TileCulling or None)``."""
+def _shade_glsl(kernel_in, w, h, vs, settings, should_stop, progress, eye, timings, vis=None):
+    """GLSL shading straight from the camera raster textures (``kernel_in``, :func:`_kernel_inputs`;
+    VSGL means are frame-local), with tile culling on the GPU when the settings ask for it and the
+    visibility ratio from ``vis`` (:func:`_visibility_maps`) applied on the GPU:
+    ``((diffuse, glossy) textures or None without VSGLs, TileCulling or None)``."""
     from .gpu import cull as gpu_cull
     from .gpu import shade as gpu_shade
-    from .gpu.textures import download
     if len(vs) == 0:
-        return shading.Indirect(np.zeros((w * h, 3), np.float32), np.zeros((w * h, 3), np.float32)), None
+        return None, None
     local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
-    kernel_in = _kernel_inputs(cam_tex)
-    cam_tex.clear()
     table = gpu_shade.vsgl_table(local, None if vis is None else vis[0])
     floor = shading.variance_floor(local)
     mask = tiles = None
@@ -521,12 +648,8 @@ def _shade_glsl(cam_tex, w, h, vs, settings, should_stop, progress, eye, timings
                                                settings.visibility_scale, eye, should_stop)
         gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, settings.visibility_scale, out_d, out_g)
         timings["visibility"] = time.perf_counter() - t1
-    kernel_in.clear()            # free the G-buffer textures before the read-back
-    diffuse = np.ascontiguousarray(download(out_d)[:, :3])
-    del out_d
-    glossy = np.ascontiguousarray(download(out_g)[:, :3])
     timings["shade"] = time.perf_counter() - t0 - timings.get("visibility", 0.0)
-    return shading.Indirect(diffuse, glossy), tiles
+    return (out_d, out_g), tiles
 
 
 def _surface_passes(pos, nrm, valid, snapshot, origin):
@@ -562,12 +685,13 @@ class Passes(dict):
             return default
 
 
-def _passes(diffuse, glossy, surface, w, h):
+def _passes(diffuse, glossy, surface, w, h, extra=None):
     """Pass arrays (w·h, channels), float32, rows bottom-to-top; ``surface`` is
-    :func:`_surface_passes` of the camera raster, or None (no camera)."""
+    :func:`_surface_passes` of the camera raster, or None (no camera); ``extra``: the direct
+    path's ``VSGL Direct`` and ``Combined`` (stored: they replace the derived Combined)."""
     if surface is None:
         depth, normal = np.full((w * h, 1), 1e10, np.float32), np.zeros((w * h, 3), np.float32)
     else:
         depth, normal, _ = surface
     return Passes({"VSGL Diffuse": np.asarray(diffuse, np.float32), "VSGL Glossy": np.asarray(glossy, np.float32),
-                   "Depth": depth, "Normal": normal})
+                   "Depth": depth, "Normal": normal, **(extra or {})})

@@ -92,9 +92,15 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
         ("REFERENCE", "Brute-force VPLs", "Reference: every RSM texel as a VPL (same RSM, slow)"),
     ], default="VSGL")
     direct_source: EnumProperty(name="Direct Light", items=[
-        ("EEVEE", "EEVEE twin scene", "Composite over EEVEE's direct lighting (set up with the operator)"),
+        ("EEVEE", "EEVEE twin scene", "Composite over EEVEE's direct lighting (set up with the operator; "
+         "until then VSGL draws the direct light itself)"),
+        ("VSGL", "VSGL", "VSGL draws the direct light itself: lights shadowed by their RSM depths, the world "
+         "as ambient light and background, emission (fast; what the Rendered viewport shows)"),
         ("NONE", "None", "Output the indirect term only"),
     ], default="EEVEE")
+    area_samples: IntProperty(name="Area Light Samples", default=4, min=1, max=16,
+                              description="Elements per side each area light piece is cut into for its "
+                                          "direct light (VSGL direct path)")
 
 
 class VSGLLightSettings(bpy.types.PropertyGroup):
@@ -145,4 +151,5 @@ def frame_settings(scene):
                          cull_tolerance=s.cull_tolerance if s.tile_culling else None,
                          visibility="maps" if s.indirect_shadows else "off",
                          visibility_resolution=s.shadow_resolution, visibility_maps=s.shadow_maps,
-                         visibility_scale=int(s.shadow_scale))
+                         visibility_scale=int(s.shadow_scale), direct=s.direct_source == "VSGL",
+                         area_samples=s.area_samples, transparent=scene.render.film_transparent)

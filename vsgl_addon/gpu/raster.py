@@ -117,7 +117,7 @@ void main()
     float alpha;
     principled_texel(m0, m1, m2, m3, mu, albedo, spec, alpha);
     bool mine = (int(v_obj.y + 0.5) & 3) == int(flags.y - 0.5);
-    out_pos.w = mine ? 1.0 : 0.0;
+    out_pos.w = mine ? 1.0 : 0.25;     /* 0.25: a surface of another class (a shadow depth, not a VPL) */
     out_nor = vec4(n, 0.0);
     out_albedo = vec4(mine ? albedo * (w * flags.z) : vec3(0.0), 0.0);
     out_spec = vec4(mine ? spec * (w * flags.w) : vec3(0.0), alpha);
@@ -135,6 +135,9 @@ void main()
     out_pos.w = max(m2.x, 1.0);
     /* GGX alpha = roughness², kept ≥ 2^-31 so alpha^4 stays a normal float (brdf.ggx_alpha) */
     out_spec = vec4(o.base * w, clamp(m1.w * m1.w, 4.656612873077393e-10, 1.0));
+#if EMISSION_TARGET
+    out_emit = vec4(b.emission, 0.0);   /* what the camera sees emitted (the VSGL direct path) */
+#endif
   }
 #endif
 }
@@ -149,31 +152,32 @@ ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2")
 TABLE_TEXELS = OBJECT_TEXELS + 7
 
 
-def _shader(compiled, raw):
-    """The raster shader of one compiled material (cached by its source's hash). A generated
-    source that does not compile falls back to the material's flat socket values, with a message
-    (a bug of ours, never the user's: the render goes on)."""
-    key = (compiled.key, raw)
+def _shader(compiled, raw, emission=False):
+    """The raster shader of one compiled material (cached by its source's hash); ``emission``: the
+    camera pass also writes the emitted radiance. A generated source that does not compile falls
+    back to the material's flat socket values, with a message (a bug of ours, never the user's:
+    the render goes on)."""
+    key = (compiled.key, raw, emission)
     if key in _SHADERS:
         _SHADERS.move_to_end(key)
     else:
         while len(_SHADERS) >= SHADER_CACHE_SIZE:
             _SHADERS.popitem(last=False)
         try:
-            _SHADERS[key] = _create(compiled, raw)
+            _SHADERS[key] = _create(compiled, raw, emission)
         except Exception as exc:          # noqa: BLE001  (gpu raises plain Exception)
             from ..scene.nodes.compiler import compile_material
             print(f"VSGL: the node tree of material {compiled.name!r} did not compile ({exc}); "
                   "using its socket values")
-            _SHADERS[key] = _create(compile_material(None, compiled.fallback), raw)
+            _SHADERS[key] = _create(compile_material(None, compiled.fallback), raw, emission)
     return _SHADERS[key]
 
 
-def _create(compiled, raw):
+def _create(compiled, raw, emission=False):
     """Compile the raster shader of one material (the toolbox, its generated function, main)."""
     import gpu
     from . import textures
-    iface = gpu.types.GPUStageInterfaceInfo(f"vsgl_raster_iface{int(raw)}")
+    iface = gpu.types.GPUStageInterfaceInfo(f"vsgl_raster_iface{int(raw)}{int(emission)}")
     iface.smooth("VEC3", "v_pos")
     iface.smooth("VEC3", "v_nor")
     iface.smooth("VEC2", "v_uv0")
@@ -196,10 +200,12 @@ def _create(compiled, raw):
         info.vertex_in(i, kind, name)
     info.vertex_out(iface)
     outs = ("out_pos",) + (("out_m0", "out_m1", "out_m2", "out_m3", "out_emit") if raw
-                           else ("out_nor", "out_albedo", "out_spec", "out_fres"))
+                           else ("out_nor", "out_albedo", "out_spec", "out_fres")
+                           + (("out_emit",) if emission else ()))
     for i, name in enumerate(outs):
         info.fragment_out(i, "VEC4", name)
     info.define("MATERIAL_TARGETS", "1" if raw else "0")
+    info.define("EMISSION_TARGET", "1" if emission and not raw else "0")
     info.define("OBJECT_TEXELS", str(OBJECT_TEXELS))
     info.vertex_source(_VERT)
     info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *libraries(compiled.source))
@@ -300,12 +306,14 @@ def upload_geometry(geometry):
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
-              material=False, receiver_class=0):
+              material=False, receiver_class=0, emission=False):
     """Draw ``geometry`` (pipeline._geometry's draw list) with ``view_proj``.
 
     ``rsm``: None for the camera, else the (diffuse, glossy) factors of the face's light (an RSM
     face writes texel weights) — and only the texels of objects whose diffuse/glossy ray
-    visibility bits equal ``receiver_class`` are covered. ``material``: also the raw-input targets.
+    visibility bits equal ``receiver_class`` are covered (position w = 0.25 on the others' surfaces:
+    they still cast shadows). ``material``: also the raw-input targets; ``emission`` (without
+    ``material``): the first pass also writes the ``emission`` target.
 
     Vertices are placed by their instance's object → frame-local matrix (``view_proj`` includes
     the translation to the local origin); the returned positions are in the same local frame, as is ``eye`` (camera or light position);
@@ -321,7 +329,8 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
     if lut is None:
         lut = geometry["gpu_images"]["__lut__"] = lut_texture()
     # a framebuffer takes at most 6 colour targets: the raw inputs are a second pass of their own
-    passes = [(False, TARGETS)] + ([(True, MATERIAL_TARGETS)] if material else [])
+    emission = emission and not material
+    passes = [(False, TARGETS + (("emission",) if emission else ()))] + ([(True, MATERIAL_TARGETS)] if material else [])
     objects = _object_texture(geometry)
     origin = (*map(float, geometry.get("origin", (0.0, 0.0, 0.0))), 0.0)
     names, targets = [], []
@@ -338,7 +347,7 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                 gpu.state.face_culling_set("NONE")
                 for draw in geometry["draws"]:
                     compiled = draw["material"]
-                    shader = _shader(compiled, raw)
+                    shader = _shader(compiled, raw, emission and not raw)
                     batch = _batch(draw)
                     shader.bind()
                     values = {"view_proj": Matrix(np.asarray(view_proj, np.float64).tolist()),

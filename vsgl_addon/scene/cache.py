@@ -336,6 +336,7 @@ class SceneCache:
         self.materials = {}       # material name (None: no material) → CompiledMaterial
         self.images = {}          # image key → (pixels, digest)
         self.views = {}           # light views of the last frame (reuse.py)
+        self.world = {}           # the world map's SH and textures (pipeline._world)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
 

@@ -46,6 +46,9 @@ class SceneSnapshot:
     cache: object = None
     #: image key → a hash of its pixels (the light views' reuse, reuse.py)
     image_digests: dict = field(default_factory=dict)
+    #: the world's radiance map (scene/world.world_radiance) where the VSGL direct path lights
+    #: with it, else None
+    world: np.ndarray | None = None
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -230,9 +233,12 @@ def hash_string(text):
     return i
 
 
-def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None) -> SceneSnapshot:
+def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None, world=False,
+                 camera=None) -> SceneSnapshot:
     """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph;
-    with ``world_samples`` the world too, as that many suns (scene/world.py).
+    with ``world_samples`` the world too, as that many suns (scene/world.py), and with ``world``
+    its radiance map (the VSGL direct path's ambient light and background). ``camera``: a
+    camera dict (:func:`camera_view`'s form) to use instead of the scene camera's (the viewport).
 
     ``cache`` (scene/cache.SceneCache) keeps meshes, materials and images between the frames
     that share it (an F12 job's): only what ``depsgraph.updates`` reports is read again. None: a
@@ -253,16 +259,17 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
             if ref.key not in images:
                 images[ref.key], digests[ref.key] = cache.image(ref)
     lights, light_warnings = export_lights(depsgraph)
-    suns, world_warnings = export_world(scene, world_samples)
+    suns, world_warnings, radiance = export_world(scene, world_samples, world)
     lights += suns
     warnings += light_warnings + world_warnings
-    camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
-    if camera_warning:
-        warnings.append(camera_warning)
+    if camera is None:
+        camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
+        if camera_warning:
+            warnings.append(camera_warning)
     if region is not None:
         width, height = region[2], region[3]
     return SceneSnapshot(meshes, instances, compiled, lights, camera, width, height, warnings, images,
-                         None if private else cache, digests)
+                         None if private else cache, digests, radiance)
 
 
 PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "

@@ -57,6 +57,7 @@ def export_lights(depsgraph):
             entry["spot_size"] = float(data.spot_size)
             entry["spot_blend"] = float(data.spot_blend)
         entry["components"] = (float(obj.visible_diffuse), float(obj.visible_glossy))
+        entry["shadow"] = bool(getattr(data, "use_shadow", True))   # the VSGL direct path's shadow
         power = entry.get("intensity", entry.get("irradiance", entry.get("radiance")))
         if np.all(power <= 0) or entry.get("area", 1.0) <= 0 or not any(entry["components"]):
             continue

@@ -126,11 +126,13 @@ def world_suns(radiance, count):
     return suns
 
 
-def export_world(scene, count):
-    """``(suns, warnings)`` of the scene's world (``count`` suns; 0: none)."""
-    if count <= 0:
-        return [], []
+def export_world(scene, count, radiance_too=False):
+    """``(suns, warnings, radiance)`` of the scene's world: ``count`` suns (0: none) and, with
+    ``radiance_too``, its radiance map (:func:`world_radiance`; the VSGL direct path's ambient
+    light and background), else None."""
+    if count <= 0 and not radiance_too:
+        return [], [], None
     radiance, why = world_radiance(scene.world)
     if radiance is None:
-        return [], ([f"VSGL casts no indirect light from the world: {why}"] if why else [])
-    return world_suns(radiance, count), []
+        return [], ([f"VSGL reads no light from the world: {why}"] if why else []), None
+    return (world_suns(radiance, count) if count > 0 else []), [], (radiance if radiance_too else None)
