@@ -35,6 +35,43 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
+        self.viewport = None     # viewport.ViewportSession of this region (Rendered mode)
+
+    # ---- the Rendered viewport (viewport.py): thin glue ----------------------------------
+
+    def view_update(self, context, depsgraph):
+        from .viewport import ViewportSession
+        if self.viewport is None:
+            self.viewport = ViewportSession()
+        try:
+            self.viewport.update(depsgraph, world_samples(depsgraph.scene))
+        except Exception as exc:   # the viewport shows nothing rather than raising every redraw
+            self._viewport_failed(exc)
+        self.tag_redraw()
+
+    def view_draw(self, context, depsgraph):
+        from .viewport import present, view_of
+        if self.viewport is None:
+            return
+        scene = depsgraph.scene
+        try:
+            image, more = self.viewport.draw(view_of(context), frame_settings(scene, scene.vsgl.viewport_quality),
+                                             int(scene.vsgl.viewport_coarse))
+        except Exception as exc:
+            self._viewport_failed(exc)
+            return
+        if image is not None:
+            present(self, scene, image, context.region.width, context.region.height)
+        last = self.viewport.last
+        self.update_stats("", f"VSGL | {'refining' if more else 'done'} | {last.get('size', ('', ''))[0]}"
+                          f"×{last.get('size', ('', ''))[1]} | {1000 * last.get('total', 0.0):.0f} ms")
+        if more:
+            self.tag_redraw()
+
+    def _viewport_failed(self, exc):
+        msg = f"VSGL viewport failed: {type(exc).__name__}: {exc}"
+        print(msg)
+        self.update_stats("", msg)
 
     def update_render_passes(self, scene=None, renderlayer=None):
         self.register_pass(scene, renderlayer, "Combined", 4, "RGBA", "COLOR")

@@ -216,7 +216,7 @@ def _check(should_stop):
 
 
 def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progress=None,
-              keep_intermediates=False) -> FrameResult:
+              keep_intermediates=False, store=None) -> FrameResult:
     """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`.
 
     ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
@@ -225,7 +225,8 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     ``settings.direct`` the frame also has the VSGL direct path (direct_light.py, core/direct.py):
     the passes then hold ``VSGL Direct`` and a ``Combined`` of direct + indirect + emission over
     the world; with ``settings.present`` (GLSL) that image stays on the GPU as ``FrameResult.image``
-    and no pass is read back.
+    and no pass is read back. ``store``: where the light views are kept for the next frame
+    (reuse.py) instead of the scene cache's own (the viewport keeps one per refinement step).
     """
     w, h = snapshot.width, snapshot.height
     zeros = np.zeros((w * h, 3), np.float32)
@@ -277,7 +278,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     # whose VSGLs (and, for the direct path, shadow depth) the last frame made from the same inputs
     # is not rasterized again. Never for the oracle (it reads the raw material targets) or when
     # the intermediates are kept (tests, export)
-    store = settings_store(snapshot, reference or keep_intermediates)
+    store = reuse_store(snapshot, reference or keep_intermediates, store)
     reuse = Reuse(store, scene_stamp(snapshot, geometry))
     extent = scene_extent(snapshot)
     counts = [max(1, int(round(settings.vsgl_count * f.get("budget_share", 1.0)))) for f in faces]
@@ -405,9 +406,12 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     return res
 
 
-def settings_store(snapshot, private):
-    """The reuse store of a frame (reuse.py): the scene cache's, or None (nothing reused)."""
-    return None if private or snapshot.cache is None else snapshot.cache.views
+def reuse_store(snapshot, private, store=None):
+    """The reuse store of a frame (reuse.py): ``store``, else the scene cache's, or None (nothing
+    reused)."""
+    if private or snapshot.cache is None:
+        return None
+    return snapshot.cache.views if store is None else store
 
 
 def _world(snapshot):

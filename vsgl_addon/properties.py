@@ -98,6 +98,19 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
          "as ambient light and background, emission (fast; what the Rendered viewport shows)"),
         ("NONE", "None", "Output the indirect term only"),
     ], default="EEVEE")
+    viewport_quality: EnumProperty(name="Viewport Quality", items=[
+        ("DRAFT", "Draft", "RSM 64², 16 importance VSGLs per light"),
+        ("STANDARD", "Standard", "RSM 128², 64 importance VSGLs per light"),
+        ("HIGH", "High", "RSM 256², 256 importance VSGLs per light"),
+        ("RENDER", "As Render", "The render settings above"),
+    ], default="STANDARD", description="The Rendered viewport's refined image")
+    viewport_coarse: EnumProperty(name="First Image", items=[
+        ("1", "Full", "No coarse image: every change renders the refined image at once"),
+        ("2", "Half", "Right after a change, half the resolution, a quarter of the VSGLs, no indirect "
+         "shadows; refined while idle"),
+        ("4", "Quarter", "Right after a change, a quarter of the resolution, a quarter of the VSGLs, no "
+         "indirect shadows; refined while idle"),
+    ], default="2", description="The Rendered viewport's first image after a change")
     area_samples: IntProperty(name="Area Light Samples", default=4, min=1, max=16,
                               description="Elements per side each area light piece is cut into for its "
                                           "direct light (VSGL direct path)")
@@ -131,14 +144,16 @@ def world_samples(scene):
     return s.world_samples if s.world_bounce else 0
 
 
-def frame_settings(scene):
-    """Scene properties → :class:`pipeline.FrameSettings` (quality presets resolved here)."""
+def frame_settings(scene, quality=None):
+    """Scene properties → :class:`pipeline.FrameSettings` (quality presets resolved here);
+    ``quality``: a preset instead of the scene's (the viewport's)."""
     from .pipeline import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
     s = scene.vsgl
     rsm, clustering, count = s.rsm_resolution, s.clustering, s.vsgl_count
-    if s.quality in QUALITY_PRESETS:
-        (rsm, count), clustering = QUALITY_PRESETS[s.quality], "importance"
-    elif s.quality == "BUDGET":
+    quality = s.quality if quality in (None, "RENDER") else quality
+    if quality in QUALITY_PRESETS:
+        (rsm, count), clustering = QUALITY_PRESETS[quality], "importance"
+    elif quality == "BUDGET":
         r = scene.render
         pixels = int(r.resolution_x * r.resolution_y * (r.resolution_percentage / 100.0) ** 2)
         lights = sum(1 for ob in scene.objects if ob.type == "LIGHT" and ob.data.vsgl.cast_indirect)

@@ -233,12 +233,11 @@ def hash_string(text):
     return i
 
 
-def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None, world=False,
-                 camera=None) -> SceneSnapshot:
+def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None,
+                 world=False) -> SceneSnapshot:
     """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph;
     with ``world_samples`` the world too, as that many suns (scene/world.py), and with ``world``
-    its radiance map (the VSGL direct path's ambient light and background). ``camera``: a
-    camera dict (:func:`camera_view`'s form) to use instead of the scene camera's (the viewport).
+    its radiance map (the VSGL direct path's ambient light and background).
 
     ``cache`` (scene/cache.SceneCache) keeps meshes, materials and images between the frames
     that share it (an F12 job's): only what ``depsgraph.updates`` reports is read again. None: a
@@ -262,10 +261,9 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
     suns, world_warnings, radiance = export_world(scene, world_samples, world)
     lights += suns
     warnings += light_warnings + world_warnings
-    if camera is None:
-        camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
-        if camera_warning:
-            warnings.append(camera_warning)
+    camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
+    if camera_warning:
+        warnings.append(camera_warning)
     if region is not None:
         width, height = region[2], region[3]
     return SceneSnapshot(meshes, instances, compiled, lights, camera, width, height, warnings, images,
