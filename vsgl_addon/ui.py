@@ -84,11 +84,28 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
             row = lay.row()
             row.operator("vsgl.setup_direct", icon="SCENE_DATA")
             row.operator("vsgl.remove_direct", icon="X")
-            if problem:
+            if problem in (eevee_twin.NOT_SET_UP, eevee_twin.NO_COMPOSITING):
+                lay.label(text="Until then VSGL draws the direct light itself", icon="INFO")
+            elif problem:
                 lay.label(text=problem, icon="ERROR")
+        if s.direct_source != "NONE":
+            lay.prop(s, "area_samples")
         row = lay.row()
         row.operator("vsgl.export_buffers", icon="EXPORT")
         row.operator("vsgl.render_reference", icon="RENDER_STILL")
+
+
+class RENDER_PT_vsgl_viewport(VSGLPanel, bpy.types.Panel):
+    bl_label = "Viewport"
+    bl_context = "render"
+    bl_parent_id = "RENDER_PT_vsgl"
+
+    def draw(self, context):
+        s = context.scene.vsgl
+        lay = self.layout
+        lay.use_property_split = True
+        lay.prop(s, "viewport_quality")
+        lay.prop(s, "viewport_coarse")
 
 
 class DATA_PT_vsgl_light(VSGLPanel, bpy.types.Panel):
@@ -101,11 +118,11 @@ class DATA_PT_vsgl_light(VSGLPanel, bpy.types.Panel):
 
     def draw(self, context):
         self.layout.prop(context.light.vsgl, "cast_indirect")
-        if context.light.type not in {"SPOT", "POINT", "SUN"}:
-            self.layout.label(text="Only spot, point and sun lights cast VSGL indirect", icon="INFO")
+        if context.light.type not in {"SPOT", "POINT", "SUN", "AREA"}:
+            self.layout.label(text="Only spot, point, sun and area lights cast VSGL indirect", icon="INFO")
 
 
-CLASSES = (RENDER_PT_vsgl, DATA_PT_vsgl_light)
+CLASSES = (RENDER_PT_vsgl, RENDER_PT_vsgl_viewport, DATA_PT_vsgl_light)
 
 
 def register():

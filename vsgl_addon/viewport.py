@@ -146,6 +146,26 @@ class ViewportSession:
         return result.image
 
 
+def feed_updates(session, scene, edit):
+    """Apply ``edit`` (main thread) and feed the depsgraph updates it causes to ``session`` as
+    Blender feeds ``view_update`` in the UI (a depsgraph_update_post handler): how headless tests
+    and bench/viewport_latency.py drive a session. Returns the sync's seconds."""
+    import bpy
+    spent = []
+
+    def handler(_scene, depsgraph):
+        t0 = time.perf_counter()
+        session.update(depsgraph, scene.vsgl.world_samples)
+        spent.append(time.perf_counter() - t0)
+    bpy.app.handlers.depsgraph_update_post.append(handler)
+    try:
+        edit()
+        bpy.context.view_layer.update()
+    finally:
+        bpy.app.handlers.depsgraph_update_post.remove(handler)
+    return sum(spent)
+
+
 def present(engine, scene, image, width, height):
     """Draw the image over the region (scene-linear; Blender colour-manages the viewport), as the
     RenderEngine template does: display-space shader bound, premultiplied blending."""

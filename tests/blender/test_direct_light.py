@@ -8,7 +8,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from test_engine import read_exr, render_exr, rgb  # noqa: E402
-from test_light_units import plane, principled  # noqa: E402
+from test_light_units import add_camera, plane, principled  # noqa: E402
 
 W, H = 64, 40
 
@@ -48,14 +48,7 @@ def lit_scene(occluder=False, world_strength=0.0):
     light("SPOT", (0.0, 1.2, 2.6), (math.radians(20), 0, 0), 500.0, spot_size=math.radians(60), spot_blend=0.2)
     light("SUN", (0, 0, 5), (math.radians(40), 0, math.radians(30)), 1.5, angle=0.0)
     light("AREA", (-1.5, 1.0, 1.8), (math.radians(-30), 0, 0), 150.0, size=0.8)
-    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
-    cam.location = (-3.2, -3.6, 3.0)
-    cam.rotation_euler = (math.radians(60), 0, math.radians(-42))
-    scene.collection.objects.link(cam)
-    scene.camera = cam
-    if bpy.context.window is not None:
-        bpy.context.window.scene = scene
-    return scene
+    return add_camera(scene, (-3.2, -3.6, 3.0), (math.radians(60), 0, math.radians(-42)))
 
 
 def vsgl_direct(scene, tmp_path, backend="GLSL", name="vsgl"):
@@ -90,19 +83,6 @@ def camera_view(scene):
                 r.resolution_x, r.resolution_y)
 
 
-def change(session, scene, edit):
-    """Apply ``edit`` and feed the session what Blender reports (depsgraph_update_post), as
-    view_update is fed in the UI."""
-    def handler(updated, depsgraph):
-        session.update(depsgraph, scene.vsgl.world_samples)
-    bpy.app.handlers.depsgraph_update_post.append(handler)
-    try:
-        edit()
-        bpy.context.view_layer.update()
-    finally:
-        bpy.app.handlers.depsgraph_update_post.remove(handler)
-
-
 def test_viewport_frame_matches_f12_and_refines(vsgl_module, tmp_path):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.textures import download
@@ -132,7 +112,7 @@ def test_viewport_frame_matches_f12_and_refines(vsgl_module, tmp_path):
 def test_viewport_reuses_what_did_not_change(vsgl_module):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
     from bl_ext.user_default.vsgl.vsgl_addon.properties import frame_settings
-    from bl_ext.user_default.vsgl.vsgl_addon.viewport import View, ViewportSession
+    from bl_ext.user_default.vsgl.vsgl_addon.viewport import View, ViewportSession, feed_updates
     scene = lit_scene(occluder=True)
     session = ViewportSession()
     session.update(bpy.context.evaluated_depsgraph_get(), scene.vsgl.world_samples)
@@ -153,13 +133,13 @@ def test_viewport_reuses_what_did_not_change(vsgl_module):
 
     def move():
         bpy.data.objects["SPOT"].location.x += 0.2     # one light moves
-    change(session, scene, move)
+    feed_updates(session, scene, move)
     draw(view)
 
     def edit():
         bpy.data.materials["red"].node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = \
             (0.1, 0.8, 0.1, 1.0)
-    change(session, scene, edit)
+    feed_updates(session, scene, edit)
     draw(view)
     (faces, cold, _), (_, nav, _), (_, moved, sync_l), (_, edited, sync_m) = log
     assert cold == 0 and nav == faces                      # navigation: every light view reused

@@ -63,9 +63,13 @@ def unoccluded_scene():
     lo.location = (0.0, 0.0, 2.2)
     lo.rotation_euler = (0.0, math.radians(-90), 0.0)   # −Z turned to +X: at the wall
     scene.collection.objects.link(lo)
+    return add_camera(scene, (-1.6, -2.6, 2.6), (math.radians(58), 0, math.radians(-32)))
+
+
+def add_camera(scene, location, rotation):
+    """The scene's camera at ``location``/``rotation``, the scene made the window's; the scene."""
     cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
-    cam.location = (-1.6, -2.6, 2.6)
-    cam.rotation_euler = (math.radians(58), 0, math.radians(-32))
+    cam.location, cam.rotation_euler = location, rotation
     scene.collection.objects.link(cam)
     scene.camera = cam
     if bpy.context.window is not None:
