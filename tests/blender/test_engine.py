@@ -103,11 +103,15 @@ def test_user_compositor_group_is_kept(demo_scene):
     assert demo_scene.name + " EEVEE Direct" not in bpy.data.scenes
 
 
-def test_missing_twin_is_reported_and_indirect_still_written(demo_scene, tmp_path, capfd):
+def test_missing_twin_falls_back_to_vsgl_direct_light(demo_scene, tmp_path, capfd):
     render_exr(demo_scene, tmp_path / "f.exr")
     out = capfd.readouterr().out
-    assert "EEVEE direct pass is not set up" in out
-    assert rgb(read_exr(tmp_path / "f.exr"), "ViewLayer.VSGL Indirect").max() > 0
+    assert "VSGL drew the direct light itself" in out
+    exr = read_exr(tmp_path / "f.exr")
+    ind, direct = rgb(exr, "ViewLayer.VSGL Indirect"), rgb(exr, "ViewLayer.VSGL Direct")
+    assert ind.max() > 0 and direct.max() > 0
+    # the image is the whole light: direct + indirect (+ emission and the world behind)
+    assert np.all(rgb(exr, "ViewLayer.Combined") >= ind + direct - 1e-4)
 
 
 def test_two_frame_animation(demo_scene, tmp_path):

@@ -156,7 +156,7 @@ def test_a_shader_that_does_not_compile_falls_back_to_the_socket_values(vsgl_mod
     bad = compiler.compile_material(None, "this_is_not_glsl()")
     bad.fallback = "bsdf_principled(vec3(0.3), 0.0, 0.5, 1.5, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), vec3(0.0))"
     shader = _mods("gpu.context").call_with_gpu_context(lambda: raster._shader(bad, False))
-    assert shader is not None and raster._SHADERS[(bad.key, False)] is shader
+    assert shader is not None and raster._SHADERS[(bad.key, False, False)] is shader
     assert "did not compile" in capfd.readouterr().out
 
 
@@ -226,8 +226,8 @@ def test_the_shader_cache_is_bounded_and_keeps_what_is_in_use(vsgl_module):
             raster._shader(mats[2], False)          # evicts the least recently used
         _mods("gpu.context").call_with_gpu_context(body)
         assert len(raster._SHADERS) <= raster.SHADER_CACHE_SIZE
-        assert (mats[0].key, False) in raster._SHADERS and (mats[2].key, False) in raster._SHADERS
-        assert (mats[1].key, False) not in raster._SHADERS
+        assert (mats[0].key, False, False) in raster._SHADERS and (mats[2].key, False, False) in raster._SHADERS
+        assert (mats[1].key, False, False) not in raster._SHADERS
     finally:
         raster.SHADER_CACHE_SIZE = old
         raster._SHADERS.clear()
