@@ -10,7 +10,8 @@ first (coarse) image's latency — for a light move or a material edit the sync 
 plus the first draw — and the refined image's, each the median of ``--repeats``, and what was
 reused (RSM faces kept, meshes read, materials recompiled). The first draw ends with a read of the
 image, so the GPU's work is inside the figure (llvmpipe queues commands as any GL driver does).
-Writes ``viewport_latency.{md,json}`` into ``--out``. About a minute on 2 cores with llvmpipe.
+Writes ``viewport_latency.{md,json}`` into ``--out`` (``--report-only``: the .md again from the
+.json). About 15 minutes on 2 cores with llvmpipe, almost all of it the refined 1080p frames.
 """
 import argparse
 import json
@@ -77,11 +78,9 @@ def run_size(w, h, repeats):
         return out + [out[-1]] * (2 - len(out))
 
     view = camera_view(scene, w, h)
-    t0 = time.perf_counter()
     session.update(bpy.context.evaluated_depsgraph_get(), scene.vsgl.world_samples)   # the first view_update
-    t_update = time.perf_counter() - t0
     cold = call_with_gpu_context(lambda: draw_steps(view))
-    rows = {"cold": {"first_ms": 1e3 * cold[0], "refined_ms": 1e3 * cold[1], "sync_ms": 1e3 * t_update}}
+    rows = {"cold": {"first_ms": 1e3 * cold[0], "refined_ms": 1e3 * cold[1]}}
     samples = {k: [] for k in ("camera move", "light move", "material edit")}
     reuse = {}
     for r in range(repeats):
@@ -124,7 +123,8 @@ def report(results, out):
         for name, r in rows.items():
             faces = "" if r.get("rsm_faces") is None else f"{r['rsm_faces_reused']}/{r['rsm_faces']}"
             read = "" if r.get("meshes_read") is None else r["meshes_read"]
-            lines.append(f"| {size} | {name} | {r['sync_ms']:.0f} | {r['first_ms']:.0f} | {r['refined_ms']:.0f} | "
+            sync = "" if name == "cold" else f"{r['sync_ms']:.0f}"     # cold: shaders compiled, every view made
+            lines.append(f"| {size} | {name} | {sync} | {r['first_ms']:.0f} | {r['refined_ms']:.0f} | "
                          f"{faces} | {read} | {', '.join(r.get('materials_recompiled') or [])} |")
     with open(os.path.join(out, "viewport_latency.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
@@ -136,7 +136,12 @@ def main():
     ap.add_argument("--sizes", nargs="+", default=["480x270", "1920x1080"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
+    ap.add_argument("--report-only", action="store_true", help="write the .md again from the .json in --out")
     args = ap.parse_args()
+    if args.report_only:
+        with open(os.path.join(args.out, "viewport_latency.json")) as fh:
+            report(json.load(fh), args.out)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         install(tmp)
         results = {"repeats": args.repeats, "machine": f"{platform.machine()}, {os.cpu_count()} cores", "sizes": {}}
