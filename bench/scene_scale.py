@@ -42,6 +42,8 @@ STAGES = ("export", "upload", "raster", "generate", "visibility maps", "visibili
 
 
 def install(tmp):
+    """Build the zip into ``tmp`` and install it into a throw-away user folder (never the user's)."""
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_bench_user_"))
     import bpy  # noqa: F401  (addon_utils needs bpy loaded first)
     import vsgl_render
     zip_path = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "build_extension.py"), "--output", tmp],
@@ -203,7 +205,6 @@ def main():
             return write_reports(json.load(f), args.out, json_too=False)
     w, h = map(int, args.size.split("x"))
     tmp = tempfile.mkdtemp(prefix="vsgl_scale_")
-    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_scale_user_"))
     install(tmp)
     res = {"command": "python bench/scene_scale.py " + " ".join(sys.argv[1:]),
            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Mesa llvmpipe",

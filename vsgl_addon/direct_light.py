@@ -40,8 +40,8 @@ def shadow_faces(faces):
     return picked, ranges
 
 
-def face_table(faces, picked, depth):
-    """:class:`core.direct.ShadowFaces` of the picked faces with their depth arrays."""
+def shadow_maps(faces, picked, depth):
+    """:class:`core.direct.ShadowFaces` of the picked faces with their depths (tile textures)."""
     n = len(picked)
     vp = np.zeros((n, 4, 4))
     eye, axis = np.zeros((n, 3)), np.zeros((n, 3))

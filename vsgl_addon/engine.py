@@ -63,8 +63,9 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         if image is not None:
             present(self, scene, image, context.region.width, context.region.height)
         last = self.viewport.last
-        self.update_stats("", f"VSGL | {'refining' if more else 'done'} | {last.get('size', ('', ''))[0]}"
-                          f"×{last.get('size', ('', ''))[1]} | {1000 * last.get('total', 0.0):.0f} ms")
+        w, h = last.get("size", (0, 0))
+        self.update_stats("", f"VSGL | {'refining' if more else 'done'} | {w}×{h} | "
+                          f"{1000 * last.get('total', 0.0):.0f} ms")
         if more:
             self.tag_redraw()
 

@@ -19,6 +19,7 @@ from .core import visibility as cvis
 from .core.numerics import normalize
 from .light_views import face_flux, face_light_uniforms, rsm_faces, translate
 from .reuse import Reuse, scene_stamp, value_key
+from .scene.cache import content_digest
 from .scene.export import OBJECT_TEXELS, normal_matrices, slot_material_rows
 
 
@@ -344,7 +345,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
     if direct:
         picked, ranges = direct_light.shadow_faces(faces)
         light_samples = direct_light.samples(snapshot.lights, ranges, origin, settings.area_samples)
-        shadow = direct_light.face_table(faces, picked, [depths[i] for i in picked])
+        shadow = direct_light.shadow_maps(faces, picked, [depths[i] for i in picked])
         stats["direct_samples"] = len(light_samples)
     image = None
     if glsl:
@@ -355,10 +356,10 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         if direct:
             from .gpu import direct as gpu_direct
             t0 = time.perf_counter()
-            lit = gpu_direct.direct_textures(kernel_in, w, h, light_samples, shadow, _world_textures(world),
-                                             eye)
-            image = gpu_direct.composite(kernel_in, cam_img["textures"]["emission"], lit, out, w, h,
-                                         _world_textures(world),
+            world_tex = _world_textures(world)
+            lit = gpu_direct.direct_textures(kernel_in, w, h, light_samples, shadow, world_tex, eye,
+                                             geometry["gpu_images"]["__lut__"])
+            image = gpu_direct.composite(kernel_in, cam_img["textures"]["emission"], lit, out, w, h, world_tex,
                                          np.linalg.inv(_camera_view_proj(snapshot, origin)), eye,
                                          settings.transparent)
             timings["direct"] = time.perf_counter() - t0
@@ -416,13 +417,13 @@ def reuse_store(snapshot, private, store=None):
 
 def _world(snapshot):
     """``(radiance, entry)`` of the snapshot's world, or None: ``entry["sh"]`` its SH irradiance
-    coefficients (core/direct.world_sh), made once per map (by a BLAKE2b digest of its pixels) and
-    kept on the scene cache with the GPU textures (:func:`_world_textures`)."""
+    coefficients (core/direct.world_sh), made once per map (by its content key,
+    SceneSnapshot.world_key; a snapshot without one: its pixels' digest) and kept on the scene cache
+    with the GPU textures (:func:`_world_textures`)."""
     if snapshot.world is None:
         return None
-    import hashlib
-    radiance = np.ascontiguousarray(snapshot.world)
-    key = (radiance.shape, hashlib.blake2b(radiance.tobytes(), digest_size=16).hexdigest())
+    radiance = snapshot.world
+    key = snapshot.world_key or ("pixels", content_digest(radiance))
     kept = {} if snapshot.cache is None else snapshot.cache.world
     if kept.get("key") != key:
         from .scene.world import directions

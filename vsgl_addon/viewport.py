@@ -82,13 +82,14 @@ def steps(settings, coarse):
 def shaded_snapshot(snapshot, view):
     """The snapshot as the popover's toggles light it: without the scene's lights, and/or with
     the stand-in grey world (its bounce suns dropped)."""
-    lights, world = snapshot.lights, snapshot.world
+    lights, world, key = snapshot.lights, snapshot.world, snapshot.world_key
     if not view.scene_lights:
         lights = [light for light in lights if light.get("world")]
     if not view.scene_world:
         lights = [light for light in lights if not light.get("world")]
-        world = np.full(CONSTANT_GRID[::-1] + (3,), STUDIO_RADIANCE * view.studio_strength)
-    return dataclasses.replace(snapshot, lights=lights, world=world)
+        grey = STUDIO_RADIANCE * view.studio_strength
+        world, key = np.full(CONSTANT_GRID[::-1] + (3,), grey), ("studio", grey)
+    return dataclasses.replace(snapshot, lights=lights, world=world, world_key=key)
 
 
 class ViewportSession:

@@ -89,7 +89,8 @@ class ShadowFaces:
     """The shadow maps: per face ``view_proj`` (n, 4, 4, frame-local), ``eye`` (n, 3), ``ortho``
     (n,) bool, ``axis`` (n, 3: a sun's direction), ``texel`` (n,: texel side at unit distance, or
     in world units for ortho), ``front_half`` (n,) bool (an area emitter's side face: only NDC
-    y ≥ 0 is in front of it), and ``depth`` — a list of (N, N) float32 arrays (rows bottom-up)."""
+    y ≥ 0 is in front of it), and ``depth`` — a list of (N, N) float32 arrays (rows bottom-up;
+    the GLSL path holds the same tiles as textures, gpu/direct.py)."""
     view_proj: np.ndarray
     eye: np.ndarray
     ortho: np.ndarray

@@ -128,13 +128,13 @@ def world_textures(radiance, coeff):
     return textures.upload(rgba, w, h), textures.upload(sh4, 9, 1)
 
 
-def direct_textures(gtex, width, height, samples, faces, world, eye):
+def direct_textures(gtex, width, height, samples, faces, world, eye, lut):
     """(diffuse, glossy) direct-light textures of a camera G-buffer on the GPU (``gtex`` as
     gpu/shade.shade_textures takes it; ``faces``: ShadowFaces whose ``depth`` are tile
     textures; ``world``: :func:`world_textures` output and whether there is a world;
-    ``eye`` = (position, axis, orthographic))."""
+    ``eye`` = (position, axis, orthographic); ``lut``: the Principled tables' texture the raster
+    uploaded, gpu/principled.lut_texture)."""
     import gpu
-    from .principled import lut_texture
     samplers = ["g_pos", "g_nor", "g_albedo", "g_spec", "g_fres", "samples_tab", "faces_tab", "atlas",
                 "world_env", "world_sh", "lut"]
     consts = [("IVEC2", "size"), ("INT", "n_samples"), ("INT", "s_w"), ("INT", "s_h"), ("INT", "f_w"),
@@ -152,7 +152,7 @@ def direct_textures(gtex, width, height, samples, faces, world, eye):
                       ("g_fres", "fres")):
         sh.uniform_sampler(name, gtex[key])
     for name, tex in (("samples_tab", s_tab[0]), ("faces_tab", f_tab[0]), ("atlas", at), ("world_env", env),
-                      ("world_sh", sh_tex), ("lut", lut_texture())):
+                      ("world_sh", sh_tex), ("lut", lut)):
         sh.uniform_sampler(name, tex)
     sh.image("out_diffuse", out_d)
     sh.image("out_glossy", out_g)

@@ -174,7 +174,8 @@ def _shader(compiled, raw, emission=False):
 
 
 def _create(compiled, raw, emission=False):
-    """Compile the raster shader of one material (the toolbox, its generated function, main)."""
+    """Compile the raster shader of one material (the toolbox, its generated function, main);
+    ``emission`` only for the first pass (``raw`` writes the emission among its own targets)."""
     import gpu
     from . import textures
     iface = gpu.types.GPUStageInterfaceInfo(f"vsgl_raster_iface{int(raw)}{int(emission)}")
@@ -205,7 +206,7 @@ def _create(compiled, raw, emission=False):
     for i, name in enumerate(outs):
         info.fragment_out(i, "VEC4", name)
     info.define("MATERIAL_TARGETS", "1" if raw else "0")
-    info.define("EMISSION_TARGET", "1" if emission and not raw else "0")
+    info.define("EMISSION_TARGET", "1" if emission else "0")
     info.define("OBJECT_TEXELS", str(OBJECT_TEXELS))
     info.vertex_source(_VERT)
     info.fragment_source(textures.shader_source("fresnel.glsl", "principled.glsl", *libraries(compiled.source))

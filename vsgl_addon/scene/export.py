@@ -47,8 +47,9 @@ class SceneSnapshot:
     #: image key → a hash of its pixels (the light views' reuse, reuse.py)
     image_digests: dict = field(default_factory=dict)
     #: the world's radiance map (scene/world.world_radiance) where the VSGL direct path lights
-    #: with it, else None
+    #: with it, else None, and the key naming it by content
     world: np.ndarray | None = None
+    world_key: tuple | None = None
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -258,7 +259,9 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
             if ref.key not in images:
                 images[ref.key], digests[ref.key] = cache.image(ref)
     lights, light_warnings = export_lights(depsgraph)
-    suns, world_warnings, radiance = export_world(scene, world_samples, world)
+    from .nodes.image import ImageRef
+    suns, world_warnings, radiance, world_key = export_world(scene, world_samples,
+                                                             lambda img: cache.image(ImageRef(img)), world)
     lights += suns
     warnings += light_warnings + world_warnings
     camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
@@ -267,7 +270,7 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
     if region is not None:
         width, height = region[2], region[3]
     return SceneSnapshot(meshes, instances, compiled, lights, camera, width, height, warnings, images,
-                         None if private else cache, digests, radiance)
+                         None if private else cache, digests, radiance, world_key)
 
 
 PANORAMIC_MESSAGE = ("Panoramic cameras cannot be rasterized: VSGL passes are black "

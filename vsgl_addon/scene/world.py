@@ -40,31 +40,39 @@ def _background(world):
     return node, None
 
 
-def world_radiance(world):
-    """``(L, message)``: the world's radiance on an equirectangular grid, (H, W, 3) float64 with
-    rows from the bottom (−Z) up, or None with the reason it is not read (None if black)."""
+def world_radiance(world, pixels):
+    """``(L, message, key)``: the world's radiance on an equirectangular grid, (H, W, 3) float64
+    with rows from the bottom (−Z) up, or None with the reason it is not read (None if black);
+    ``key`` names L by content (the constant colour, or the image's pixel digest and the strength),
+    so what is made of it is made once (pipeline._world). ``pixels(image)`` gives ``(RGBA pixels,
+    digest)``: scene/cache.SceneCache.image's read, kept until an update drops the image."""
     if world is None:
-        return None, None
+        return None, None, None
     node, why = _background(world)
     if node is None:
         if why is None and getattr(world, "node_tree", None) is None:
             c = np.array(world.color[:3], float)
-            return (np.broadcast_to(c, CONSTANT_GRID[::-1] + (3,)).copy() if c.any() else None), None
-        return None, (f"the world's {why} is not read" if why else None)
+            return _constant(c) if c.any() else (None, None, None)
+        return None, (f"the world's {why} is not read" if why else None), None
     strength = node.inputs["Strength"]
     if strength.is_linked:
-        return None, "a linked Background Strength is not read"
+        return None, "a linked Background Strength is not read", None
     s = float(strength.default_value)
     color = node.inputs["Color"]
     if not color.is_linked:
         c = np.array(color.default_value[:3], float) * s
-        return (np.broadcast_to(c, CONSTANT_GRID[::-1] + (3,)).copy() if c.any() and s > 0 else None), None
+        return _constant(c) if c.any() and s > 0 else (None, None, None)
     src = color.links[0].from_node
     if src.bl_idname != "ShaderNodeTexEnvironment" or src.image is None or src.projection != "EQUIRECTANGULAR":
-        return None, f"a {src.bl_label} node as the world's colour is not read"
-    from .export import image_pixels
-    px = image_pixels(src.image)[..., :3].astype(np.float64)
-    return (px * s if s > 0 and px.any() else None), None
+        return None, f"a {src.bl_label} node as the world's colour is not read", None
+    px, digest = pixels(src.image)
+    px = px[..., :3].astype(np.float64)
+    return (px * s, None, ("image", digest, s)) if s > 0 and px.any() else (None, None, None)
+
+
+def _constant(c):
+    """A constant world's (L, message, key) on the CONSTANT_GRID."""
+    return np.broadcast_to(c, CONSTANT_GRID[::-1] + (3,)).copy(), None, ("constant", tuple(c))
 
 
 def directions(h, w):
@@ -126,13 +134,14 @@ def world_suns(radiance, count):
     return suns
 
 
-def export_world(scene, count, radiance_too=False):
-    """``(suns, warnings, radiance)`` of the scene's world: ``count`` suns (0: none) and, with
-    ``radiance_too``, its radiance map (:func:`world_radiance`; the VSGL direct path's ambient
-    light and background), else None."""
+def export_world(scene, count, pixels, radiance_too=False):
+    """``(suns, warnings, radiance, key)`` of the scene's world: ``count`` suns (0: none) and, with
+    ``radiance_too``, its radiance map and key (:func:`world_radiance`; the VSGL direct path's
+    ambient light and background), else None, None."""
     if count <= 0 and not radiance_too:
-        return [], [], None
-    radiance, why = world_radiance(scene.world)
+        return [], [], None, None
+    radiance, why, key = world_radiance(scene.world, pixels)
     if radiance is None:
-        return [], ([f"VSGL reads no light from the world: {why}"] if why else []), None
-    return (world_suns(radiance, count) if count > 0 else []), [], (radiance if radiance_too else None)
+        return [], ([f"VSGL reads no light from the world: {why}"] if why else []), None, None
+    suns = world_suns(radiance, count) if count > 0 else []
+    return (suns, [], radiance, key) if radiance_too else (suns, [], None, None)
