@@ -74,12 +74,25 @@ def test_cluster_counts():
 
 
 def test_importance_partition_covers_every_texel_once():
+    """The k-d rectangles tile the map: each in bounds and non-empty, every texel in exactly one
+    (a split that overlaps or drops a row would double or lose that row's power), and the labels
+    are the rectangles'."""
+    shape, count = (40, 24), 37
     rng = np.random.default_rng(5)
-    wts = rng.exponential(size=(40, 24)) * (rng.uniform(size=(40, 24)) > 0.3)
-    labels = vsgl.importance_labels((40, 24), wts.reshape(-1), 37)
-    assert labels.shape == (960,) and labels.max() + 1 <= 37
-    sums = np.bincount(labels, weights=wts.reshape(-1))
-    assert sums.sum() == pytest.approx(wts.sum())
+    wts = rng.exponential(size=shape) * (rng.uniform(size=shape) > 0.3)
+    rects = vsgl.importance_rectangles(shape, wts.reshape(-1), count)
+    assert len(rects) == count      # enough powered texels: the budget is used up
+    cover = np.zeros(shape, np.int64)
+    for y0, y1, x0, x1 in rects:
+        assert 0 <= y0 < y1 <= shape[0] and 0 <= x0 < x1 <= shape[1], (y0, y1, x0, x1)
+        cover[y0:y1, x0:x1] += 1
+    assert np.all(cover == 1)
+    labels = vsgl.importance_labels(shape, wts.reshape(-1), count)
+    y, x = np.divmod(np.arange(wts.size), shape[1])
+    want = [next(i for i, (y0, y1, x0, x1) in enumerate(rects) if y0 <= yy < y1 and x0 <= xx < x1)
+            for yy, xx in zip(y, x)]
+    assert np.array_equal(labels, want)
+    assert np.array_equal(vsgl.cluster_rectangles(shape, "importance", count=count, weight=wts.reshape(-1)), rects)
 
 
 def test_two_vsgl_moments_against_direct_sums():
@@ -116,13 +129,28 @@ def test_hard_case_9_mirror_vpls_have_finite_sharpness():
         assert np.all(out.sharpness > 1e3)
 
 
-def test_nan_texels_are_ignored():
-    rsm = plane_rsm(8)
-    rsm.position[3] = np.nan
-    rsm = vsgl.RSM(rsm.position, rsm.normal, rsm.albedo, rsm.specular, rsm.alpha, rsm.flux,
-                   rsm.to_light, rsm.shape, rsm.valid)
-    out = vsgl.generate(rsm, "two")
-    assert np.all(np.isfinite(out.mean)) and np.isfinite(out.variance).all()
+@pytest.mark.parametrize("clustering,kw", [("two", {}), ("tiles", {"level": 1}), ("importance", {"count": 12})])
+def test_nan_texels_are_ignored(clustering, kw):
+    """Texels with a NaN position, normal or flux (degenerate geometry) give the VSGLs of the same
+    RSM with those texels marked invalid (and their values harmless), both components."""
+    base = plane_rsm(8, specular=0.3)
+    broken = {3: "position", 20: "normal", 41: "flux"}
+    arrays = {name: getattr(base, name).copy() for name in ("position", "normal", "flux")}
+    clean = {name: a.copy() for name, a in arrays.items()}
+    valid = np.ones(base.n_texels, bool)
+    for texel, name in broken.items():
+        arrays[name][texel] = np.nan
+        valid[texel] = False
+
+    def rsm(a, v):
+        return vsgl.RSM(a["position"], a["normal"], base.albedo, base.specular, base.alpha, a["flux"],
+                        base.to_light, base.shape, v)
+    got = vsgl.generate(rsm(arrays, None), clustering, **kw)
+    want = vsgl.generate(rsm(clean, valid), clustering, **kw)
+    assert len(want) > 0 and set(want.component) == {vsgl.DIFFUSE, vsgl.GLOSSY}
+    assert np.allclose(got.origin, want.origin, rtol=0, atol=1e-12)
+    for name in ("mean", "variance", "axis", "sharpness", "power", "texels", "lift", "normal", "covariance", "grid"):
+        assert np.allclose(getattr(got, name), getattr(want, name), rtol=1e-12, atol=1e-12), name
 
 
 def test_toksvig_map_is_selectable():
