@@ -292,6 +292,7 @@ def camera_view(depsgraph, cam_obj, width, height, region=None):
     where the full frame's do, and only the border is rasterized and shaded.
     A panoramic camera has no projection matrix a rasterizer can use (calc_matrix_camera returns
     a plain perspective one): no camera, so the frame stays black instead of wrong.
+    The camera is placed by :func:`camera_matrix` (its object's scale dropped).
     """
     if cam_obj is None:
         return None, None
@@ -307,10 +308,22 @@ def camera_view(depsgraph, cam_obj, width, height, region=None):
         crop[0, 0], crop[0, 3] = width / w, (width - 2.0 * x - w) / w
         crop[1, 1], crop[1, 3] = height / h, (height - 2.0 * y - h) / h
         proj = crop @ proj
-    world = np.array(cam_obj.matrix_world, dtype=np.float64)
+    world = camera_matrix(cam_obj.matrix_world)
     ortho = cam_obj.type == "CAMERA" and cam_obj.data.type == "ORTHO"
     return {"projection": proj, "world": world, "position": world[:3, 3].copy(),
             "ortho": ortho, "forward": -world[:3, 2]}, None
+
+
+def camera_matrix(matrix_world):
+    """A camera object's world matrix without its scale, each axis column normalized, as Cycles
+    places the camera (blender/camera.cpp: ``transform_clear_scale``) and Blender's own views
+    (``BKE_camera_multiview_model_matrix``: ``normalize_m4``): a scaled camera sees what the
+    unscaled one does, its forward vector stays unit length and its clip distances in metres.
+    A zero-length axis (scale 0) is left as it is rather than made NaN."""
+    m = np.array(matrix_world, dtype=np.float64)
+    length = np.linalg.norm(m[:3, :3], axis=0)
+    m[:3, :3] /= np.where(length > 0, length, 1.0)
+    return m
 
 
 def _srgb_to_linear(c):
