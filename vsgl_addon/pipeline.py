@@ -337,6 +337,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
                                                                  should_stop, read=not glsl))
         timings["visibility maps"] = time.perf_counter() - t0
         stats["visibility_maps"] = vis[0].count
+        messages += vis[0].warnings
         _check(should_stop)
     cam = snapshot.camera
     eye = (cam["position"] - origin, cam["forward"], cam["ortho"])

@@ -86,7 +86,8 @@ class Maps:
     were built from), ``axis`` (M, 3) the emitter's mean surface normal n̄ (the self-surface
     rule), ``resolution`` R per face side, ``eps`` the lift's and the comparisons' margin,
     ``atlas`` the :func:`atlas_layout` array of axial depths once rasterized (row 0 at the bottom);
-    per VSGL its map ``index`` (K,) and the σ² it filters with, ``variance`` (K,)."""
+    per VSGL its map ``index`` (K,) and the σ² it filters with, ``variance`` (K,); ``warnings``:
+    why there are fewer maps than asked for (the atlas holds no more, :func:`build_maps`)."""
     centre: np.ndarray
     axis: np.ndarray
     index: np.ndarray
@@ -95,6 +96,7 @@ class Maps:
     eps: float
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     atlas: np.ndarray | None = None
+    warnings: tuple = ()
 
     @property
     def count(self):
@@ -125,6 +127,12 @@ def atlas_layout(count, resolution, max_side=16384):
     return per_row, rows
 
 
+def atlas_capacity(resolution, max_side=16384):
+    """The most maps of side ``resolution`` that :func:`atlas_layout` fits in its atlas."""
+    r = int(resolution)
+    return max(1, max_side // (6 * r)) * (max_side // r)
+
+
 def centres(vsgls, eps):
     """Lifted centres ``c = μ + (δ + ε + γσ)n̄`` of every VSGL (module docstring): δ clears the
     cluster's highest texel, γσ (:data:`LIFT_SIGMAS`) the mesh between texels — a faceted convex
@@ -145,8 +153,18 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     ``max_maps``, else a power-weighted k-means of the centres (deterministic: seeded with the
     most powerful VSGLs, ``iterations`` Lloyd steps), each map seen from its most powerful
     member's centre. ``eps`` defaults to 10⁻⁴ of the VSGLs'
-    extent (relative, so a scene's images do not depend on its units)."""
+    extent (relative, so a scene's images do not depend on its units).
+
+    ``max_maps`` beyond what the atlas holds at ``resolution`` (:func:`atlas_capacity`) is cut to
+    that many, the same rule as any smaller ``max_maps`` (more VSGLs share each map), and the
+    returned maps' ``warnings`` say so."""
     k = len(vsgls)
+    warnings = ()
+    fit = atlas_capacity(resolution)
+    if min(k, max_maps) > fit:
+        warnings = (f"{max_maps} indirect shadow maps of {int(resolution)}² do not fit one atlas: "
+                    f"{fit} maps, shared by more VSGLs (lower Shadow Map Size for more maps)",)
+        max_maps = fit
     if eps is None:
         ext = float(np.ptp(vsgls.mean, axis=0).max()) if k else 0.0
         eps = max(1e-4 * ext, 1e-30)
@@ -154,7 +172,7 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     var = np.asarray(vsgls.variance, float).copy()
     if k <= max_maps:
         return Maps(c, surface_normals(vsgls).copy(), np.arange(k), var, int(resolution), float(eps),
-                    np.asarray(vsgls.origin, float))
+                    np.asarray(vsgls.origin, float), warnings=warnings)
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
     # (another unit scale, another backend) cannot swap near-equal VSGLs and move every map
@@ -184,7 +202,8 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     ax = surface_normals(vsgls)[med[used]]
     # a VSGL seen from its map's centre: its spread grows by its offset (visibility.md §3.1)
     var = var + 0.5 * ((c - centre[label]) ** 2).sum(-1)
-    return Maps(centre, ax, label, var, int(resolution), float(eps), np.asarray(vsgls.origin, float))
+    return Maps(centre, ax, label, var, int(resolution), float(eps), np.asarray(vsgls.origin, float),
+                warnings=warnings)
 
 
 def _face(w):
