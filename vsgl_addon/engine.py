@@ -4,6 +4,7 @@ passes, and reports progress, stats and errors. Never calls ``bpy.ops`` and neve
 from __future__ import annotations
 
 import time
+import traceback
 
 import bpy
 import numpy as np
@@ -72,6 +73,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
     def _viewport_failed(self, exc):
         msg = f"VSGL viewport failed: {type(exc).__name__}: {exc}"
         print(msg)
+        traceback.print_exception(exc)   # the log keeps where it failed; the status bar the message
         self.update_stats("", msg)
 
     def update_render_passes(self, scene=None, renderlayer=None):
@@ -146,6 +148,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 self._write({}, w, h, layer, transparent)
                 return
             msg = f"VSGL render failed: {type(exc).__name__}: {exc}"
+            traceback.print_exception(exc)   # the log keeps where it failed; the report the message
             self.report({"ERROR"}, msg)
             self.error_set(msg)
             self._write({}, w, h, layer, transparent)
