@@ -1,12 +1,16 @@
 """EEVEE direct-light twin scene and the compositor group that adds it to the VSGL passes.
 
-Main thread only (operators and handlers): ``render()`` merely calls :func:`twin_problem`.
-The twin links the main scene's collections (edits propagate), shares camera, world, frame range
-and resolution, renders with EEVEE with ray tracing off (so EEVEE contributes direct light, world
-and emission, and no indirect of its own), and is rendered by Blender itself as part of the main
-scene's compositing. A compositor group the user already had is kept and nested inside ours.
+Main thread only (operators and handlers), except the read-only :func:`state`, which the engine
+calls in its data phase (``RenderEngine.update``). The twin links the main scene's collections
+(edits propagate), shares camera, world, frame range and resolution, renders with EEVEE with ray
+tracing off (so EEVEE contributes direct light, world and emission, and no indirect of its own),
+and is rendered by Blender itself as part of the main scene's compositing. A compositor group the
+user already had is kept and nested inside ours. The group adds EEVEE's image only while Direct
+Light is "EEVEE twin scene" (:func:`_gate`).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import bpy
 
@@ -81,6 +85,7 @@ def setup(scene):
                 src = grp.outputs[0]
             tree["vsgl_user_group"] = user_tree.name
         mix = tree.nodes.new("ShaderNodeMix")
+        mix.name = mix.label = "Add EEVEE Direct"
         mix.data_type = "RGBA"
         mix.blend_type = "ADD"
         mix.inputs["Factor"].default_value = 1.0
@@ -88,8 +93,42 @@ def setup(scene):
         tree.links.new(rl_twin.outputs["Image"], mix.inputs[7])
         tree.links.new(mix.outputs[2], out.inputs[0])
         scene.compositing_node_group = tree
+    _gate(tree, scene)      # also on a group an older VSGL set up without it
     scene.render.use_compositing = True
     return twin
+
+
+def _mix(tree):
+    """The group's node that adds the twin's image (named "Mix" in groups of older VSGLs)."""
+    return next((n for n in tree.nodes if n.bl_idname == "ShaderNodeMix"), None)
+
+
+def _gate(tree, scene):
+    """Drive the adding node's Factor by the scene's Direct Light: 1 for the EEVEE twin, else 0, so
+    Direct Light = VSGL or None never composites EEVEE's light on top. A driver, not a value the
+    engine sets: Blender evaluates it in the render's own copy of the tree, and ``render()`` must not
+    write ``bpy.data``. A simple expression, so it runs with Python scripts' auto-run off."""
+    mix = _mix(tree)
+    if mix is None or gated(tree):
+        return
+    driver = mix.inputs[0].driver_add("default_value").driver
+    driver.type = "SCRIPTED"
+    var = driver.variables.new()
+    var.name, var.type = "source", "SINGLE_PROP"
+    var.targets[0].id_type = "SCENE"
+    var.targets[0].id = scene
+    var.targets[0].data_path = "vsgl.direct_source"
+    # an enum reads as its item's value in a driver
+    eevee = scene.vsgl.bl_rna.properties["direct_source"].enum_items["EEVEE"].value
+    driver.expression = f"source == {eevee}"
+
+
+def gated(tree):
+    """Whether the group's adding node is driven by Direct Light (:func:`_gate`)."""
+    mix = _mix(tree)
+    if mix is None or tree.animation_data is None:
+        return False
+    return tree.animation_data.drivers.find(mix.inputs[0].path_from_id("default_value")) is not None
 
 
 def remove(scene):
@@ -108,6 +147,36 @@ NOT_SET_UP = "EEVEE direct pass is not set up (Render Properties > VSGL > Set Up
 NO_COMPOSITING = "Compositing is off: the EEVEE direct pass is not added"
 FALLBACK = ("VSGL drew the direct light itself: the EEVEE twin is not set up or compositing is off "
             "(Render Properties > VSGL > Set Up EEVEE Direct for EEVEE's)")
+
+
+_OLD_GROUP_FIX = (" The group was set up by an older VSGL: run Set Up EEVEE Direct again (it then adds "
+                  "EEVEE's light only with Direct Light = EEVEE twin scene), or Remove EEVEE Direct")
+#: by Direct Light, while a group without the gate (an older VSGL's) is active
+ADDED_ANYWAY = {
+    "VSGL": "The composite holds the direct light twice: the VSGL Composite group adds the EEVEE twin's "
+            "on top of VSGL's own." + _OLD_GROUP_FIX,
+    "NONE": "The composite is not the indirect term alone: the VSGL Composite group adds the EEVEE "
+            "twin's direct light." + _OLD_GROUP_FIX,
+}
+NOT_ADDED = ("Direct Light is not the EEVEE twin scene: the composite leaves the twin's light out, but "
+             "Blender still renders the twin (Remove EEVEE Direct to skip it)")
+
+
+@dataclass(frozen=True)
+class TwinState:
+    """What compositing does with the twin, read by :func:`state`: ``problem`` (:func:`twin_problem`),
+    ``active`` (our group is the scene's compositing and compositing is on: Blender renders the
+    twin) and ``ungated`` (it is active and adds EEVEE's light whatever Direct Light says)."""
+    problem: str | None = NOT_SET_UP
+    active: bool = False
+    ungated: bool = False
+
+
+def state(scene):
+    """The :class:`TwinState` of a scene (read-only: original data, so read where Blender allows it)."""
+    tree = scene.compositing_node_group
+    active = tree is not None and bool(tree.get("vsgl_group")) and scene.render.use_compositing
+    return TwinState(twin_problem(scene), active, active and not gated(tree))
 
 
 def twin_problem(scene):

@@ -24,6 +24,8 @@ PASSES = (("VSGL Indirect", 3, "RGB", "COLOR"), ("VSGL Diffuse", 3, "RGB", "COLO
           ("VSGL Glossy", 3, "RGB", "COLOR"), ("VSGL Direct", 3, "RGB", "COLOR"), ("Depth", 1, "Z", "VALUE"),
           ("Normal", 3, "XYZ", "VECTOR"))
 
+REFERENCE_NO_DIRECT = "Brute-force VPLs draw no direct light: the image holds the indirect light only"
+
 
 class VSGLRenderEngine(bpy.types.RenderEngine):
     bl_idname = "VSGL"
@@ -97,14 +99,10 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 self.report({"WARNING"}, PANORAMIC_MESSAGE)
                 return self._write({}, w, h, layer, transparent)
             settings = frame_settings(scene)
-            stale = None
-            if scene.vsgl.direct_source == "EEVEE":
-                stale = eevee_twin.twin_problem(scene)
-                if stale in (eevee_twin.NOT_SET_UP, eevee_twin.NO_COMPOSITING):
-                    # nothing would add EEVEE's direct light: VSGL draws its own, and says so
-                    settings.direct = True
-                    self.report({"INFO"}, eevee_twin.FALLBACK)
-                    stale = None
+            settings.direct, notes = direct_light(scene.vsgl.direct_source, settings.indirect == "reference",
+                                                  eevee_twin.state(scene))
+            for level, msg in notes:
+                self.report({level}, msg)
             self.update_stats("", "VSGL | exporting scene")
             t_export = time.perf_counter()
             snapshot = export_scene(depsgraph, self.resolution_x, self.resolution_y, region,
@@ -124,7 +122,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             result = run_frame(snapshot, rasterize, settings,
                                should_stop=self.test_break,
                                progress=lambda f: self.update_progress(0.1 + 0.9 * f))
-            for msg in result.messages + [m for m in (stale, why) if m]:
+            for msg in result.messages + ([why] if why else []):
                 self.report({"WARNING"}, msg)
             self._write(result.passes, w, h, layer, transparent)
             used, peak, python_peak = memory.figures()
@@ -191,6 +189,29 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 passes.pop(p.name, None)   # release each pass once Blender holds it
         finally:
             self.end_result(result)
+
+
+def direct_light(source, reference, twin):
+    """``(draw, notes)`` for Direct Light ``source``: whether the frame draws VSGL's direct light, and
+    the ``(report level, message)`` lines that say what the image holds, given what compositing does
+    with the EEVEE twin (``twin``, eevee_twin.TwinState). The brute-force reference draws no direct
+    light (pipeline._reference_frame), so it never falls back to VSGL's; a group of an older VSGL
+    adds EEVEE's light whatever ``source`` says, which only a warning can tell."""
+    if source == "EEVEE":
+        if twin.problem not in (eevee_twin.NOT_SET_UP, eevee_twin.NO_COMPOSITING):
+            return False, [("WARNING", twin.problem)] if twin.problem else []
+        # nothing adds EEVEE's direct light: VSGL draws its own where the frame can, and says so
+        if reference:
+            return False, [("WARNING", f"{twin.problem}. {REFERENCE_NO_DIRECT}")]
+        return True, [("INFO", eevee_twin.FALLBACK)]
+    notes = []
+    if twin.ungated:
+        notes.append(("WARNING", eevee_twin.ADDED_ANYWAY[source]))
+    elif twin.active:
+        notes.append(("INFO", eevee_twin.NOT_ADDED))
+    if source == "VSGL" and reference:
+        notes.append(("WARNING", REFERENCE_NO_DIRECT))
+    return source == "VSGL" and not reference, notes
 
 
 def border_region(render, width, height):

@@ -1,17 +1,70 @@
-"""The engine's errors: the message for the user, the traceback in the log."""
+"""The engine and compositing: the Direct Light setting against the EEVEE twin's compositor group,
+and errors in the log."""
 import importlib
 
+import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from test_engine import render_exr  # noqa: E402
+from test_engine import read_exr, render_exr, rgb  # noqa: E402
 
 BASE = "bl_ext.user_default.vsgl.vsgl_addon"
 
 
 def mod(name):
     return importlib.import_module(f"{BASE}.{name}")
+
+
+def twin_set_up(scene):
+    with bpy.context.temp_override(scene=scene):
+        assert bpy.ops.vsgl.setup_direct() == {"FINISHED"}
+
+
+def composite_and_own(scene, path):
+    """(Composite, VSGL's own Combined) of a render with the twin set up."""
+    render_exr(scene, path)
+    exr = read_exr(path)
+    return rgb(exr, "Composite.Combined"), rgb(exr, "ViewLayer.Combined")
+
+
+def test_direct_light_vsgl_with_a_twin_composites_vsgl_alone(demo_scene, tmp_path, capfd):
+    """Direct Light = VSGL with the twin set up: the composite is VSGL's own image, EEVEE's direct
+    light not added on top of VSGL's (the group's adding node is driven by the setting)."""
+    twin_set_up(demo_scene)
+    demo_scene.vsgl.direct_source = "VSGL"
+    comp, own = composite_and_own(demo_scene, tmp_path / "f.exr")
+    assert own.max() > 0.05 and np.allclose(comp, own, atol=1e-4)
+    out = capfd.readouterr().out
+    assert "Blender still renders the twin" in out and "twice" not in out
+
+
+def test_older_twin_group_warns_until_set_up_again(demo_scene, tmp_path, capfd):
+    """A VSGL Composite group of an older VSGL (no driver) adds EEVEE's light whatever Direct Light
+    says: the render says so; Set Up EEVEE Direct again makes the composite VSGL's own."""
+    twin_set_up(demo_scene)
+    demo_scene.compositing_node_group.animation_data_clear()     # the group as older VSGLs made it
+    demo_scene.vsgl.direct_source = "VSGL"
+    comp, own = composite_and_own(demo_scene, tmp_path / "old.exr")
+    assert "holds the direct light twice" in capfd.readouterr().out
+    assert (comp - own).max() > 0.05            # EEVEE's light on top: what the warning is about
+    twin_set_up(demo_scene)
+    comp, own = composite_and_own(demo_scene, tmp_path / "new.exr")
+    assert np.allclose(comp, own, atol=1e-4)
+    assert "twice" not in capfd.readouterr().out
+
+
+def test_reference_without_twin_does_not_claim_direct_light(demo_scene, tmp_path, capfd):
+    """Brute-force VPLs draw no direct light: with no twin the engine does not say VSGL drew it,
+    and says the image is indirect light only."""
+    s = demo_scene.vsgl
+    s.indirect, s.indirect_shadows, s.world_bounce = "REFERENCE", False, False   # a quick reference
+    render_exr(demo_scene, tmp_path / "f.exr")
+    out = capfd.readouterr().out
+    assert "VSGL drew the direct light itself" not in out
+    assert "Brute-force VPLs draw no direct light" in out
+    exr = read_exr(tmp_path / "f.exr")
+    assert np.all(rgb(exr, "ViewLayer.VSGL Direct") == 0)
 
 
 def test_render_failure_keeps_the_message_and_logs_the_traceback(demo_scene, tmp_path, capfd, monkeypatch):
