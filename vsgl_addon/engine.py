@@ -1,6 +1,11 @@
 """The VSGL ``RenderEngine``: thin — it delegates to export → pipeline (raster, VSGL, shading) →
 passes, and reports progress, stats and errors. Never calls ``bpy.ops`` and never writes
-``bpy.data`` (``render()`` runs on a worker thread under F12)."""
+``bpy.data``: under F12 ``update()`` and ``render()`` run on the render job's thread while the UI
+goes on (screen_render.cc render_startjob, run by wm_jobs.cc do_job_thread). ``render()`` reads
+the depsgraph's evaluated scene only; the original data it needs (the EEVEE twin, in ``bpy.data``)
+is read in ``update()``, which Blender calls under the UI's draw lock "so scene data can be
+accessed safely" (render/intern/engine.cc, engine_render_view_layer). The render_pre handler is no
+such place: it runs on the job thread too, unlocked (pipeline.cc, RE_RenderFrame)."""
 from __future__ import annotations
 
 import time
@@ -13,7 +18,7 @@ from . import backend, eevee_twin
 from .memory import FrameMemory
 from .pipeline import run_frame
 from .properties import frame_settings, world_samples
-from .scene.cache import release_render_cache, render_cache
+from .scene.cache import free_released, release_render_cache, render_cache
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
 
 #: the last F12 frame's timings (export included), statistics, cache sync, peak resident memory and
@@ -39,6 +44,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.viewport = None     # viewport.ViewportSession of this region (Rendered mode)
+        self.twin = eevee_twin.TwinState()   # what compositing does with the EEVEE twin (update())
 
     # ---- the Rendered viewport (viewport.py): thin glue ----------------------------------
 
@@ -54,6 +60,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
 
     def view_draw(self, context, depsgraph):
         from .viewport import present, view_of
+        free_released()          # F12 caches a render handler let go: a GPU context is current here
         if self.viewport is None:
             return
         scene = depsgraph.scene
@@ -83,8 +90,14 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         for name, channels, chan_id, kind in PASSES:
             self.register_pass(scene, renderlayer, name, channels, chan_id, kind)
 
+    def update(self, data, depsgraph):
+        """Blender's data phase, under the UI's draw lock: read what compositing will do with the
+        EEVEE twin (the twin scene and the compositor group are original data, not in the depsgraph)."""
+        self.twin = eevee_twin.state(depsgraph.scene)
+
     def render(self, depsgraph):
-        scene = depsgraph.scene
+        # the render's own evaluated copy: the UI may edit the original scene while this runs
+        scene = depsgraph.scene_eval
         # resolution_x/y are the full frame (percentage applied) even with a render border, but
         # the result holds the border's pixels only: w × h is what is written
         region = border_region(scene.render, self.resolution_x, self.resolution_y)
@@ -93,6 +106,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
         transparent = scene.render.film_transparent
         memory = FrameMemory().__enter__()
         t_start = time.perf_counter()
+        free_released()
         try:
             if panoramic(scene.camera):
                 # nothing to rasterize: say so, and write the same black frame every time
@@ -100,7 +114,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                 return self._write({}, w, h, layer, transparent)
             settings = frame_settings(scene)
             settings.direct, notes = direct_light(scene.vsgl.direct_source, settings.indirect == "reference",
-                                                  eevee_twin.state(scene))
+                                                  self.twin)
             for level, msg in notes:
                 self.report({level}, msg)
             self.update_stats("", "VSGL | exporting scene")

@@ -20,12 +20,16 @@ class _EngineRegistration:
                 handlers.remove(_release_caches)
         bpy.utils.unregister_class(engine.VSGLRenderEngine)
         cache.release_all()
+        cache.free_released()     # the module goes: nothing would free them later
 
 
 @bpy.app.handlers.persistent          # kept across file loads, as eevee_twin.py's handlers
 def _release_caches(*_):
     """A render job that ended without its last frame (cancelled, or its last frame skipped as
-    already written) leaves its F12 cache behind: drop it (main thread, after the job)."""
+    already written) leaves its F12 cache behind: let it go. Blender runs these handlers at the end
+    of RE_RenderFrame / RE_RenderAnim (render/intern/pipeline.cc): on the render job's thread in the
+    UI (wm_jobs.cc), after the render's GPU context is disabled — so nothing is freed on the GPU
+    here; the next render() or viewport draw frees it (cache.free_released)."""
     cache.release_all()
 
 

@@ -1,6 +1,7 @@
-"""The engine and compositing: the Direct Light setting against the EEVEE twin's compositor group,
-and errors in the log."""
+"""The engine across threads and compositing: what render() reads, what the render handlers free,
+the Direct Light setting against the EEVEE twin's compositor group, and errors in the log."""
 import importlib
+import traceback
 
 import numpy as np
 import pytest
@@ -14,6 +15,57 @@ BASE = "bl_ext.user_default.vsgl.vsgl_addon"
 
 def mod(name):
     return importlib.import_module(f"{BASE}.{name}")
+
+
+def engine_frames():
+    """The engine.py functions on the current call stack."""
+    return [f.name for f in traceback.extract_stack() if f.filename.endswith("engine.py")]
+
+
+def test_render_reads_the_evaluated_scene_only(demo_scene, tmp_path, monkeypatch):
+    """render() runs on the render job's thread while the UI may edit the original scene: its
+    settings come from the depsgraph's evaluated copy, and the EEVEE twin (original data in
+    bpy.data) is read in update(), Blender's data phase under the UI's draw lock."""
+    engine, twin = mod("engine"), mod("eevee_twin")
+    seen = []
+    for name in ("frame_settings", "world_samples"):
+        real = getattr(engine, name)
+        monkeypatch.setattr(engine, name, lambda scene, *a, _real=real, _name=name:
+                            seen.append((_name, scene.is_evaluated)) or _real(scene, *a))
+    real_problem = twin.twin_problem
+    monkeypatch.setattr(twin, "twin_problem", lambda scene: seen.append(("twin", engine_frames()))
+                        or real_problem(scene))
+    render_exr(demo_scene, tmp_path / "f.exr")
+    assert ("frame_settings", True) in seen and ("world_samples", True) in seen
+    assert all(evaluated for name, evaluated in seen if name != "twin"), seen
+    twin_reads = [frames for name, frames in seen if name == "twin"]
+    assert twin_reads and all("render" not in frames for frames in twin_reads), twin_reads
+
+
+class GpuStandIn:
+    """Stands in for a GPU batch in a scene cache: records the engine functions it is freed in."""
+
+    def __init__(self, freed):
+        self.freed = freed
+
+    def __del__(self):
+        self.freed.append(engine_frames())
+
+
+def test_render_handlers_free_no_gpu_object(demo_scene, tmp_path):
+    """render_cancel / render_complete run after render(), on the job's thread in the UI with no GPU
+    context current: they let the F12 cache go, and the next render() frees its GPU objects."""
+    cache = mod("scene.cache")
+    freed = []
+    cache.render_cache(demo_scene.name, "ViewLayer").world["textures"] = GpuStandIn(freed)
+    handlers = [h for h in bpy.app.handlers.render_cancel if "vsgl" in getattr(h, "__module__", "")]
+    assert handlers
+    for h in handlers:
+        h(demo_scene, None)
+    assert freed == []                                   # nothing freed in the handler
+    assert "textures" not in cache.render_cache(demo_scene.name, "ViewLayer").world   # let go all the same
+    render_exr(demo_scene, tmp_path / "f.exr")
+    assert len(freed) == 1 and "render" in freed[0]
 
 
 def twin_set_up(scene):

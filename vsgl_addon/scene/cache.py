@@ -16,6 +16,7 @@ read in full. What a frame does not use is dropped, so the cache holds one scene
 from __future__ import annotations
 
 import hashlib
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -477,6 +478,25 @@ def release_render_cache(scene_name, layer_name=None):
     _RENDER_CACHES.pop((scene_name, layer_name), None)
 
 
+#: F12 caches let go by :func:`release_all`, waiting for a GPU context to be freed in
+_RELEASED = []
+#: the render_cancel handler (the render job's thread) and view_draw (the main thread) may meet here
+_RELEASED_LOCK = threading.Lock()
+
+
 def release_all():
-    """Drop every F12 cache (the render_cancel handler: an animation stopped before its last frame)."""
-    _RENDER_CACHES.clear()
+    """Let go of every F12 cache without freeing anything on the GPU: the render_cancel and
+    render_complete handlers (an animation stopped before its last frame, or whose last frame was
+    skipped) call it after ``render()`` has returned — on the render job's thread in the UI, where
+    Blender has already disabled the render's GPU context (render/intern/engine.cc) — so the caches
+    only move to a list that :func:`free_released` empties where a context is current."""
+    with _RELEASED_LOCK:
+        _RELEASED.extend(_RENDER_CACHES.values())
+        _RENDER_CACHES.clear()
+
+
+def free_released():
+    """Free the caches :func:`release_all` let go (their last references: the GPU buffers, batches
+    and textures go here). Only where a GPU context is current: ``render()``, ``view_draw``."""
+    with _RELEASED_LOCK:
+        _RELEASED.clear()
