@@ -115,18 +115,37 @@ def test_missing_twin_falls_back_to_vsgl_direct_light(demo_scene, tmp_path, capf
 
 
 def test_two_frame_animation(demo_scene, tmp_path):
+    """The spot's energy halves from frame 1 to frame 2: frame 2 is half of frame 1 (indirect
+    light is linear in the light's power, so a light view kept from frame 1 or a threshold on
+    absolute power shows), and each frame is bit for bit the single-frame job of that frame (the
+    farm rule: frame 2 follows a warm frame 1 in the job, reuse.py). The world's bounce is off: it
+    does not scale with the spot."""
     demo_scene.vsgl.direct_source = "NONE"
+    demo_scene.vsgl.world_bounce = False
     demo_scene.frame_start, demo_scene.frame_end = 1, 2
-    sphere = bpy.data.objects["Metal Sphere"]
-    sphere.location = (0.6, -1.2, 0.6)
-    sphere.keyframe_insert("location", frame=1)
-    sphere.location = (0.6, 0.0, 1.6)
-    sphere.keyframe_insert("location", frame=2)
+    spot = bpy.data.lights["Spot"]
+    for frame, energy in ((1, 2000.0), (2, 1000.0)):
+        spot.energy = energy
+        spot.keyframe_insert("energy", frame=frame)
     render_exr(demo_scene, tmp_path / "anim_", animation=True)
     frames = sorted(p for p in os.listdir(tmp_path) if p.startswith("anim_"))
     assert len(frames) == 2
-    a, b = (rgb(read_exr(tmp_path / f), "ViewLayer.VSGL Indirect") for f in frames)
-    assert np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and not np.allclose(a, b)
+    layers = ("VSGL Indirect", "VSGL Diffuse", "VSGL Glossy")
+
+    def images(name):
+        exr = read_exr(tmp_path / name)
+        return {layer: rgb(exr, f"ViewLayer.{layer}") for layer in layers}
+    first, second = (images(f) for f in frames)
+    peak = first["VSGL Indirect"].max()
+    assert peak > 0
+    for layer in layers:
+        assert np.allclose(second[layer], 0.5 * first[layer], rtol=1e-5, atol=1e-7 * peak), layer
+    for frame, got in ((1, first), (2, second)):
+        demo_scene.frame_set(frame)
+        render_exr(demo_scene, tmp_path / f"still{frame}.exr")
+        want = images(f"still{frame}.exr")
+        for layer in layers:
+            assert np.array_equal(got[layer], want[layer]), (frame, layer)
 
 
 @pytest.mark.parametrize("case", ["no_camera", "no_light", "dark_area_light", "empty"])
