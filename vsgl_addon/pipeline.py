@@ -293,6 +293,7 @@ def run_frame(snapshot, raster, settings: FrameSettings, should_stop=None, progr
         _check(should_stop)
         images.append(None if view is not None else raster_face(raster, geometry, f, read=read, material=reference))
     timings["raster"] = time.perf_counter() - t0
+    messages += geometry["warnings"]         # materials drawn flat: their shader did not compile
     faces_reused = sum(v is not None for v in reused)
     rsms = [None if img is None else rsm_from_image(f, img) for f, img in zip(faces, images)] if read else []
     if reference:

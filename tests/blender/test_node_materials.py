@@ -151,13 +151,14 @@ def test_principled_alpha_scales_what_the_surface_reflects(vsgl_module, tmp_path
     np.testing.assert_allclose(gbuf.albedo[v], 0.25 * full, rtol=2e-3, atol=1e-5)
 
 
-def test_a_shader_that_does_not_compile_falls_back_to_the_socket_values(vsgl_module, capfd):
+def test_a_shader_that_does_not_compile_falls_back_to_the_socket_values(vsgl_module, caplog):
     raster, compiler = _mods("gpu.raster"), _mods("scene.nodes.compiler")
     bad = compiler.compile_material(None, "this_is_not_glsl()")
     bad.fallback = "bsdf_principled(vec3(0.3), 0.0, 0.5, 1.5, 0.5, vec3(1.0), 0.0, 0.03, 1.5, vec3(1.0), vec3(0.0))"
     shader = _mods("gpu.context").call_with_gpu_context(lambda: raster._shader(bad, False))
     assert shader is not None and raster._SHADERS[(bad.key, False, False)] is shader
-    assert "did not compile" in capfd.readouterr().out
+    assert "did not compile" in shader.warning            # the frame's warning (tests/blender/test_raster_shaders.py)
+    assert any(r.exc_info is not None for r in caplog.records)        # the compiler's error in the log
 
 
 def test_normal_maps_reach_the_rsm(vsgl_module, tmp_path):

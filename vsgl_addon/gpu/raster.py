@@ -14,18 +14,28 @@ Rows are bottom-to-top, as Blender's passes store them.
 """
 from __future__ import annotations
 
+import logging
+import threading
 from collections import OrderedDict
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..scene.export import OBJECT_TEXELS
 from .textures import download, upload
 
-#: compiled raster shaders by (material source hash, raw-input pass), least recently used first: a
-#: material whose node tree did not change is never compiled again (scene/nodes/compiler.py); an
-#: editing session's superseded trees are dropped beyond SHADER_CACHE_SIZE
+log = logging.getLogger(__name__)
+
+#: compiled raster shaders (:class:`_Entry`) by (material source hash, raw-input pass, emission
+#: target), least recently used first: a material whose node tree did not change is never compiled
+#: again (scene/nodes/compiler.py); an editing session's superseded trees are dropped beyond
+#: SHADER_CACHE_SIZE. The F12 render thread and the viewport's main thread share it: every look-up,
+#: insertion and eviction holds _LOCK, a compile does not (:func:`_shader`)
 _SHADERS = OrderedDict()
+_LOCK = threading.Lock()
 SHADER_CACHE_SIZE = 512
+#: the push constants of every raster variant (type, name)
+PUSH_CONSTANTS = (("MAT4", "view_proj"), ("VEC4", "eye"), ("VEC4", "eye_axis"), ("VEC4", "flags"), ("VEC4", "origin"))
 
 _VERT = """
 /* the instance's row of the object table (flags.x: the draw's first row; gl_InstanceID counts
@@ -152,25 +162,86 @@ ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2")
 TABLE_TEXELS = OBJECT_TEXELS + 7
 
 
+def _samplers(compiled):
+    """The samplers of a material's raster shader, in binding order."""
+    return ("lut", "objects", *(f"img{i}" for i in range(len(compiled.needs.images))))
+
+
+@dataclass
+class _Entry:
+    """One raster shader of the cache: ``material`` is the compiled material it draws — the flat
+    fallback's when the node tree did not compile, and then ``warning`` says so — and ``uniforms``
+    every name it declares. ``ready`` is set once the compile is over (``shader`` None: it raised)."""
+    ready: threading.Event = field(default_factory=threading.Event)
+    shader: object = None
+    material: object = None
+    uniforms: frozenset = frozenset()
+    warning: str | None = None
+
+
 def _shader(compiled, raw, emission=False):
-    """The raster shader of one compiled material (cached by its source's hash); ``emission``: the
-    camera pass also writes the emitted radiance. A generated source that does not compile falls
-    back to the material's flat socket values, with a message (a bug of ours, never the user's:
-    the render goes on)."""
+    """The raster shader (:class:`_Entry`) of one compiled material (cached by its source's hash);
+    ``emission``: the camera pass also writes the emitted radiance. A generated source that does not
+    compile falls back to the material's flat socket values: the entry's warning names the material
+    (a bug of ours, never the user's: the render goes on) and the log has the compiler's error.
+
+    Threads (the F12 render thread in its own GPU context, the viewport's main thread): _LOCK guards
+    the look-up, insertion and eviction only. The first thread to miss a key puts a pending entry in
+    the cache and compiles it unlocked; a thread that wants that key meanwhile waits for that one
+    compile (no key is compiled twice), and none waits on _LOCK through a compile. Held across
+    compiles, _LOCK would make a viewport redraw wait for every F12 compile of any material, and a
+    deadlock would need only that some compile block on a lock of Blender's that the waiting thread
+    holds while it draws; now it needs that of a compile of the very material the waiter draws (a
+    GL compile in the thread's own context takes none). An entry is never evicted between its
+    look-up and its use: the caller holds it.
+    """
     key = (compiled.key, raw, emission)
-    if key in _SHADERS:
-        _SHADERS.move_to_end(key)
-    else:
-        while len(_SHADERS) >= SHADER_CACHE_SIZE:
-            _SHADERS.popitem(last=False)
+    with _LOCK:
+        entry = _SHADERS.get(key)
+        mine = entry is None
+        if mine:
+            while len(_SHADERS) >= SHADER_CACHE_SIZE:
+                _SHADERS.popitem(last=False)
+            entry = _SHADERS[key] = _Entry()
+        else:
+            _SHADERS.move_to_end(key)
+    if not mine:
+        entry.ready.wait()
+        # a compile that raised in its thread is out of the cache: try again here (and raise here)
+        return entry if entry.shader is not None else _shader(compiled, raw, emission)
+    try:
         try:
-            _SHADERS[key] = _create(compiled, raw, emission)
-        except Exception as exc:          # noqa: BLE001  (gpu raises plain Exception)
+            entry.shader, entry.material = _create(compiled, raw, emission), compiled
+        except Exception:                 # noqa: BLE001  (gpu raises plain Exception)
             from ..scene.nodes.compiler import compile_material
-            print(f"VSGL: the node tree of material {compiled.name!r} did not compile ({exc}); "
-                  "using its socket values")
-            _SHADERS[key] = _create(compile_material(None, compiled.fallback), raw, emission)
-    return _SHADERS[key]
+            what = f"Material {compiled.name!r}" if compiled.name else "The faces without a material"
+            entry.warning = (f"{what}: its node tree did not compile for the GPU and renders with its flat "
+                             "socket values (a VSGL bug: the log has the error)")
+            log.warning(entry.warning, exc_info=True)
+            flat = compile_material(None, compiled.fallback)
+            entry.shader, entry.material = _create(flat, raw, emission), flat
+        entry.uniforms = frozenset([name for _, name in PUSH_CONSTANTS] + list(_samplers(entry.material)))
+    except BaseException:
+        with _LOCK:
+            if _SHADERS.get(key) is entry:
+                del _SHADERS[key]
+        raise
+    finally:
+        entry.ready.set()
+    return entry
+
+
+def _bind(entry, values, samplers):
+    """Set a draw's uniforms (``values``: push constants, ``samplers``: textures). A name the shader
+    does not declare is a bug of ours and raises; a declared one that the GLSL compiler dropped,
+    being unused in this variant, is skipped."""
+    for name, value in (*values.items(), *samplers.items()):
+        if name not in entry.uniforms:
+            raise ValueError(f"the raster shader declares no uniform {name!r}")
+        try:
+            (entry.shader.uniform_sampler if name in samplers else entry.shader.uniform_float)(name, value)
+        except ValueError:          # declared, compiled out of this variant
+            pass
 
 
 def _create(compiled, raw, emission=False):
@@ -188,15 +259,10 @@ def _create(compiled, raw, emission=False):
     iface.smooth("VEC4", "v_tan")
     iface.flat("VEC2", "v_obj")           # (object-table row, ray-visibility bits)
     info = gpu.types.GPUShaderCreateInfo()
-    info.push_constant("MAT4", "view_proj")
-    info.push_constant("VEC4", "eye")
-    info.push_constant("VEC4", "eye_axis")
-    info.push_constant("VEC4", "flags")
-    info.push_constant("VEC4", "origin")
-    info.sampler(0, "FLOAT_2D", "lut")
-    info.sampler(1, "FLOAT_2D", "objects")
-    for i in range(len(compiled.needs.images)):
-        info.sampler(2 + i, "FLOAT_2D", f"img{i}")
+    for kind, name in PUSH_CONSTANTS:
+        info.push_constant(kind, name)
+    for i, name in enumerate(_samplers(compiled)):
+        info.sampler(i, "FLOAT_2D", name)
     for i, (name, kind) in enumerate(ATTRIBUTES):
         info.vertex_in(i, kind, name)
     info.vertex_out(iface)
@@ -300,10 +366,17 @@ def _batch(draw):
 
 
 def upload_geometry(geometry):
-    """Make the GPU buffers of every draw now (what a cold frame uploads; a warm one finds them)."""
+    """Make the GPU buffers of every draw now (what a cold frame uploads; a warm one finds them),
+    and start the frame's ``geometry["warnings"]`` with the fallbacks already known among its
+    materials (:func:`rasterize` adds those it meets): a warm frame that rasterizes no view of a
+    material still says it renders flat."""
     for draw in geometry["draws"]:
         if draw.get("tris") is None:
             _batch(draw)
+    keys = {draw["material"].key for draw in geometry["draws"]}
+    with _LOCK:
+        known = {entry.warning for key, entry in _SHADERS.items() if key[0] in keys and entry.warning}
+    geometry["warnings"] = sorted(known)
 
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
@@ -320,7 +393,9 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
     the translation to the local origin); the returned positions are in the same local frame, as is ``eye`` (camera or light position);
     ``eye_axis`` is the viewing direction, used for the direction to the eye when ``ortho``.
     Returns a dict with ``textures`` (name → GPUTexture, names in :data:`TARGETS`) and, when
-    ``read``, the (h·w, 4) float32 arrays of every target plus the boolean ``covered`` mask.
+    ``read``, the (h·w, 4) float32 arrays of every target plus the boolean ``covered`` mask. A
+    material drawn with its flat fallback (:func:`_shader`) adds its warning to
+    ``geometry["warnings"]`` (shared with the subsets made after :func:`upload_geometry`).
     """
     import gpu
     from mathutils import Matrix
@@ -334,6 +409,7 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
     passes = [(False, TARGETS + (("emission",) if emission else ()))] + ([(True, MATERIAL_TARGETS)] if material else [])
     objects = _object_texture(geometry)
     origin = (*map(float, geometry.get("origin", (0.0, 0.0, 0.0))), 0.0)
+    warnings = geometry.setdefault("warnings", [])
     names, targets = [], []
     for raw, pass_names in passes:
         pass_targets = [gpu.types.GPUTexture((width, height), format="RGBA32F")
@@ -347,10 +423,11 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                 gpu.state.depth_mask_set(True)
                 gpu.state.face_culling_set("NONE")
                 for draw in geometry["draws"]:
-                    compiled = draw["material"]
-                    shader = _shader(compiled, raw, emission and not raw)
+                    entry = _shader(draw["material"], raw, emission and not raw)
+                    if entry.warning and entry.warning not in warnings:
+                        warnings.append(entry.warning)
                     batch = _batch(draw)
-                    shader.bind()
+                    entry.shader.bind()
                     values = {"view_proj": Matrix(np.asarray(view_proj, np.float64).tolist()),
                               "eye": (*map(float, eye), 1.0 if ortho else 0.0),
                               "eye_axis": (*map(float, eye_axis), 0.0),
@@ -358,14 +435,10 @@ def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, re
                                         *map(float, rsm if rsm is not None else (1.0, 1.0))),
                               "origin": origin}
                     samplers = {"lut": lut, "objects": objects}
-                    for i, ref in enumerate(compiled.needs.images):
+                    for i, ref in enumerate(entry.material.needs.images):     # none for a fallback
                         samplers[f"img{i}"] = _image_texture(geometry, ref.key)
-                    for name, value in (*values.items(), *samplers.items()):
-                        try:
-                            (shader.uniform_sampler if name in samplers else shader.uniform_float)(name, value)
-                        except ValueError:          # not in this variant (compiled out)
-                            pass
-                    batch.draw_instanced(shader, instance_start=0, instance_count=draw["count"])
+                    _bind(entry, values, samplers)
+                    batch.draw_instanced(entry.shader, instance_start=0, instance_count=draw["count"])
                 gpu.state.depth_test_set("NONE")
                 gpu.state.depth_mask_set(False)
         if raw:
