@@ -32,8 +32,9 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     time_budget_ms: FloatProperty(name="Budget (ms)", default=100.0, min=1.0,
                                   description="Shading time budget per frame")
     throughput: FloatProperty(name="Throughput (M pairs/s)", default=100.0, min=0.1,
-                              description="Pixel × VSGL pairs per second of this machine's backend "
-                                          "(bench/backends.py measures it); fixed, so K never flickers")
+                              description="Pixel × VSGL pairs per second of this machine's backend: a "
+                                          "render's pixels × VSGLs over its shading time (both printed "
+                                          "with its timings); fixed, so K never flickers")
     rsm_resolution: IntProperty(name="RSM Resolution", default=128, min=8, max=2048,
                                 description="Texels per side of each light's reflective shadow map")
     clustering: EnumProperty(name="Clustering", items=CLUSTER_ITEMS, default="importance")
@@ -59,7 +60,8 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                            "share one light's VSGL budget")
     emitter_pieces: IntProperty(name="Emitter Pieces", default=0, min=0, max=8,
                                 description="Pieces per side each area light and emissive patch is cut "
-                                            "into (0: by the near-field rule, docs/area_lights.md)")
+                                            "into (0: automatic — one for an ordinary area light, more "
+                                            "for a narrow Spread lighting surfaces close to it)")
     # default 0.45 by measurement: the ASG × SG product loses 8–25 % of a lobe as wide as
     # r ≥ 0.7 (bench/diffuse_emission.py --rough) and is 15 % high / 20 % low at r = 0.5 on the
     # material sweep's floor (30–60° / 10° elevation), where the BRDF at the light's axis is
@@ -77,12 +79,18 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     indirect_shadows: BoolProperty(name="Indirect Shadows", default=True,
                                    description="Bounce light stops at walls and casts soft shadows: "
                                                "a cube distance map per VSGL, filtered by its spread")
+    # the identifiers are older than the labels: shadow_resolution is the maps' size
+    # (visibility_resolution), shadow_scale the image resolution of the shadows (visibility_scale);
+    # kept, as saved files store them
     shadow_resolution: IntProperty(name="Shadow Map Size", default=32, min=8, max=256,
-                                   description="Side of each cube face of a VSGL's visibility map")
+                                   description="Texels per side of each of a visibility map's six cube "
+                                               "faces. All maps share one 16384² atlas: where Shadow Maps "
+                                               "of this size do not fit, fewer maps are shared by more VSGLs")
     shadow_maps: IntProperty(name="Shadow Maps", default=32, min=1, max=1024,
                              description="Visibility maps at most; more VSGLs share them (nearest "
-                                         "centres, power-weighted)")
-    shadow_scale: EnumProperty(name="Shadow Resolution", items=[
+                                         "centres, power-weighted); each map costs six draws of the scene")
+    shadow_scale: EnumProperty(name="Shadow Resolution", description="Image resolution the indirect "
+                               "shadows are evaluated at (the maps' own is Shadow Map Size)", items=[
         ("1", "Full", "Visibility at every pixel"),
         ("2", "Half", "Per 2×2 block, upsampled along depth and normals"),
         ("4", "Quarter", "Per 4×4 block, upsampled along depth and normals"),
@@ -118,7 +126,10 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
 
 class VSGLLightSettings(bpy.types.PropertyGroup):
     cast_indirect: BoolProperty(name="Casts VSGL Indirect", default=True,
-                                description="Build an RSM and VSGLs for this light")
+                                description="Build an RSM and VSGLs for this light. Off, VSGL leaves the "
+                                            "light out altogether: no bounce light from it, and no direct "
+                                            "light in VSGL's own direct path either (an EEVEE twin still "
+                                            "lights with it)")
 
 
 CLASSES = (VSGLSceneSettings, VSGLLightSettings)

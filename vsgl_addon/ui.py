@@ -117,9 +117,8 @@ class DATA_PT_vsgl_light(VSGLPanel, bpy.types.Panel):
         return super().poll(context) and context.light is not None
 
     def draw(self, context):
+        # every light type Blender 5 has casts VSGL light (scene/lights.SUPPORTED): no note needed
         self.layout.prop(context.light.vsgl, "cast_indirect")
-        if context.light.type not in {"SPOT", "POINT", "SUN", "AREA"}:
-            self.layout.label(text="Only spot, point, sun and area lights cast VSGL indirect", icon="INFO")
 
 
 CLASSES = (RENDER_PT_vsgl, RENDER_PT_vsgl_viewport, DATA_PT_vsgl_light)
