@@ -61,5 +61,5 @@ def test_clamp_is_deterministic_and_shrinks_with_the_map_size():
     fit = cvis.build_maps(vs, resolution=256, max_maps=cvis.atlas_capacity(256))   # the same rule
     np.testing.assert_array_equal(a.index, fit.index)
     np.testing.assert_array_equal(a.variance, fit.variance)
-    counts = [cvis.build_maps(vs, resolution=r, max_maps=1024).count for r in (192, 208, 224, 240, 256)]
-    assert counts == sorted(counts, reverse=True) and counts[0] == 1024 and counts[-1] < 1024
+    counts = [cvis.build_maps(vs, resolution=r, max_maps=1024).count for r in (224, 240)] + [a.count]
+    assert counts == [_most_that_fit(r) for r in (224, 240, 256)] and counts == sorted(counts, reverse=True)
