@@ -338,6 +338,7 @@ class SceneCache:
         self.images = {}          # image key → (pixels, digest)
         self.views = {}           # light views of the last frame (reuse.py)
         self.world = {}           # the world map's SH and textures (pipeline._world)
+        self.world_source = {}    # the world's suns and radiance map by content (scene/world.export_world)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
 
@@ -450,11 +451,12 @@ class SceneCache:
                                       object_row(obj, inst, matrix, mesh.texspace)))
 
     def image(self, ref):
-        """(pixels, digest) of a material image, read once until an update drops it."""
+        """(pixels, digest) of an image as ``ref`` reads it (8-bit sRGB kept encoded for the
+        material raster, decoded for the world), read once until an update drops it."""
         from .export import image_pixels
         if ref.key not in self.images or ref.image.source in ("SEQUENCE", "MOVIE"):
             # a sequence or movie shows another frame without an update: read every frame
-            px = image_pixels(ref.image)
+            px = image_pixels(ref.image, keep_srgb=ref.srgb_bytes)
             self.images[ref.key] = (px, content_digest(px))
         return self.images[ref.key]
 

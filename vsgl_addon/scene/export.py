@@ -46,8 +46,8 @@ class SceneSnapshot:
     cache: object = None
     #: image key → a hash of its pixels (the light views' reuse, reuse.py)
     image_digests: dict = field(default_factory=dict)
-    #: the world's radiance map (scene/world.world_radiance) where the VSGL direct path lights
-    #: with it, else None, and the key naming it by content
+    #: the world's radiance map (scene/world.export_world; read-only, shared with the scene cache) where the
+    #: VSGL direct path lights with it, else None, and the key naming it by content
     world: np.ndarray | None = None
     world_key: tuple | None = None
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -259,9 +259,7 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
             if ref.key not in images:
                 images[ref.key], digests[ref.key] = cache.image(ref)
     lights, light_warnings = export_lights(depsgraph)
-    from .nodes.image import ImageRef
-    suns, world_warnings, radiance, world_key = export_world(scene, world_samples,
-                                                             lambda img: cache.image(ImageRef(img)), world)
+    suns, world_warnings, radiance, world_key = export_world(scene, world_samples, cache, world)
     lights += suns
     warnings += light_warnings + world_warnings
     camera, camera_warning = camera_view(depsgraph, scene.camera, width, height, region)
@@ -330,12 +328,14 @@ def _srgb_to_linear(c):
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-def image_pixels(img):
+def image_pixels(img, *, keep_srgb):
     """Scene-linear, alpha-associated RGBA float32 pixels of an image (rows bottom-to-top, as
     ``image.pixels``), as Cycles holds them for interpolation (scene/image.cpp): byte images tagged
-    sRGB (or another display space) are decoded; Non-Color, Raw and linear spaces are read as
-    they are; float images are already scene linear. Straight alpha is associated; Channel
-    Packed keeps colour and alpha apart; alpha mode None reads alpha 1."""
+    sRGB (or another display space) are decoded — but with ``keep_srgb`` 8-bit sRGB pixels stay
+    encoded, for the material raster to decode after interpolation as Cycles does
+    (scene/nodes/image.ImageRef.srgb_bytes); the world, read per pixel, takes them decoded. Non-Color,
+    Raw and linear spaces are read as they are; float images are already scene linear. Straight
+    alpha is associated; Channel Packed keeps colour and alpha apart; alpha mode None reads alpha 1."""
     w, h = img.size
     if w == 0 or h == 0:
         return np.array([[[1.0, 0.0, 1.0, 1.0]]], np.float32)       # Cycles' missing-image magenta
@@ -349,7 +349,7 @@ def image_pixels(img):
         px = np.concatenate([rgb, a], -1)
     px = px.copy()
     cs = img.colorspace_settings.name
-    if not img.is_float and cs != "sRGB" and not _is_linear_space(cs):
+    if not img.is_float and not (keep_srgb and cs == "sRGB") and not _is_linear_space(cs):
         px[..., :3] = _srgb_to_linear(px[..., :3])
     if img.alpha_mode == "NONE":
         px[..., 3] = 1.0
