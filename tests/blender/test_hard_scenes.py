@@ -211,7 +211,7 @@ def test_back_facing_custom_normals(demo_scene, tmp_path):
     assert np.array_equal(got["Normal"][~floor], base["Normal"][~floor])
 
 
-@pytest.mark.xfail(strict=True, reason="gpu/raster.py:72-76 turns the shading normal to the eye's side by the "
+@pytest.mark.xfail(strict=True, reason="gpu/raster.py:83-85 turns the shading normal to the eye's side by the "
                    "interpolated normal, not the face's side: a front face's custom normal facing away is "
                    "flipped (Normal pass −n; EEVEE and Cycles keep n), so the floor is lit and bounces light "
                    "as if it faced up (floor 0.18 of its default indirect, Cycles 0.019; the rest 0.83, Cycles 0.35)")
