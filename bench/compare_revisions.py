@@ -4,10 +4,11 @@
 
 For a change that should not alter images (a refactor, the scene cache): checks the old revision
 out into a temporary git worktree, renders the demo scene, the room, ``open_room`` and a field of
-linked-duplicate pebbles (bench/scale_scene.py) with both trees' ``export_scene`` + ``run_frame``
-(GLSL and numpy backends, engine defaults), each tree in its own process, and prints per pass
-whether the images are bit-identical, and else the largest difference over the largest value and
-the relative L2 difference.
+linked-duplicate pebbles (bench/scale_scene.py), the Cornell box lit by its emissive panel and the
+area-lit room (bench/area_scenes.py) with both trees' ``export_scene`` + ``run_frame`` (GLSL and
+numpy backends at the engine defaults, the VSGL direct path on both, and the brute-force oracle),
+each tree in its own process, and prints per pass whether the images are bit-identical, and else
+the largest difference over the largest value and the relative L2 difference.
 """
 import argparse
 import os
@@ -19,6 +20,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PASSES = ("VSGL Diffuse", "VSGL Glossy", "Depth", "Normal")
+DIRECT_PASSES = PASSES + ("VSGL Direct", "Combined")
 
 
 def render(root, out, w, h):
@@ -35,22 +37,31 @@ def render(root, out, w, h):
     from vsgl_addon.demo import build_demo_scene
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import FrameSettings, run_frame
+    try:
+        from vsgl_addon.frame import FrameSettings, run_frame
+    except ImportError:                                    # trees before the frame package
+        from vsgl_addon.pipeline import FrameSettings, run_frame
     from vsgl_addon.scene.export import export_scene
-    sys.path.insert(0, os.path.join(ROOT, "bench"))       # this tree's pebbles (older trees lack them)
+    sys.path.insert(0, os.path.join(ROOT, "bench"))       # this tree's scenes (older trees lack some)
+    import area_scenes
     from scale_scene import build_scale_scene
     res = {}
     cases = {"demo": lambda: build_demo_scene(width=w, height=h), "room": lambda: build_room(w, h),
              "open_room": lambda: scenes.build("open_room", w, h),
-             "pebbles": lambda: build_scale_scene(10000, 10, w, h)[0]}
+             "pebbles": lambda: build_scale_scene(10000, 10, w, h)[0],
+             "cornell_emissive": lambda: area_scenes.cornell(w, h), "area_room": lambda: area_scenes.room(w, h)}
+    runs = {"glsl": (dict(backend="glsl"), PASSES), "numpy": (dict(backend="numpy"), PASSES),
+            "glsl_direct": (dict(backend="glsl", direct=True), DIRECT_PASSES),
+            "numpy_direct": (dict(backend="numpy", direct=True), DIRECT_PASSES),
+            "reference": (dict(indirect="reference", rsm_resolution=32, visibility="off"), PASSES)}
     for name, build in cases.items():
         scene = build()
         with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-            snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h)
-        for backend in ("glsl", "numpy"):
-            r = call_with_gpu_context(lambda: run_frame(snap, rasterize, FrameSettings(backend=backend)))
-            for k in PASSES:
-                res[f"{name}/{backend}/{k}"] = np.asarray(r.passes[k])
+            snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h, None, 4, world=True)
+        for run, (kw, names) in runs.items():
+            r = call_with_gpu_context(lambda: run_frame(snap, rasterize, FrameSettings(**kw)))
+            for k in names:
+                res[f"{name}/{run}/{k}"] = np.asarray(r.passes[k])
     np.savez(out, **res)
 
 

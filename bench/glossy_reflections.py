@@ -44,7 +44,7 @@ import room_scene  # noqa: E402
 import scenes  # noqa: E402
 from run import frame_runner, to_image_rows  # noqa: E402
 from vsgl_addon.core.metrics import relmse  # noqa: E402
-from vsgl_addon.pipeline import FrameSettings  # noqa: E402
+from vsgl_addon.frame import FrameSettings  # noqa: E402
 from vsgl_addon.scene.export import export_scene  # noqa: E402
 
 W, H = 160, 90
@@ -77,7 +77,7 @@ def components(res):
 def run_scene(name, args, tmp):
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import run_frame
+    from vsgl_addon.frame import run_frame
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = build(name)
     if bpy.context.window is not None:
@@ -130,7 +130,7 @@ def timing(args, cases=TIMED):
     pg2015 and planar at the default settings per (scene, width, height), with the stages."""
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import run_frame
+    from vsgl_addon.frame import run_frame
     rows = []
     global W, H
     for name, w, h in cases:

@@ -70,7 +70,7 @@ def accuracy(w, h, samples, tmp):
     import textured_scene
     from run import cycles_reference, frame_runner, to_image_rows
     from vsgl_addon.core.metrics import relmse
-    from vsgl_addon.pipeline import FrameSettings
+    from vsgl_addon.frame import FrameSettings
     scene = textured_scene.build(w, h)
     if bpy.context.window is not None:
         bpy.context.window.scene = scene
@@ -93,7 +93,7 @@ def cost(w, h, subdivide, repeats):
     import textured_scene
     from vsgl_addon.gpu import raster
     from vsgl_addon.gpu.context import call_with_gpu_context
-    from vsgl_addon.pipeline import FrameSettings, run_frame
+    from vsgl_addon.frame import FrameSettings, run_frame
     scene = textured_scene.build(w, h, subdivide=subdivide)
     t = time.perf_counter()
     snap = _snapshot(scene, w, h)

@@ -139,7 +139,7 @@ def frame_runner(snapshot):
     as the engine runs it)."""
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import frame_buffers, run_frame
+    from vsgl_addon.frame import frame_buffers, run_frame
 
     def run(settings, frames, with_stats=False):
         results = call_with_gpu_context(
@@ -164,7 +164,7 @@ def run_scene(name, args, tmp):
     import bpy
     import scenes
     from vsgl_addon.core import reference
-    from vsgl_addon.pipeline import FrameSettings
+    from vsgl_addon.frame import FrameSettings
     from vsgl_addon.scene.export import export_scene
 
     w, h = (480, 270) if args.full else (160, 90)

@@ -39,8 +39,8 @@ def main():
     import scenes
     from run import cycles_reference, frame_runner, to_image_rows
     from vsgl_addon.core.metrics import relmse
-    from vsgl_addon.light_views import rsm_faces
-    from vsgl_addon.pipeline import QUALITY_PRESETS, FrameSettings
+    from vsgl_addon.frame.views import rsm_faces
+    from vsgl_addon.frame import QUALITY_PRESETS, FrameSettings
     from vsgl_addon.scene.export import export_scene
 
     w, h = 160, 90
@@ -117,7 +117,7 @@ def culling_rows(scene, name, frames, out):
     from run import frame_runner
     from vsgl_addon.core.metrics import relmse
     from vsgl_addon.core.shading import DEFAULT_MODEL, MODELS
-    from vsgl_addon.pipeline import FrameSettings
+    from vsgl_addon.frame import FrameSettings
     from vsgl_addon.scene.export import export_scene
     w, h = CULL_SIZE
     with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):

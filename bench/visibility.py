@@ -42,7 +42,7 @@ def run_scene(name, w, h, brute, tmp):
     import scenes
     from vsgl_addon.core import reference
     from vsgl_addon.core.metrics import relmse
-    from vsgl_addon.pipeline import FrameSettings, occluders
+    from vsgl_addon.frame import FrameSettings, occluders
     from vsgl_addon.scene.export import export_scene
     scene = scenes.build(name, w, h)
     with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):

@@ -34,7 +34,7 @@ def measure(name, w, h, repeats):
     import scenes
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import FrameSettings, run_frame
+    from vsgl_addon.frame import FrameSettings, run_frame
     from vsgl_addon.scene.export import export_scene
     scene = scenes.build(name, w, h)
     with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
@@ -71,7 +71,7 @@ def proxy_check():
     from vsgl_addon.demo import _material, _sphere
     from vsgl_addon.gpu.context import call_with_gpu_context
     from vsgl_addon.gpu.raster import rasterize
-    from vsgl_addon.pipeline import FrameSettings, run_frame
+    from vsgl_addon.frame import FrameSettings, run_frame
     from vsgl_addon.scene.export import export_scene
     w, h = 160, 90
     scene = scenes.build("open_room", w, h)

@@ -2,7 +2,7 @@
 import bpy
 from bpy.props import StringProperty
 
-from ..vsgl_addon import buffers_exr, pipeline
+from ..vsgl_addon import buffers_exr, frame
 from ..vsgl_addon.properties import frame_settings, world_samples
 from ..vsgl_addon.scene.export import export_scene
 
@@ -30,7 +30,7 @@ class VSGL_OT_export_buffers(bpy.types.Operator):
         w, h = render_size(scene)
         snapshot = export_scene(context.evaluated_depsgraph_get(), w, h, world_samples=world_samples(scene))
         origin, gbuf, rsms = call_with_gpu_context(
-            lambda: pipeline.frame_buffers(snapshot, rasterize, frame_settings(scene)))
+            lambda: frame.frame_buffers(snapshot, rasterize, frame_settings(scene)))
         if gbuf is None and not rsms:
             self.report({"ERROR"}, "Nothing to export: the scene has no camera and no VSGL-casting light")
             return {"CANCELLED"}

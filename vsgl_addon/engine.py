@@ -1,4 +1,4 @@
-"""The VSGL ``RenderEngine``: thin — it delegates to export → pipeline (raster, VSGL, shading) →
+"""The VSGL ``RenderEngine``: thin — it delegates to export → frame (raster, VSGL, shading) →
 passes, and reports progress, stats and errors. Never calls ``bpy.ops`` and never writes
 ``bpy.data``: under F12 ``update()`` and ``render()`` run on the render job's thread while the UI
 goes on (screen_render.cc render_startjob, run by wm_jobs.cc do_job_thread). ``render()`` reads
@@ -16,7 +16,7 @@ import numpy as np
 
 from . import backend, eevee_twin
 from .memory import FrameMemory
-from .pipeline import run_frame
+from .frame import run_frame
 from .properties import frame_settings, world_samples
 from .scene.cache import free_released, release_render_cache, render_cache
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
@@ -186,7 +186,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
             depth = passes.get("Depth")
             # no raster (black frame): nothing covered
             covered = depth[:, 0] < 1e10 if depth is not None else np.zeros(n, bool)
-            # derived passes (pipeline.Passes) first, so the arrays they are formed from still exist
+            # derived passes (frame/output.Passes) first, so the arrays they are formed from still exist
             for p in sorted(rl.passes, key=lambda q: q.name not in ("Combined", "VSGL Indirect")):
                 arr = passes.get(p.name)
                 if arr is None:

@@ -156,9 +156,9 @@ def world_samples(scene):
 
 
 def frame_settings(scene, quality=None):
-    """Scene properties → :class:`pipeline.FrameSettings` (quality presets resolved here);
+    """Scene properties → :class:`frame.FrameSettings` (quality presets resolved here);
     ``quality``: a preset instead of the scene's (the viewport's)."""
-    from .pipeline import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
+    from .frame import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
     s = scene.vsgl
     rsm, clustering, count = s.rsm_resolution, s.clustering, s.vsgl_count
     quality = s.quality if quality in (None, "RENDER") else quality

@@ -10,12 +10,12 @@
 * **Progressive.** After any change (view, scene, settings) the first image is coarse (a
   fraction of the resolution, a quarter of the VSGLs, no indirect shadows: :func:`steps`); the
   refined image follows on the next redraw, which the engine asks for with ``tag_redraw``. Each
-  step keeps its own light views (pipeline.run_frame ``store``), so a light move re-renders only
+  step keeps its own light views (frame.run_frame ``store``), so a light move re-renders only
   that light's RSM faces in both, and a camera move none.
 * **Direct light of its own.** EEVEE cannot be layered under a Python engine
   (viewport-and-lights.md §1.6), so the image is the VSGL direct path: lights shadowed by their
   RSM depths, the world as ambient light and background, emission, plus the VSGL indirect term
-  (pipeline.run_frame with ``direct`` and ``present``).
+  (frame.run_frame with ``direct`` and ``present``).
 * **The shading popover.** With *Scene Lights* off the scene's lights cast nothing (the world
   still does); with *Scene World* off a uniform grey world of :data:`STUDIO_RADIANCE` × the
   popover's studio-light strength stands in for the HDRI Blender shows there.
@@ -132,7 +132,7 @@ class ViewportSession:
     def render(self, view, plan, step, should_stop=None):
         """Render refinement step ``step`` of ``plan`` for ``view`` (GPU context required)."""
         from .gpu.raster import rasterize
-        from .pipeline import run_frame
+        from .frame import run_frame
         scale, settings = plan[step]
         while len(self.stores) < len(plan):
             self.stores.append({})

@@ -11,7 +11,7 @@ def core_mods():
     import importlib
     base = "bl_ext.user_default.vsgl.vsgl_addon"
     return {n: importlib.import_module(f"{base}.{n}") for n in
-            ("buffers_exr", "core.shading", "core.vsgl", "core.reference", "pipeline", "scene.export")}
+            ("buffers_exr", "core.shading", "core.vsgl", "core.reference", "frame", "scene.export")}
 
 
 def exported(scene, tmp_path):
@@ -62,7 +62,7 @@ def test_reference_render_is_the_brute_force_sum(demo_scene, tmp_path):
     # with indirect shadows on (the default) the reference ray casts every pair against the scene
     with bpy.context.temp_override(scene=demo_scene, view_layer=demo_scene.view_layers[0]):
         snap = m["scene.export"].export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
-    occ = m["pipeline"].occluders(snap, origin)
+    occ = m["frame"].occluders(snap, origin)
     want = sum(m["core.reference"].vpl_brute_force(gbuf, r, occluders=occ).total for r in rsms)
     s.indirect = "REFERENCE"
     got = rendered_indirect(demo_scene, tmp_path / "ref.exr")

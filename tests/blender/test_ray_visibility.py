@@ -49,7 +49,7 @@ def test_hidden_object_casts_no_such_bounce(room, tmp_path, hidden, gone, kept):
     got = {e: means(room, tmp_path / f"{e}h", e) for e in ("VSGL", "CYCLES")}
     assert base["VSGL"][gone] > 0 and base["CYCLES"][gone] > 0
     assert got["VSGL"][gone] == 0.0                                  # the wall was the only source
-    # the same light, clustered with half the budget (pipeline.receiver_faces splits it by class):
+    # the same light, clustered with half the budget (frame/drawlist.receiver_faces splits it by class):
     # the planar model's boxes follow the clusters (measured 1.7 % on the glossy term, 0.1 % with
     # the paper's balls)
     assert got["VSGL"][kept] == pytest.approx(base["VSGL"][kept], rel=2.5e-2)

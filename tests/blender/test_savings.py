@@ -8,7 +8,7 @@ bpy = pytest.importorskip("bpy")
 
 def pipeline():
     import importlib
-    return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon.pipeline")
+    return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon.frame")
 
 
 def test_fitted_rsm_texels_land_on_lit_geometry(demo_scene):
@@ -46,7 +46,7 @@ def test_point_light_faces_that_see_nothing_are_culled(demo_scene):
     with bpy.context.temp_override(scene=demo_scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
     lo, hi = snap.bounds()
-    from bl_ext.user_default.vsgl.vsgl_addon.light_views import rsm_faces
+    from bl_ext.user_default.vsgl.vsgl_addon.frame.views import rsm_faces
     assert len(rsm_faces(snap, 0.5 * (lo + hi), 32, fit=False)) == 6
     fitted = rsm_faces(snap, 0.5 * (lo + hi), 32, fit=True)
     assert len(fitted) < 6                                 # nothing above the light: +Z culled

@@ -43,8 +43,8 @@ def snapshot_of(pkg, name, wall=0.1):
 
 def frame(pkg, snap, **kw):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
-    st = pkg.pipeline.FrameSettings(rsm_resolution=64, clustering="importance", vsgl_count=64, **kw)
-    img = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
+    st = pkg.frame.FrameSettings(rsm_resolution=64, clustering="importance", vsgl_count=64, **kw)
+    img = gpu_call(lambda: pkg.frame.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
     assert np.isfinite(img).all() and (img >= 0).all()
     return np.asarray(img, np.float64).reshape(H, W, 3)[::-1].reshape(-1, 3)
 
@@ -72,8 +72,8 @@ def test_shadows_follow_the_ray_cast_brute_force(pkg):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
     metrics = importlib.import_module(f"{pkg.__name__}.core.metrics")
     snap = snapshot_of(pkg, "occluded")
-    st = pkg.pipeline.FrameSettings(rsm_resolution=32, indirect="reference")
-    ref = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
+    st = pkg.frame.FrameSettings(rsm_resolution=32, indirect="reference")
+    ref = gpu_call(lambda: pkg.frame.run_frame(snap, rasterize, st)).passes["VSGL Indirect"]
     ref = np.asarray(ref, np.float64).reshape(H, W, 3)[::-1].reshape(-1, 3)
     on = frame(pkg, snap, backend="glsl")
     off = frame(pkg, snap, backend="glsl", visibility="off")
@@ -210,10 +210,10 @@ def test_convex_room_skips_visibility(pkg):
     frame pays nothing for shadows and its image is the unshadowed one, bit for bit."""
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
     snap = snapshot_of(pkg, "open_room")
-    st = pkg.pipeline.FrameSettings(rsm_resolution=32, clustering="importance", vsgl_count=32, backend="glsl")
-    on = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st))
+    st = pkg.frame.FrameSettings(rsm_resolution=32, clustering="importance", vsgl_count=32, backend="glsl")
+    on = gpu_call(lambda: pkg.frame.run_frame(snap, rasterize, st))
     assert on.stats["visibility"].startswith("skipped")
     assert "visibility maps" not in on.timings
     st.visibility = "off"
-    off = gpu_call(lambda: pkg.pipeline.run_frame(snap, rasterize, st))
+    off = gpu_call(lambda: pkg.frame.run_frame(snap, rasterize, st))
     np.testing.assert_array_equal(on.passes["VSGL Indirect"], off.passes["VSGL Indirect"])

@@ -1,8 +1,8 @@
-"""Area emitters (core/lights.py, light_views._emitter_faces) against float64 quadrature."""
+"""Area emitters (core/lights.py, projection.emitter_faces) against float64 quadrature."""
 import numpy as np
 import pytest
 
-from vsgl_addon import light_views
+from vsgl_addon.frame import projection
 from vsgl_addon.core import lights as L
 
 
@@ -124,7 +124,7 @@ def test_emitter_faces_cover_its_hemisphere_once(spread):
     corners = np.array([[x, y, z] for x in (-5, 5) for y in (-5, 5) for z in (-5, 5)], float)
     n = 256
     total = 0.0
-    for f in light_views._emitter_faces(light, eye, corners):
+    for f in projection.emitter_faces(light, eye, corners):
         inv = np.linalg.inv(f["view_proj"])
         t = (np.arange(n) + 0.5) / n * 2.0 - 1.0
         x, y = np.meshgrid(t, t)

@@ -108,7 +108,7 @@ def spread_profile(cos_theta, spread):
 def area_texel_flux(positions, eye, emit_axis, face_axis, fov, resolution, radiance_area, spread,
                     window=1.0, near=None):
     """Incident flux (RGB) of the texels of one perspective RSM face of an area emitter piece,
-    rasterized from ``eye`` (the piece's centre unless moved, emitters.py).
+    rasterized from ``eye`` (the piece's centre unless moved, frame/emitters.py).
 
     Far field: the piece (area A, radiance L, normal ``emit_axis``) is a point at the eye of
     radiant intensity ``I(θ) = L·A·cos θ·g(θ)`` (viewport-and-lights.md §3.1), θ between the ray

@@ -499,7 +499,7 @@ def _cell_keys(v, lo, cell, span):
 def mesh_area(vertices, tris, samples=65536):
     """An indexed mesh's total area, from every k-th triangle (k = T / ``samples``, rounded up)
     scaled by T / their count: exact for meshes of at most ``samples`` triangles, a deterministic
-    estimate for larger ones (the caster proxy's first cell, pipeline.casters)."""
+    estimate for larger ones (the caster proxy's first cell, frame/casters.casters)."""
     tris = np.asarray(tris).reshape(-1, 3)
     if len(tris) == 0:
         return 0.0
@@ -513,7 +513,7 @@ def mesh_proxy(vertices, tris, cell):
     """:func:`caster_proxy` of an indexed mesh (vertices (V, 3), tris (T, 3)), in its own
     coordinates: ``(vertices (C, 3) float64, tris (M, 3))``, the cells' mean vertices and the
     triangles that span three cells, each set of three cells once, in first-seen order. A mesh
-    is clustered once per cell size, whatever number of instances draws it (pipeline). Vertices
+    is clustered once per cell size, whatever number of instances draws it (frame/casters.py). Vertices
     and triangles are mapped in chunks of :data:`PROXY_CHUNK`: memory stays O(V) int32 + the
     result (a 10 M-triangle mesh in one sort and inverse took 200 MB more)."""
     v = np.asarray(vertices)

@@ -96,7 +96,7 @@ class VSGLSet:
     variance_floor: float = 0.0
     stats: dict = field(default_factory=dict)
     #: (K, 2) factors on the receivers' diffuse and glossy terms (0 where the texels' objects are
-    #: hidden from those rays, pipeline.receiver_faces); None: 1
+    #: hidden from those rays, frame/drawlist.receiver_faces); None: 1
     receivers: np.ndarray | None = None
     #: (K,) ``δ = max over the cluster's texels of (y − μ)·n̄`` ≥ 0: how far the mean lies below
     #: the cluster's outermost texel along its mean surface normal (convex clusters: inside the

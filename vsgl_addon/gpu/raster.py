@@ -40,7 +40,7 @@ PUSH_CONSTANTS = (("MAT4", "view_proj"), ("VEC4", "eye"), ("VEC4", "eye_axis"), 
 _VERT = """
 /* the instance's row of the object table (flags.x: the draw's first row; gl_InstanceID counts
  * from 0 whatever instance_start is): texels OBJECT_TEXELS … +2 the object → frame-local matrix,
- * +3 … +5 the normal matrix, +6 (ray-visibility bits, handedness) (pipeline.instance_table) */
+ * +3 … +5 the normal matrix, +6 (ray-visibility bits, handedness) (frame/drawlist.instance_table) */
 vec4 instance_texel(int row, int i)
 {
   return texelFetch(objects, ivec2(OBJECT_TEXELS + i, row), 0);
@@ -154,11 +154,11 @@ void main()
 """
 TARGETS = ("position", "normal", "albedo", "spec", "fresnel")
 #: the raw Principled inputs (core.principled.Principled.packed; m3.w the closure's weight), for
-#: the oracles' read-back, and the emitted radiance (emitters.py measures emissive patches with it)
+#: the oracles' read-back, and the emitted radiance (frame/emitters.py measures emissive patches with it)
 MATERIAL_TARGETS = ("m0", "m1", "m2", "m3", "emission")
 ATTRIBUTES = (("pos", "VEC3"), ("nor", "VEC3"), ("uv0", "VEC2"), ("uv1", "VEC2"), ("col0", "VEC4"),
               ("col1", "VEC4"), ("tan", "VEC4"))
-#: texels per row of the raster's object table (pipeline.instance_table)
+#: texels per row of the raster's object table (frame/drawlist.instance_table)
 TABLE_TEXELS = OBJECT_TEXELS + 7
 
 
@@ -381,7 +381,7 @@ def upload_geometry(geometry):
 
 def rasterize(geometry, view_proj, width, height, eye, eye_axis, ortho=False, read=True, rsm=None,
               material=False, receiver_class=0, emission=False):
-    """Draw ``geometry`` (pipeline._geometry's draw list) with ``view_proj``.
+    """Draw ``geometry`` (frame/drawlist.geometry) with ``view_proj``.
 
     ``rsm``: None for the camera, else the (diffuse, glossy) factors of the face's light (an RSM
     face writes texel weights) — and only the texels of objects whose diffuse/glossy ray

@@ -337,7 +337,7 @@ class SceneCache:
         self.materials = {}       # material name (None: no material) → CompiledMaterial
         self.images = {}          # image key → (pixels, digest)
         self.views = {}           # light views of the last frame (reuse.py)
-        self.world = {}           # the world map's SH and textures (pipeline._world)
+        self.world = {}           # the world map's SH and textures (frame/direct.world_light)
         self.world_source = {}    # the world's suns and radiance map by content (scene/world.export_world)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)

@@ -107,7 +107,7 @@ class SceneSnapshot:
 
     def window_proxy(self):
         """Per-corner world positions (T·3, 3) of triangles that hold every triangle of the
-        scene, for fitting the RSM windows (light_views.fit_window): a mesh of at most
+        scene, for fitting the RSM windows (frame/views.fit_window): a mesh of at most
         :data:`WINDOW_EXACT_TRIANGLES` as it is, a larger one as its object-space box (12
         triangles) — all boxes when the exact ones would exceed :data:`WINDOW_BUDGET`."""
         if "window" not in self._memo:

@@ -119,7 +119,7 @@ Bsdf bsdf_none()
 }
 
 /* an Emission shader: reflects nothing; emits radiance Color·Strength W/(m²·sr) on both sides
- * (Cycles' emission closure; an emissive patch, emitters.py) */
+ * (Cycles' emission closure; an emissive patch, frame/emitters.py) */
 Bsdf bsdf_emission(vec3 color, float strength)
 {
   Bsdf b = bsdf_none();

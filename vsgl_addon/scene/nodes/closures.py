@@ -3,7 +3,7 @@ BSDF model uses, Diffuse, Glossy, Metallic and Emission, and the Mix and Add Sha
 closures' parameters blended by weight, bsdf_blend: an approximation unless both sides are the
 same closure or one side reflects nothing). Emission (the Emission shader, the Principled's
 Emission Color × Strength) is carried as radiance beside the closure: emissive faces become
-VSGL light sources (emitters.py)."""
+VSGL light sources (frame/emitters.py)."""
 from .registry import handler
 
 

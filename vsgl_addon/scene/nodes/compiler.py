@@ -97,7 +97,7 @@ class CompiledMaterial:
     @property
     def emits(self):
         """Whether the material can emit light (an Emission closure or a Principled emission that
-        is not constant zero): its faces are candidates for emissive patches (emitters.py)."""
+        is not constant zero): its faces are candidates for emissive patches (frame/emitters.py)."""
         return "bsdf_emission(" in self.source or ".emission = " in self.source
 
 

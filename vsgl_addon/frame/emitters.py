@@ -2,7 +2,7 @@
 
 An area emitter radiates ``L·g(θ)`` W/(m²·sr) from one side of its area A (Cycles' area light,
 viewport-and-lights.md §3.1); far away it is a point of intensity ``I(θ) = L·A·cos θ·g(θ)``, and
-its RSM is a hemicube at its centre (light_views._emitter_faces, core.lights.area_texel_flux).
+its RSM is a hemicube at its centre (projection.emitter_faces, core.lights.area_texel_flux).
 Close to a large emitter that point is wrong: each texel's flux is integrated over the emitter's
 rectangle instead (core.lights.near_field_flux, exact at any distance for a Lambertian emitter).
 A narrow spread has no such form, so such an emitter is cut into k×k stratified pieces of area
@@ -26,9 +26,12 @@ import dataclasses
 
 import numpy as np
 
-from .core import lights as core_lights
-from .core.numerics import normalize
-from .light_views import emitter_frame, face_flux, light_faces, look_at, orthographic, translate
+from ..core import lights as core_lights
+from ..core.numerics import normalize
+from .drawlist import raster_face, subset_geometry
+from .lights import LUMINANCE, face_flux, far_field_piece, kind_of
+from .projection import look_at, orthographic, translate
+from .views import light_faces
 
 
 #: an emissive patch carrying less than this share of all the sources' power is skipped
@@ -39,13 +42,12 @@ MAX_MEASURED = 64
 #: texels a side of the near-field probe and of a patch's emission measurement
 PROBE_RESOLUTION = 32
 MEASURE_RESOLUTION = 64
-LUMINANCE = np.array([0.21263912, 0.71516913, 0.07219276])
 
 
 def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     """The snapshot with its area lights cut into pieces and its emissive patches added as area
     emitters; ``(snapshot, messages)``. ``raster`` is gpu.raster.rasterize, ``geometry`` the
-    frame's (pipeline._geometry); ``pieces_per_side`` overrides the near-field rule."""
+    frame's (drawlist.geometry); ``pieces_per_side`` overrides the near-field rule."""
     messages = []
     patches, unmeasured = emissive_patches(snapshot, raster, geometry, origin)
     if unmeasured:
@@ -77,34 +79,21 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
         if light["type"] == "AREA":
             light = dict(light)
             k = pieces_per_side or near_field_k(light, snapshot, raster, geometry, origin, fit)
-            light["pieces"] = pieces(light, k)
+            light["pieces"] = kind_of(light).pieces(light, k)
         out.append(light)
     return dataclasses.replace(snapshot, lights=out), messages
 
 
 def source_power(light, snapshot):
-    """A light's emitted power (luminance, W) for the weak-emitter rule: 4πI for point and spot
-    (the spot as if uncut), E·πR² for a sun over the scene's bounding sphere, πLA for an area."""
-    if light["type"] == "SUN":
-        lo, hi = snapshot.bounds()
-        r = 0.5 * float(np.linalg.norm(hi - lo))
-        return float(LUMINANCE @ light["irradiance"]) * np.pi * r * r
-    if light["type"] == "AREA":
-        return float(LUMINANCE @ light["radiance"]) * np.pi * light["area"]
-    return float(LUMINANCE @ light["intensity"]) * 4.0 * np.pi
-
-
-def _far_field_piece(light):
-    return {"position": np.asarray(light["position"], float), "k": 1, "area": light["area"],
-            "radiance_area": np.asarray(light["radiance"], float) * light["area"]}
+    """A light's emitted power (luminance, W) for the weak-emitter rule (its kind's ``power``)."""
+    return kind_of(light).power(light, snapshot)
 
 
 def probe(light, snapshot, raster, geometry, origin, fit=True):
     """(distances, flux weights) of the texels an emitter's far-field RSM at its centre lights,
     rasterized at :data:`PROBE_RESOLUTION` (the near-field rules' evidence)."""
-    from .pipeline import raster_face
     dist, weight = [np.zeros(0)], [np.zeros(0)]
-    for face in light_faces(dict(light, pieces=[_far_field_piece(light)]), snapshot, origin, PROBE_RESOLUTION, fit):
+    for face in light_faces(dict(light, pieces=[far_field_piece(light)]), snapshot, origin, PROBE_RESOLUTION, fit):
         img = raster_face(raster, geometry, face)
         pos = img["position"][:, :3].astype(np.float64)
         dist.append(np.linalg.norm(pos - face["eye"], axis=1))
@@ -120,30 +109,6 @@ def near_field_k(light, snapshot, raster, geometry, origin, fit=True):
         return 1
     return core_lights.near_field_splits(size, light.get("spread", np.pi),
                                          *probe(light, snapshot, raster, geometry, origin, fit))
-
-
-def pieces(light, k):
-    """The k×k pieces of an emitter: an area light's stratified cells (core.lights.area_light_pieces),
-    a patch's measured texels binned into a k×k grid of its plane."""
-    if k == 1 and "texels" not in light:
-        return [_far_field_piece(light)]
-    right, up = emitter_frame(light)
-    if "texels" not in light:
-        off, area = core_lights.area_light_pieces(light["shape"], *light["size"], k)
-        la = np.asarray(light["radiance"], float) * area
-        return [{"position": light["position"] + o[0] * right + o[1] * up, "radiance_area": la, "k": k,
-                 "area": area} for o in off]
-    uv, emitted, lift, texel_area = light["texels"]    # plane coords, L·texel area, eye height
-    lo, hi = uv.min(0), uv.max(0)
-    cell = np.clip(((uv - lo) / np.maximum(hi - lo, 1e-12) * k).astype(int), 0, k - 1)
-    ids = cell[:, 0] * k + cell[:, 1]
-    out = []
-    for i in np.unique(ids):
-        sel = ids == i
-        c = uv[sel].mean(0)
-        out.append({"position": light["plane_origin"] + c[0] * right + c[1] * up + lift * light["axis"],
-                    "radiance_area": emitted[sel].sum(0), "k": k, "area": int(sel.sum()) * texel_area})
-    return out
 
 
 # ---- emissive patches ------------------------------------------------------------------------
@@ -217,7 +182,6 @@ def measure_patch(snapshot, raster, geometry, origin, instance, tris, side=1.0):
     −1: from behind, the back's own emission), with the emission target: the patch's plane frame,
     its texels (plane coordinates, L × texel area), its eye just in front of its highest texel, or
     None if it emits nothing."""
-    from .pipeline import subset_geometry
     tri = snapshot.instance_triangles(instance, tris)
     m = 0.5 * side * np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).sum(0)
     if not np.linalg.norm(m) > 0:

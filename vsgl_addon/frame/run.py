@@ -1,0 +1,252 @@
+"""One frame: prepare → light views → visibility → shade → direct → output.
+
+Plain data in, plain data out; the engine and the viewport only feed it and write or present the
+passes. Everything is expressed relative to one local origin (the centre of the scene's bounds) so
+float32 targets and the float32 shading path hold far from the world origin (vsgl-math.md H8).
+Each stage is a function of the :class:`Frame` and what the stages before it returned; the
+backend (frame/backend.py: NumPy or GLSL) is chosen once per frame.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core import vsgl
+from ..gpu.direct import depth_tile
+from ..gpu.raster import upload_geometry
+from ..reuse import Reuse, scene_stamp, value_key
+from . import direct as frame_direct
+from . import drawlist, emitters
+from .backend import backend_for, check
+from .buffers import rsm_from_image
+from .output import culling_stats, passes
+from .reference import reference_frame
+from .settings import NO_SOURCE, FrameResult
+from .views import rsm_faces
+from .visibility import visibility
+
+
+@dataclass
+class Frame:
+    """What every stage of one frame reads: the snapshot (its emitters prepared), the settings,
+    the raster, the local origin and draw list, the backend, and the frame's messages and timings;
+    the camera stage adds the camera raster (``cam_img``) and, where read back, the G-buffer."""
+    snapshot: object
+    settings: object
+    raster: object
+    origin: np.ndarray
+    geometry: dict
+    backend: object
+    reference: bool
+    direct: bool
+    present: bool
+    read: bool                   # stages read the raster back (NumPy, or intermediates kept)
+    should_stop: object = None
+    progress: object = None
+    messages: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+    cam_img: dict = None
+    gbuf: object = None
+    kernel_in: dict = None
+
+    @property
+    def eye(self):
+        cam = self.snapshot.camera
+        return cam["position"] - self.origin, cam["forward"], cam["ortho"]
+
+
+@dataclass
+class LightViews:
+    """The frame's RSM faces and what was made of them: their reuse keys, the core RSMs (where
+    read back), the VSGLs and the direct path's shadow depths."""
+    faces: list
+    keys: list
+    reuse: Reuse
+    extent: float
+    rsms: list
+    vsgls: object = None
+    depths: list = None
+    reused: int = 0
+
+
+def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
+              keep_intermediates=False, store=None) -> FrameResult:
+    """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`.
+
+    ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
+    ``render()``). ``should_stop`` is polled between stages, RSM faces and shading chunks (raises
+    :class:`core.shading.Cancelled`). With ``settings.direct`` the frame also has the VSGL direct
+    path: the passes then hold ``VSGL Direct`` and a ``Combined`` of direct + indirect + emission
+    over the world; with ``settings.present`` (GLSL) that image stays on the GPU as
+    ``FrameResult.image`` and no pass is read back. ``store``: where the light views are kept for
+    the next frame (reuse.py) instead of the scene cache's own (the viewport keeps one per step).
+    """
+    w, h = snapshot.width, snapshot.height
+    if snapshot.camera is None:
+        zeros = np.zeros((w * h, 3), np.float32)
+        return FrameResult(passes(zeros, zeros, None, w, h), {}, {},
+                           [*snapshot.warnings, "The scene has no camera: VSGL passes are black"])
+    frame = prepare(snapshot, raster, settings, should_stop, progress, keep_intermediates)
+    surface = camera(frame)
+    views = light_views(frame, store, keep_intermediates)
+    frame.messages += frame.geometry["warnings"]     # materials drawn flat: their shader did not compile
+    if frame.reference:
+        return reference_frame(frame, views.rsms, views.faces, keep_intermediates)
+    stats = {"vsgls": len(views.vsgls), "rsm_faces": len(views.faces), "rsm_faces_reused": views.reused,
+             "pixels": surface[2] if surface is not None else None, "triangles": frame.snapshot.n_triangles,
+             "backend": settings.backend}
+    vis = visibility(frame, views, stats)
+    inputs = direct_inputs(frame, views, stats) if frame.direct else None
+    indirect, tiles = frame.backend.shade(frame, views.vsgls, vis)
+    extra, image = frame.backend.direct(frame, indirect, inputs) if frame.direct else ({}, None)
+    if tiles is not None:
+        stats.update(culling_stats(tiles))
+    views.reuse.commit()
+    if frame.present:
+        return FrameResult({}, frame.timings, stats, frame.messages, image=image)
+    ind = frame.backend.indirect_passes(frame, indirect)
+    res = FrameResult(passes(ind.diffuse, ind.glossy, surface, w, h, extra), frame.timings, stats, frame.messages)
+    if keep_intermediates:
+        res.rsms, res.gbuffer, res.vsgls = views.rsms, frame.gbuf, views.vsgls
+    return res
+
+
+def prepare(snapshot, raster, settings, should_stop=None, progress=None, keep_intermediates=False):
+    """The :class:`Frame`: local origin, draw list (uploaded to the GPU), the emitters cut into
+    pieces and the emissive patches measured (frame/emitters.py), the backend."""
+    lo, hi = snapshot.bounds()
+    origin = 0.5 * (lo + hi)
+    reference = settings.indirect == "reference"
+    backend = backend_for(settings, reference)
+    direct = settings.direct and not reference
+    check(should_stop)
+    timings = {}
+    t0 = time.perf_counter()
+    geometry = drawlist.geometry(snapshot, origin)
+    upload_geometry(geometry)      # before any raster: it starts the frame's material warnings
+    timings["upload"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    prepared, emitter_messages = emitters.prepare(snapshot, raster, geometry, origin, settings.fit_rsm,
+                                                  settings.emitter_pieces)
+    timings["emitters"] = time.perf_counter() - t0
+    messages = [*snapshot.warnings, *emitter_messages]
+    if not prepared.lights and not direct:
+        messages.append(NO_SOURCE)
+    return Frame(prepared, settings, raster, origin, geometry, backend, reference, direct,
+                 present=direct and backend.name == "glsl" and settings.present,
+                 read=backend.name == "numpy" or keep_intermediates, should_stop=should_stop,
+                 progress=progress, messages=messages, timings=timings)
+
+
+def camera(frame, material=None):
+    """The camera raster (``frame.cam_img``; the raw material targets for the oracle) and its
+    surface passes (Depth, Normal, covered pixels) as the backend reads them."""
+    t0 = time.perf_counter()
+    frame.cam_img = drawlist.raster_camera(frame.snapshot, frame.raster, frame.origin, frame.geometry,
+                                           read=frame.read, material=frame.reference if material is None else material,
+                                           emission=frame.direct)
+    surface = frame.backend.camera(frame)
+    frame.timings["camera"] = time.perf_counter() - t0
+    return surface
+
+
+def face_list(frame):
+    """The frame's RSM faces (frame/views.py), once per receiver class (drawlist.receiver_faces);
+    with indirect shadows on, an emissive surface shadows its own bounce
+    (core.lights.near_field_flux)."""
+    s = frame.settings
+    faces = drawlist.receiver_faces(frame.snapshot, rsm_faces(frame.snapshot, frame.origin, s.rsm_resolution,
+                                                              s.fit_rsm))
+    if not frame.reference and s.visibility != "off":
+        for f in faces:
+            f["emitter_occludes"] = f["light"].get("shape") == "PATCH"
+    return faces
+
+
+def scene_extent(snapshot):
+    lo, hi = snapshot.bounds()
+    return float(np.max(hi - lo)) if np.all(np.isfinite(hi - lo)) else 0.0
+
+
+def light_views(frame, store=None, keep_intermediates=False):
+    """Every RSM face rasterized and turned into VSGLs (and, for the direct path, a shadow depth),
+    or reused from the last frame where its inputs did not change (reuse.py): a reused face is
+    not rasterized at all. Never reused for the oracle (it reads the raw material targets) or
+    when the intermediates are kept (tests, export)."""
+    s, snapshot, timings = frame.settings, frame.snapshot, frame.timings
+    t0 = time.perf_counter()
+    faces = face_list(frame)
+    reuse = Reuse(reuse_store(snapshot, frame.reference or keep_intermediates, store),
+                  scene_stamp(snapshot, frame.geometry))
+    extent = scene_extent(snapshot)
+    glsl = frame.backend.name == "glsl"
+    counts = [max(1, int(round(s.vsgl_count * f.get("budget_share", 1.0)))) for f in faces]
+    keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, count, extent)
+            for f, count in zip(faces, counts)]
+    reused = [reuse.get(key) for key in keys]
+    if frame.direct:           # a face reused without its shadow depth is rasterized again
+        reused = [v if v is not None and v.get("depth") is not None else None for v in reused]
+    images = []
+    for f, view in zip(faces, reused):
+        check(frame.should_stop)
+        images.append(None if view is not None else
+                      drawlist.raster_face(frame.raster, frame.geometry, f, read=frame.read,
+                                           material=frame.reference))
+    timings["raster"] = time.perf_counter() - t0
+    rsms = [None if img is None else rsm_from_image(f, img) for f, img in zip(faces, images)] if frame.read else []
+    views = LightViews(faces, keys, reuse, extent, rsms, reused=sum(v is not None for v in reused))
+    if frame.reference:
+        return views
+    t0 = time.perf_counter()
+    sets, views.depths = [], []
+    for i, f in enumerate(faces):
+        check(frame.should_stop)
+        view = reused[i]
+        if view is None:
+            vs_f = frame.backend.generate(frame, f, images[i], rsms[i] if rsms else None, counts[i], extent)
+            if "receivers" in f:
+                vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
+            view = {"vsgls": vs_f, "depth": depth_tile(images[i]["textures"]["position"], f) if frame.direct
+                    else None}
+            reuse.put(keys[i], view)
+        images[i] = None             # the RSM textures are no longer needed (GPU memory)
+        sets.append(view["vsgls"])
+        views.depths.append(view["depth"])
+    views.vsgls = vsgl.VSGLSet.concatenate(sets)
+    timings["generate"] = time.perf_counter() - t0
+    check(frame.should_stop)
+    return views
+
+
+def reuse_store(snapshot, private, store=None):
+    """The reuse store of a frame (reuse.py): ``store``, else the scene cache's, or None (nothing
+    reused)."""
+    if private or snapshot.cache is None:
+        return None
+    return snapshot.cache.views if store is None else store
+
+
+def direct_inputs(frame, views, stats):
+    """The direct path's light samples, shadow maps and world light (frame/direct.py)."""
+    picked, ranges = frame_direct.shadow_faces(views.faces)
+    light_samples = frame_direct.samples(frame.snapshot.lights, ranges, frame.origin, frame.settings.area_samples)
+    shadow = frame_direct.shadow_maps(views.faces, picked, [views.depths[i] for i in picked])
+    stats["direct_samples"] = len(light_samples)
+    return light_samples, shadow, frame_direct.world_light(frame.snapshot)
+
+
+def frame_buffers(snapshot, raster, settings):
+    """(origin, camera G-buffer, RSMs) of one frame as core arrays with the raw material inputs, in
+    the frame's local coordinates — what the VSGL stages consume (export operator, tests, bench):
+    the same stages as :func:`run_frame`, every face rasterized and read back."""
+    frame = prepare(snapshot, raster, settings, keep_intermediates=True)
+    frame.direct = False
+    gbuf = None
+    if frame.snapshot.camera is not None:
+        camera(frame, material=True)
+        gbuf = frame.gbuf
+    rsms = [rsm_from_image(f, drawlist.raster_face(raster, frame.geometry, f, material=True))
+            for f in face_list(frame)]
+    return frame.origin, gbuf, rsms

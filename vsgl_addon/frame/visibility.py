@@ -1,0 +1,46 @@
+"""The frame's visibility stage: indirect shadows from visibility maps (core/visibility.py),
+rasterized over the scene's casters (frame/casters.py) on the GPU for both backends, and skipped
+where nothing can occlude (a convex scene pays nothing)."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..core import visibility as cvis
+from ..gpu import visibility as gpu_vis
+from .backend import check
+from .casters import casters, occlusion_possible
+
+
+def visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read):
+    """The frame's visibility maps rasterized over :func:`casters.casters`: ``(Maps, atlas
+    texture)``; with ``read`` the atlas is also read back into ``Maps.atlas`` (the numpy
+    backend's lookup)."""
+    maps = cvis.build_maps(vs, settings.visibility_resolution, settings.visibility_maps)
+    cell = cvis.PROXY_SIGMAS * float(np.median(np.sqrt(np.maximum(vs.variance, 0.0))))
+    atlas = gpu_vis.render_maps(casters(snapshot, origin, cell), maps, far=4.0 * max(extent, 1e-6),
+                                should_stop=should_stop)
+    if read:
+        maps.atlas = gpu_vis.download_atlas(atlas)
+    return maps, atlas
+
+
+def visibility(frame, views, stats):
+    """``(Maps, atlas)`` of the frame's VSGLs, reused while their keys are unchanged, or None
+    (indirect shadows off, no VSGLs, or nothing can occlude)."""
+    s, vs = frame.settings, views.vsgls
+    if s.visibility != "maps" or not len(vs):
+        return None
+    if not occlusion_possible(frame.snapshot):
+        stats["visibility"] = "skipped: nothing can occlude (convex scene)"
+        return None
+    t0 = time.perf_counter()
+    key = ("visibility", tuple(views.keys), s.visibility_resolution, s.visibility_maps)
+    vis = views.reuse.get(key) or views.reuse.put(key, visibility_maps(
+        vs, frame.snapshot, frame.origin, views.extent, s, frame.should_stop, read=frame.backend.name == "numpy"))
+    frame.timings["visibility maps"] = time.perf_counter() - t0
+    stats["visibility_maps"] = vis[0].count
+    frame.messages += vis[0].warnings       # more maps asked for than fit the atlas
+    check(frame.should_stop)
+    return vis
