@@ -46,9 +46,9 @@ def _snapshot(scene):
 
 
 def _frame(snapshot):
-    pipeline, raster = _mods("pipeline"), _mods("gpu.raster")
-    settings = pipeline.FrameSettings(rsm_resolution=32, clustering="importance", vsgl_count=16, backend="numpy")
-    return gpu_call(lambda: pipeline.run_frame(snapshot, raster.rasterize, settings))
+    frame, raster = _mods("frame"), _mods("gpu.raster")
+    settings = frame.FrameSettings(rsm_resolution=32, clustering="importance", vsgl_count=16, backend="numpy")
+    return gpu_call(lambda: frame.run_frame(snapshot, raster.rasterize, settings))
 
 
 def test_a_material_that_does_not_compile_is_named_in_the_frames_warnings(demo_scene, fresh_cache, caplog):
