@@ -158,18 +158,15 @@ def world_samples(scene):
 def frame_settings(scene, quality=None):
     """Scene properties → :class:`frame.FrameSettings` (quality presets resolved here);
     ``quality``: a preset instead of the scene's (the viewport's)."""
-    from .frame import QUALITY_PRESETS, FrameSettings, budget_vsgl_count
+    from .frame import QUALITY_PRESETS, FrameSettings
     s = scene.vsgl
-    rsm, clustering, count = s.rsm_resolution, s.clustering, s.vsgl_count
+    rsm, clustering, count, budget = s.rsm_resolution, s.clustering, s.vsgl_count, None
     quality = s.quality if quality in (None, "RENDER") else quality
     if quality in QUALITY_PRESETS:
         (rsm, count), clustering = QUALITY_PRESETS[quality], "importance"
-    elif quality == "BUDGET":
-        r = scene.render
-        pixels = int(r.resolution_x * r.resolution_y * (r.resolution_percentage / 100.0) ** 2)
-        lights = sum(1 for ob in scene.objects if ob.type == "LIGHT" and ob.data.vsgl.cast_indirect)
-        count, clustering = budget_vsgl_count(pixels, s.time_budget_ms, s.throughput, lights), "importance"
-    return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level,
+    elif quality == "BUDGET":     # the count follows from the frame's pixels and sources (frame/run.py)
+        budget, clustering = (s.time_budget_ms, s.throughput), "importance"
+    return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level, budget=budget,
                          vsgl_count=count, model=s.model, precision=s.precision,
                          backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
                          emitter_pieces=s.emitter_pieces or None,

@@ -61,6 +61,56 @@ def test_budget_rule_is_deterministic_and_monotone():
     assert p.budget_vsgl_count(480 * 270, 100, 100.0) == p.budget_vsgl_count(480 * 270, 100, 100.0)
 
 
+def _frame_stats(scene, settings, w=32, h=18):
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
+    from bl_ext.user_default.vsgl.vsgl_addon.properties import world_samples
+    from bl_ext.user_default.vsgl.vsgl_addon.scene.export import export_scene
+    with bpy.context.temp_override(scene=scene):
+        snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h, None, world_samples(scene))
+    return call_with_gpu_context(lambda: pipeline().run_frame(snap, rasterize, settings)).stats
+
+
+@pytest.mark.parametrize("kind", ["POINT", "AREA", "SPOT"])
+def test_vsgl_count_is_per_light(demo_scene, kind):
+    """"VSGL Count" is what one light gets in all: a point light's six faces and an area light's
+    hemicube share it (they got it each: 6× and 5×). Rounding gives each face at least one and
+    zero-power clusters are dropped, so the frame holds between a half and count + faces."""
+    light = bpy.data.objects["Spot"]
+    if kind != "SPOT":
+        light.data.type = kind
+    light.location = (0.0, 0.0, 2.0)
+    demo_scene.vsgl.world_bounce = False                  # the light alone
+    p = pipeline()
+    st = _frame_stats(demo_scene, p.FrameSettings(rsm_resolution=32, vsgl_count=64, visibility="off"))
+    assert st["rsm_faces"] >= (1 if kind == "SPOT" else 4)
+    assert 32 <= st["vsgls"] <= 64 + st["rsm_faces"], st
+
+
+def test_budget_rule_meets_its_budget(demo_scene):
+    """Time Budget: the frame's pixel × VSGL pairs stay within budget × throughput — with a point
+    light (six faces), an emissive patch and the world's suns as sources — and use at least a
+    quarter of it (K is a power of two, each source's faces round up)."""
+    from bl_ext.user_default.vsgl.vsgl_addon.properties import frame_settings
+    light = bpy.data.objects["Spot"]
+    light.data.type = "POINT"
+    light.location = (0.0, 0.0, 2.0)
+    mat = bpy.data.materials.new("Glow")
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.9, 0.8, 1.0)
+    bsdf.inputs["Emission Strength"].default_value = 50.0
+    bpy.data.objects["Wall"].data.materials.clear()
+    bpy.data.objects["Wall"].data.materials.append(mat)
+    s = demo_scene.vsgl
+    s.quality, s.time_budget_ms, s.throughput = "BUDGET", 50.0, 10.0
+    s.world_bounce, s.world_samples = True, 4
+    demo_scene.world.color = (0.5, 0.6, 0.8)
+    st = _frame_stats(demo_scene, frame_settings(demo_scene), 64, 36)
+    pairs, budget = st["vsgls"] * 64 * 36, 50.0e-3 * 10.0e6
+    print(st["vsgls"], pairs / budget)
+    assert 0.25 * budget <= pairs <= budget
+
+
 def test_quality_presets_resolve_in_frame_settings(demo_scene):
     from bl_ext.user_default.vsgl.vsgl_addon.properties import frame_settings
     s = demo_scene.vsgl
@@ -69,7 +119,7 @@ def test_quality_presets_resolve_in_frame_settings(demo_scene):
     assert (fs.rsm_resolution, fs.vsgl_count, fs.clustering) == (256, 256, "importance")
     s.quality = "BUDGET"
     s.time_budget_ms, s.throughput = 10.0, 1.0
-    assert frame_settings(demo_scene).vsgl_count == pipeline().budget_vsgl_count(32 * 18, 10.0, 1.0, 1)
+    assert frame_settings(demo_scene).budget == (10.0, 1.0)     # K follows in the frame (its sources)
     s.quality = "CUSTOM"
     s.vsgl_count = 7
     assert frame_settings(demo_scene).vsgl_count == 7

@@ -23,7 +23,7 @@ from .backend import backend_for, check
 from .buffers import rsm_from_image
 from .output import culling_stats, passes
 from .reference import reference_frame
-from .settings import NO_SOURCE, FrameResult
+from .settings import NO_SOURCE, FrameResult, budget_vsgl_count
 from .views import rsm_faces
 from .visibility import visibility
 
@@ -182,7 +182,9 @@ def light_views(frame, store=None, keep_intermediates=False):
                   scene_stamp(snapshot, frame.geometry))
     extent = scene_extent(snapshot)
     glsl = frame.backend.name == "glsl"
-    counts = [max(1, int(round(s.vsgl_count * f.get("budget_share", 1.0)))) for f in faces]
+    count = s.vsgl_count if s.budget is None else budget_vsgl_count(snapshot.width * snapshot.height, *s.budget,
+                                                                     sources(snapshot.lights))
+    counts = [max(1, int(round(count * f.get("budget_share", 1.0)))) for f in faces]
     keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, count, extent)
             for f, count in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
@@ -218,6 +220,12 @@ def light_views(frame, store=None, keep_intermediates=False):
     timings["generate"] = time.perf_counter() - t0
     check(frame.should_stop)
     return views
+
+
+def sources(lights):
+    """The VSGL sources of the Time Budget rule: every light and emissive patch, and the world
+    as one (its suns share one light's count)."""
+    return sum(1 for light in lights if not light.get("world")) + any(light.get("world") for light in lights)
 
 
 def reuse_store(snapshot, private, store=None):

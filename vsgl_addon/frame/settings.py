@@ -26,6 +26,7 @@ class FrameSettings:
     visibility_resolution: int = 32  # cube-face side of each visibility map
     visibility_maps: int = 32       # maps at most; more VSGLs share them (core.visibility.build_maps)
     chunk_pairs: int = 32768
+    budget: tuple | None = None     # Time Budget quality: (ms, M pairs/s); vsgl_count from :func:`budget_vsgl_count`
     direct: bool = False            # the VSGL direct path: lights (RSM depths as shadows), world, emission
     area_samples: int = 4           # elements per side of each area piece in the direct path (direct_light.py)
     transparent: bool = False       # Film > Transparent: no world behind geometry, alpha = coverage
@@ -42,8 +43,10 @@ QUALITY_PRESETS = {"DRAFT": (64, 16), "STANDARD": (128, 64), "HIGH": (256, 256)}
 def budget_vsgl_count(pixels, budget_ms, throughput_mpairs, lights=1):
     """VSGL count per light whose shading fits ``budget_ms`` at ``throughput_mpairs`` million
     (pixel × VSGL) pairs per second: K = budget·throughput/(pixels·lights), clamped to [2, 4096]
-    and rounded down to a power of two. A fixed function of the settings, never of a timing, so
-    a static scene never flickers and every farm node picks the same K."""
+    and rounded down to a power of two. ``lights``: the frame's VSGL sources — lights, emissive
+    patches and the world (one, whatever its suns) — each of which gets K in all (views.light_faces).
+    A fixed function of the settings and the scene, never of a timing, so a static scene never
+    flickers and every farm node picks the same K."""
     k = budget_ms * 1e-3 * throughput_mpairs * 1e6 / max(1, pixels * max(1, lights))
     k = int(min(max(k, 2.0), 4096.0))
     return 1 << (k.bit_length() - 1)

@@ -93,8 +93,11 @@ def light_faces(light, snapshot, origin, resolution, fit=True):
         if "piece" in f:
             face["piece"] = f["piece"]
             face["centre"] = np.asarray(f["piece"]["position"], float) - origin
-            face["budget_share"] = 1.0 / f["piece"]["k"] ** 2
-        elif "budget_share" in light:          # the world's suns share one light's budget
-            face["budget_share"] = light["budget_share"]
         faces.append(face)
+    # "VSGL Count" is per light: its faces (a point light's six, every piece's hemicube) share it
+    # in proportion to the image area each keeps after fitting (window²: 1 for a whole face, ½
+    # for a hemicube's side face), and the world's suns share one light's count (budget_share)
+    area = sum(f["window"] ** 2 for f in faces)
+    for f in faces:
+        f["budget_share"] = light.get("budget_share", 1.0) * f["window"] ** 2 / area
     return faces
