@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..reuse import value_key
 from ..scene.export import OBJECT_TEXELS, normal_matrices, slot_material_rows
 from .projection import translate
 
@@ -48,8 +49,30 @@ def geometry(snapshot, origin):
             draws.append({"mesh": mesh, "slot": slot, "range": (a, b), "row": row,
                           "material": snapshot.materials[row], "base": first, "count": count})
     draws.sort(key=lambda d: (d["row"], d["base"]))
-    return {"draws": draws, "objects": instance_table(snapshot, origin), "images": snapshot.images,
-            "gpu_images": {}, "origin": np.asarray(origin, np.float64)}
+    objects = instance_table(snapshot, origin)
+    kept = {} if snapshot.cache is None else snapshot.cache.textures
+    digests = {**snapshot.image_digests, "__objects__": value_key(objects), "__lut__": "principled"}
+    return {"draws": draws, "objects": objects, "images": snapshot.images,
+            "gpu_images": GPUTextures(kept, digests), "origin": np.asarray(origin, np.float64)}
+
+
+class GPUTextures(dict):
+    """The frame's GPU textures by name, as gpu/raster.py fills it while it draws (the material
+    images, the object table ``__objects__``, the Principled LUT ``__lut__``). Those the last frame
+    of the same scene cache uploaded with the same content (``digests``: the images' pixel
+    digests, the table's) are here from the start, and what the raster uploads is kept under its
+    content for the next frame: an animation or a viewport redraw uploads only what changed."""
+
+    def __init__(self, kept, digests):
+        for key in [k for k, (digest, _) in kept.items() if digests.get(k) != digest]:
+            del kept[key]
+        super().__init__({k: texture for k, (_, texture) in kept.items()})
+        self.kept, self.digests = kept, digests
+
+    def __setitem__(self, key, texture):
+        super().__setitem__(key, texture)
+        if key in self.digests:
+            self.kept[key] = (self.digests[key], texture)
 
 
 def subset_geometry(geometry, snapshot, instance, tris):

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..core import lights as core_lights
 from ..core.numerics import normalize
+from ..reuse import Reuse, scene_stamp, value_key
 from .drawlist import raster_face, subset_geometry
 from .lights import LUMINANCE, face_flux, far_field_piece, kind_of
 from .projection import look_at, orthographic, translate
@@ -49,7 +50,11 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     emitters; ``(snapshot, messages)``. ``raster`` is gpu.raster.rasterize, ``geometry`` the
     frame's (drawlist.geometry); ``pieces_per_side`` overrides the near-field rule."""
     messages = []
-    patches, unmeasured = emissive_patches(snapshot, raster, geometry, origin)
+    # measurements are kept between the frames of a scene cache while the scene (by content,
+    # reuse.scene_stamp) and the light are unchanged: a camera-only animation measures once
+    measured = Reuse(None if snapshot.cache is None else snapshot.cache.emitters, scene_stamp(snapshot, geometry))
+    patches, unmeasured = measured.get("patches") or measured.put("patches", emissive_patches(snapshot, raster,
+                                                                                               geometry, origin))
     if unmeasured:
         messages.append(f"VSGL measured the {MAX_MEASURED} largest emissive patches only; {unmeasured} smaller "
                         "ones cast no indirect light")
@@ -78,9 +83,12 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     for light in lights:
         if light["type"] == "AREA":
             light = dict(light)
-            k = pieces_per_side or near_field_k(light, snapshot, raster, geometry, origin, fit)
+            key = value_key("pieces per side", light, fit)
+            k = pieces_per_side or measured.get(key) or measured.put(key, near_field_k(light, snapshot, raster,
+                                                                                       geometry, origin, fit))
             light["pieces"] = kind_of(light).pieces(light, k)
         out.append(light)
+    measured.commit()
     return dataclasses.replace(snapshot, lights=out), messages
 
 

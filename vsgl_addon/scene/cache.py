@@ -339,6 +339,8 @@ class SceneCache:
         self.views = {}           # light views of the last frame (reuse.py)
         self.world = {}           # the world map's SH and textures (frame/direct.world_light)
         self.world_source = {}    # the world's suns and radiance map by content (scene/world.export_world)
+        self.textures = {}        # GPU textures by content (frame/drawlist.GPUTextures)
+        self.emitters = {}        # the last frame's emitter measurements (frame/emitters.py)
         self.recompiled = []      # materials compiled by the last sync
         self.last = {}            # what the last sync did (the benchmark's and tests' evidence)
 
