@@ -364,7 +364,7 @@ def test_cancel_in_every_stage(demo_scene):
     import importlib
     import itertools
     base = "bl_ext.user_default.vsgl.vsgl_addon"
-    pipeline = importlib.import_module(f"{base}.pipeline")
+    frame_pkg = importlib.import_module(f"{base}.frame")
     shading = importlib.import_module(f"{base}.core.shading")
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.raster import rasterize
@@ -380,7 +380,7 @@ def test_cancel_in_every_stage(demo_scene):
             polls.append(1)
             return stop_after is not None and len(polls) > stop_after
         snap = export_scene(depsgraph, 16, 9, cache=cache)
-        res = call_with_gpu_context(lambda: pipeline.run_frame(snap, rasterize, settings, should_stop=should_stop))
+        res = call_with_gpu_context(lambda: frame_pkg.run_frame(snap, rasterize, settings, should_stop=should_stop))
         return res, len(polls)
 
     def cancel_at_every_poll(cache, settings, check):
@@ -399,8 +399,8 @@ def test_cancel_in_every_stage(demo_scene):
         for name in a.passes:
             assert np.array_equal(a.passes[name], b.passes[name]), name
     for backend in ("glsl", "numpy"):
-        settings = pipeline.FrameSettings(rsm_resolution=16, vsgl_count=8, backend=backend,
-                                          visibility_resolution=8, visibility_maps=4)
+        settings = frame_pkg.FrameSettings(rsm_resolution=16, vsgl_count=8, backend=backend,
+                                              visibility_resolution=8, visibility_maps=4)
         fresh, n_polls = frame(SceneCache(), settings)
         cache = SceneCache()
 

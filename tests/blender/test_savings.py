@@ -6,7 +6,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 
-def pipeline():
+def frame_package():
     import importlib
     return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon.frame")
 
@@ -27,7 +27,7 @@ def test_fitted_rsm_texels_land_on_lit_geometry(demo_scene):
     with bpy.context.temp_override(scene=demo_scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), 32, 18)
     exact = snap.lights[0]["intensity"][0] * 4.0 * np.arcsin(16.0 / 52.0)
-    p = pipeline()
+    p = frame_package()
     out = {}
     for fit in (False, True):
         _, _, rsms = call_with_gpu_context(
@@ -54,7 +54,7 @@ def test_point_light_faces_that_see_nothing_are_culled(demo_scene):
 
 
 def test_budget_rule_is_deterministic_and_monotone():
-    p = pipeline()
+    p = frame_package()
     ks = [p.budget_vsgl_count(1920 * 1080, b, 100.0) for b in (1, 10, 100, 1000, 1e5)]
     assert ks == sorted(ks) and ks[0] == 2 and ks[-1] == 4096
     assert all(k & (k - 1) == 0 for k in ks)                # powers of two
@@ -68,7 +68,7 @@ def _frame_stats(scene, settings, w=32, h=18):
     from bl_ext.user_default.vsgl.vsgl_addon.scene.export import export_scene
     with bpy.context.temp_override(scene=scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), w, h, None, world_samples(scene))
-    return call_with_gpu_context(lambda: pipeline().run_frame(snap, rasterize, settings)).stats
+    return call_with_gpu_context(lambda: frame_package().run_frame(snap, rasterize, settings)).stats
 
 
 @pytest.mark.parametrize("kind", ["POINT", "AREA", "SPOT"])
@@ -81,7 +81,7 @@ def test_vsgl_count_is_per_light(demo_scene, kind):
         light.data.type = kind
     light.location = (0.0, 0.0, 2.0)
     demo_scene.vsgl.world_bounce = False                  # the light alone
-    p = pipeline()
+    p = frame_package()
     st = _frame_stats(demo_scene, p.FrameSettings(rsm_resolution=32, vsgl_count=64, visibility="off"))
     assert st["rsm_faces"] >= (1 if kind == "SPOT" else 4)
     assert 32 <= st["vsgls"] <= 64 + st["rsm_faces"], st
@@ -142,7 +142,7 @@ def test_tile_culling_in_the_pipeline(demo_scene, backend):
     from bl_ext.user_default.vsgl.vsgl_addon.scene.export import export_scene
     with bpy.context.temp_override(scene=demo_scene):
         snap = export_scene(bpy.context.evaluated_depsgraph_get(), 160, 96)
-    p = pipeline()
+    p = frame_package()
     settings = [p.FrameSettings(backend=backend, cull_tolerance=tol) for tol in (None, 1.0, 1.0, 0.05)]
     full, a, b, c = call_with_gpu_context(lambda: [p.run_frame(snap, rasterize, s) for s in settings])
     ind = {k: np.asarray(r.passes["VSGL Indirect"]) for k, r in (("full", full), ("a", a), ("b", b), ("c", c))}
