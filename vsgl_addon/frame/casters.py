@@ -7,7 +7,7 @@ import numpy as np
 
 from ..core import visibility as cvis
 from ..core.numerics import normalize
-from ..scene.export import normal_matrices
+from ..scene.objects import normal_matrices
 
 
 def occluders(snapshot, origin, engine="auto"):

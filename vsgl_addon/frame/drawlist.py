@@ -6,15 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..reuse import value_key
-from ..scene.export import OBJECT_TEXELS, normal_matrices, slot_material_rows
+from ..scene.objects import OBJECT_TEXELS, normal_matrices, slot_material_rows
 from .projection import translate
 
 
 def instance_table(snapshot, origin):
     """The raster's object table (instances, gpu/raster.TABLE_TEXELS, 4) float32: each row the
-    object's texels (scene/export.object_row) and then its object → frame-local matrix (3 rows of
+    object's texels (scene/objects.object_row) and then its object → frame-local matrix (3 rows of
     [L | t − origin], formed in float64 so a far-away object keeps its precision), the rows of its
-    normal matrix (scene/export.normal_matrices: ∝ L⁻ᵀ), and (ray-visibility bits, det L's sign,
+    normal matrix (scene/objects.normal_matrices: ∝ L⁻ᵀ), and (ray-visibility bits, det L's sign,
     0, 0)."""
     n = len(snapshot.instances)
     table = np.zeros((n, OBJECT_TEXELS + 7, 4), np.float64)

@@ -12,48 +12,18 @@ statistics. Must run inside a GPU context.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..core import culling
 from ..core.planar import BOX_REACH
 from . import textures
+from .mask import Mask, mask_texture, mask_words, unpack_mask
+from .shade import MODEL_IDS, shade_textures
 
 _SHADERS = {}
 GROUP = 64
 MAX_GROUPS = 65535
 STATS_ROWS = 5
-
-
-@dataclass
-class Mask:
-    """The tiles' keep bits on the GPU: ``words`` mask texels (64 VSGLs each) per tile, tile t's
-    word q at ``TAB_AT(t·words + q, 0, width, height)``."""
-    texture: object
-    width: int
-    height: int
-    words: int
-    tiles_x: int
-
-
-def _words(k):
-    return max(1, -(-int(k) // 64))
-
-
-def mask_texture(tc):
-    """Upload a :class:`core.culling.TileCulling`'s keep mask (the numpy backend's decision)."""
-    words = tc.mask_words()
-    tex, w, h = textures.pack_table([words.reshape(-1, 4)])   # word i at TAB_AT(i, 0, w, h)
-    return Mask(tex, w, h, words.shape[1], tc.tiles[0])
-
-
-def unpack_mask(words, n_tiles, k):
-    """(n_tiles, K) bool keep mask of ``n_tiles·⌈K/64⌉`` mask texels (float32 16-bit words)."""
-    q = _words(k)
-    vals = np.asarray(words[:n_tiles * q], np.float64).astype(np.uint32).reshape(n_tiles, q, 4)
-    bits = (vals[..., None] >> np.arange(16, dtype=np.uint32)) & 1
-    return bits.reshape(n_tiles, q * 64)[:, :k].astype(bool)
 
 
 def _stats_shader(view_from_eye):
@@ -83,7 +53,6 @@ def _cull_shader(model):
     key = ("cull", model)
     if key not in _SHADERS:
         import gpu
-        from .shade import MODEL_IDS
         info = gpu.types.GPUShaderCreateInfo()
         for slot, name in enumerate(("stats_tab", "vsgl_tab")):
             info.sampler(slot, "FLOAT_2D", name)
@@ -128,7 +97,6 @@ def _eye_uniforms(shader, eye):
 def reference_level(gtex, width, height, table, k, floor, model, eye=None, rough_cutoff=None):
     """L_ref from the sample grid, shaded by the GLSL kernel (core.culling.reference_level)."""
     import gpu
-    from .shade import shade_textures
     gx, gy = culling.reference_grid(width, height)
     shader = _gather_shader()
     sub = {}
@@ -183,7 +151,7 @@ def cull_textures(gtex, width, height, table, k, floors, model, tolerance, eye=N
     stats, st_w, st_h = tile_stats(gtex, width, height, eye)
     tx, ty = -(-width // culling.TILE), -(-height // culling.TILE)
     n = tx * ty
-    q = _words(k)
+    q = mask_words(k)
     mw, mh = textures.table_layout(n * q)
     ew, eh = textures.table_layout(n)
     mask = textures.empty(mw, mh)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scene.export import OBJECT_TEXELS
+from ..scene.objects import OBJECT_TEXELS
 from .textures import download, upload
 
 log = logging.getLogger(__name__)

@@ -15,8 +15,8 @@ from ..core.numerics import finite_or_zero, normalize
 from ..core.planar import BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, PARALLEL_MIN, box_radiance
 from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, variance_floor
-from . import cull as gpu_cull
 from . import textures
+from .mask import mask_texture
 
 MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
 _SHADERS = {}
@@ -101,7 +101,7 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
                    eye=None, rough_cutoff=None, cull=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
-    ``table`` is :func:`vsgl_table`; ``cull`` (optional) is a :class:`.cull.Mask` (the tiles'
+    ``table`` is :func:`vsgl_table`; ``cull`` (optional) is a :class:`.mask.Mask` (the tiles'
     keep bits on the GPU). ``gtex`` maps ``pos`` (xyz, w = valid), ``nor``, ``albedo``,
     ``spec`` (rgb, w = GGX α) and optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
@@ -190,7 +190,7 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
     table = vsgl_table(vsgls, maps)
     out_d, out_g = shade_textures(gtex, w, h, table, k, variance_floor(vsgls), model,
                                   should_stop, progress, rough_cutoff=rough_cutoff,
-                                  cull=None if cull is None else gpu_cull.mask_texture(cull))
+                                  cull=None if cull is None else mask_texture(cull))
     if maps is not None:
         from . import visibility as gvis
         atlas = gvis.upload_atlas(maps.atlas)

@@ -21,6 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .images import image_pixels
+from .objects import inverses, object_row, ray_class
+
 #: mesh-like object types whose evaluated geometry is read (``to_mesh``)
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 #: types whose evaluated mesh Blender also lists as an instance they generate (SceneCache.sync)
@@ -67,8 +70,8 @@ class MeshData:
 @dataclass
 class Instance:
     """One drawn object: its mesh's key, object → world matrix (float64), the material row of
-    each of its mesh's slots, its ray-visibility bits (scene/export.RAY_BITS), its name and its
-    row of the object table (scene/export.object_row)."""
+    each of its mesh's slots, its ray-visibility bits (scene/objects.RAY_BITS), its name and its
+    row of the object table (scene/objects.object_row)."""
     mesh: tuple
     matrix: np.ndarray
     slot_rows: tuple
@@ -392,7 +395,6 @@ class SceneCache:
                 compiled.append(self.compiled(m))
             return uniq.index(m)
 
-        from .export import inverses
         used, read, instances = {}, [], []
         # a curve, surface or text object is listed itself and, since Blender 3, its evaluated
         # mesh again as an instance it generates: it is read from that instance only (both were
@@ -435,7 +437,6 @@ class SceneCache:
     def _add(self, obj, inst, row_of, compiled, used, read, instances):
         """One drawn object (``inst`` None: an object of its own, not an instance): its mesh
         from the cache or read now, and its instance row."""
-        from .export import object_row, ray_class
         slot_rows = tuple(row_of(s.material) for s in obj.material_slots) or (0,)
         slot_needs = [compiled[r].needs for r in slot_rows]
         key = _geometry_key(obj, _needs_signature(slot_needs))
@@ -455,7 +456,6 @@ class SceneCache:
     def image(self, ref):
         """(pixels, digest) of an image as ``ref`` reads it (8-bit sRGB kept encoded for the
         material raster, decoded for the world), read once until an update drops it."""
-        from .export import image_pixels
         if ref.key not in self.images or ref.image.source in ("SEQUENCE", "MOVIE"):
             # a sequence or movie shows another frame without an update: read every frame
             px = image_pixels(ref.image, keep_srgb=ref.srgb_bytes)

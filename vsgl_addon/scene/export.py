@@ -11,20 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .cache import SceneCache
 from .materials import material_warnings
+from .objects import OBJECT_TEXELS
 from .lights import export_lights
 from .world import export_world
-
-
-#: an object's ray visibility as bits (Cycles ``object_ray_visibility``): hidden from diffuse rays,
-#: from glossy rays, from the camera. Shadow visibility is not modelled: an RSM holds one surface
-#: per texel, so an object that bounces light but casts no shadow has no place in it.
-RAY_BITS = {"visible_diffuse": 1, "visible_glossy": 2, "visible_camera": 4}
-
-
-def ray_class(obj):
-    """The bits of :data:`RAY_BITS` an object has switched off (0: visible to every ray)."""
-    return sum(bit for name, bit in RAY_BITS.items() if not getattr(obj, name, True))
 
 
 @dataclass
@@ -58,7 +49,7 @@ class SceneSnapshot:
 
     @property
     def objects(self):
-        """The object table (instances, OBJECT_TEXELS, 4) float32 (:func:`object_row`)."""
+        """The object table (instances, OBJECT_TEXELS, 4) float32 (scene/objects.object_row)."""
         if not self.instances:
             return np.zeros((0, OBJECT_TEXELS, 4), np.float32)
         return np.stack([i.row for i in self.instances])
@@ -69,7 +60,7 @@ class SceneSnapshot:
 
     @property
     def ray_class(self):
-        """Per-instance ray visibility bits (:data:`RAY_BITS`), or None (all visible)."""
+        """Per-instance ray visibility bits (scene/objects.RAY_BITS), or None (all visible)."""
         rc = np.array([i.ray_class for i in self.instances], np.uint8)
         return rc if np.any(rc) else None
 
@@ -124,14 +115,6 @@ class SceneSnapshot:
         return self._memo["window"]
 
 
-def slot_material_rows(mesh, inst):
-    """The material row of each of a mesh's triangles as ``inst`` draws it."""
-    rows = np.zeros(mesh.n_triangles, np.int64)
-    for slot, a, b in mesh.slots:
-        rows[a:b] = inst.material_row(slot)
-    return rows
-
-
 #: meshes of at most this many vertices bound the scene exactly; larger ones by their box
 EXACT_BOUNDS_VERTICES = 4096
 #: meshes of at most this many triangles fit the RSM windows exactly (SceneSnapshot.window_proxy),
@@ -160,80 +143,6 @@ def bounding_points(mesh, matrix):
     return transform(box_corners(mesh.lo, mesh.hi), matrix)
 
 
-#: texels per row of the object table (node_common.glsl node_object_texel)
-OBJECT_TEXELS = 10
-
-
-def inverses(matrices):
-    """The inverses of square matrices (N, k, k) in one batched call; a singular one → identity."""
-    m = np.asarray(matrices, np.float64)
-    try:
-        return np.linalg.inv(m)
-    except np.linalg.LinAlgError:
-        out = np.empty_like(m)
-        for i, a in enumerate(m):
-            try:
-                out[i] = np.linalg.inv(a)
-            except np.linalg.LinAlgError:
-                out[i] = np.eye(m.shape[-1])
-        return out
-
-
-def normal_matrices(linear):
-    """Normal matrices of linear parts (..., 3, 3): the cofactor matrix (rows r1×r2, r2×r0, r0×r1
-    of L, = det L · L⁻ᵀ) times sign(det L) — L⁻ᵀ up to a positive factor (normals are normalized
-    after), and still defined where L is singular (an object scaled flat keeps rotated normals)."""
-    m = np.asarray(linear, np.float64)
-    r0, r1, r2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
-    cof = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], -2)
-    det = np.sum(r0 * cof[..., 0, :], -1)
-    return cof * np.where(det < 0, -1.0, 1.0)[..., None, None]
-
-
-def object_row(obj, inst, matrix, texspace):
-    """One row of the object table (:data:`OBJECT_TEXELS` texels, node_common.glsl): the
-    world → object and object → world 3×4 matrices, location + random, colour, texture space
-    location + pass index, texture space size. Random is Cycles' object random number: the
-    object's random id / (2³² − 1) (scene/object.cpp), the id being an instance's random_id, or
-    for an object of its own (``inst`` None or not an instance) a hash of its name
-    (blender/object.cpp). Texels 0–2, world → object, are left to SceneCache.sync, which
-    inverts every instance's matrix in one call (:func:`inverses`)."""
-    m = np.array(matrix, np.float64)
-    row = np.zeros((OBJECT_TEXELS, 4), np.float64)
-    row[3:6] = m[:3]
-    row[6, :3] = m[:3, 3]
-    rid = int(inst.random_id) if inst is not None and inst.is_instance else hash_uint2(hash_string(obj.name), 0)
-    row[6, 3] = (rid & 0xFFFFFFFF) / float(0xFFFFFFFF)
-    row[7] = tuple(obj.color)
-    row[8, :3], row[8, 3] = texspace[0], float(obj.pass_index)
-    row[9, :3] = texspace[1]
-    return row.astype(np.float32)
-
-
-def _rot(x, k):
-    return ((x << k) | (x >> (32 - k))) & 0xFFFFFFFF
-
-
-def hash_uint2(kx, ky):
-    """Bob Jenkins' lookup3 final mix of two words (Cycles util/hash.h hash_uint2)."""
-    a = b = c = (0xDEADBEEF + (2 << 2) + 13) & 0xFFFFFFFF
-    a, b = (a + kx) & 0xFFFFFFFF, (b + ky) & 0xFFFFFFFF
-    for x, y, z, k in (("c", "b", "c", 14), ("a", "c", "a", 11), ("b", "a", "b", 25), ("c", "b", "c", 16),
-                       ("a", "c", "a", 4), ("b", "a", "b", 14), ("c", "b", "c", 24)):
-        v = {"a": a, "b": b, "c": c}
-        r = ((v[x] ^ v[y]) - _rot(v[y], k)) & 0xFFFFFFFF
-        a, b, c = (r if x == "a" else a), (r if x == "b" else b), (r if x == "c" else c)
-    return c
-
-
-def hash_string(text):
-    """Cycles' hash of a name (util/hash.h hash_string: i·37 + c over its bytes)."""
-    i = 0
-    for ch in text.encode():
-        i = (i * 37 + ch) & 0xFFFFFFFF
-    return i
-
-
 def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=None,
                  world=False) -> SceneSnapshot:
     """Read geometry, materials, VSGL-casting lights and the camera of an evaluated depsgraph;
@@ -247,7 +156,6 @@ def export_scene(depsgraph, width, height, region=None, world_samples=0, cache=N
     origin), or None: the snapshot is then ``w × h`` and its projection covers only those pixels
     (:func:`camera_view`).
     """
-    from .cache import SceneCache
     private = cache is None
     cache = SceneCache() if private else cache
     scene = depsgraph.scene_eval
@@ -322,43 +230,3 @@ def camera_matrix(matrix_world):
     length = np.linalg.norm(m[:3, :3], axis=0)
     m[:3, :3] /= np.where(length > 0, length, 1.0)
     return m
-
-
-def _srgb_to_linear(c):
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-def image_pixels(img, *, keep_srgb):
-    """Scene-linear, alpha-associated RGBA float32 pixels of an image (rows bottom-to-top, as
-    ``image.pixels``), as Cycles holds them for interpolation (scene/image.cpp): byte images tagged
-    sRGB (or another display space) are decoded — but with ``keep_srgb`` 8-bit sRGB pixels stay
-    encoded, for the material raster to decode after interpolation as Cycles does
-    (scene/nodes/image.ImageRef.srgb_bytes); the world, read per pixel, takes them decoded. Non-Color,
-    Raw and linear spaces are read as they are; float images are already scene linear. Straight
-    alpha is associated; Channel Packed keeps colour and alpha apart; alpha mode None reads alpha 1."""
-    w, h = img.size
-    if w == 0 or h == 0:
-        return np.array([[[1.0, 0.0, 1.0, 1.0]]], np.float32)       # Cycles' missing-image magenta
-    px = np.empty(w * h * img.channels, np.float32)
-    img.pixels.foreach_get(px)
-    px = px.reshape(h, w, img.channels)
-    if img.channels < 4:
-        grey = img.channels < 3
-        rgb = np.repeat(px[..., :1], 3, -1) if grey else px[..., :3]
-        a = px[..., 1:2] if img.channels == 2 else np.ones((h, w, 1), np.float32)
-        px = np.concatenate([rgb, a], -1)
-    px = px.copy()
-    cs = img.colorspace_settings.name
-    if not img.is_float and not (keep_srgb and cs == "sRGB") and not _is_linear_space(cs):
-        px[..., :3] = _srgb_to_linear(px[..., :3])
-    if img.alpha_mode == "NONE":
-        px[..., 3] = 1.0
-    elif img.alpha_mode == "STRAIGHT" and not img.is_float:
-        px[..., :3] *= px[..., 3:4]
-    return px.astype(np.float32)
-
-
-def _is_linear_space(name):
-    """Colour spaces whose byte values are read as they are (other display spaces: as sRGB)."""
-    n = name.lower()
-    return n in ("non-color", "raw", "generic data") or "linear" in n or n.startswith("aces")

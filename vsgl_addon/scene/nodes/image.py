@@ -1,7 +1,7 @@
 """Image Texture → a sampler of the material (compiler.Context.image) and a GLSL lookup
 (shaders/node_image.glsl) with the node's interpolation (Closest, Linear, Cubic = Cycles' cubic
 B-spline, Smart = Cubic), extension (Repeat, Extend, Clip, Mirror) and projection (Flat; Box
-with its blend, Sphere and Tube). Pixels are decoded on the CPU (scene/export.image_pixels) to
+with its blend, Sphere and Tube). Pixels are decoded on the CPU (scene/images.image_pixels) to
 alpha-associated RGBA as Cycles stores them (scene linear; 8-bit sRGB images stay encoded and are
 decoded after interpolation, as Cycles does); the Color output is unassociated when
 the Alpha output is used (Cycles svm_image_texture, NODE_IMAGE_ALPHA_UNASSOCIATE)."""
