@@ -15,8 +15,8 @@ import bpy
 import numpy as np
 
 from . import backend, eevee_twin
-from .memory import FrameMemory
 from .frame import run_frame
+from .memory import FrameMemory
 from .properties import frame_settings, world_samples
 from .scene.cache import free_released, release_render_cache, render_cache
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic

@@ -52,6 +52,16 @@ def scene_stamp(snapshot, geometry):
                      sorted(snapshot.image_digests.items()))
 
 
+def snapshot_key(snapshot):
+    """Everything a frame reads of a snapshot besides the camera and size, by content: the
+    instances (mesh digest, slot materials, matrix, object texels), the materials' generated
+    sources, the images' pixels, the lights and the world. Two exports with one key render the
+    same frame (the viewport keeps refining across a view_update that changed nothing of it)."""
+    return value_key([(snapshot.meshes[i.mesh].digest, i.slot_rows, i.matrix) for i in snapshot.instances],
+                     snapshot.objects, [m.key for m in snapshot.materials], sorted(snapshot.image_digests.items()),
+                     snapshot.lights, snapshot.world_key, list(snapshot.warnings))
+
+
 class Reuse:
     """The last frame's light views under a scene stamp; what this frame looks up or adds is
     what the next one can reuse (nothing else is kept: memory stays one frame's views)."""
@@ -74,8 +84,11 @@ class Reuse:
         self.current[key] = value
         return value
 
-    def commit(self):
-        """Keep this frame's views for the next (a cancelled frame never commits)."""
+    def commit(self, cancelled=False):
+        """Keep this frame's views for the next; a ``cancelled`` frame (frame/run.keep_finished)
+        keeps the last frame's views as well as what it finished, a view being a function of its
+        key."""
         if self.store is not None:
+            views = {**self.previous, **self.current} if cancelled else self.current
             self.store.clear()
-            self.store.update(stamp=self.stamp, views=self.current)
+            self.store.update(stamp=self.stamp, views=views)

@@ -9,9 +9,13 @@
   its camera — navigating re-exports nothing and reuses every light view.
 * **Progressive.** After any change (view, scene, settings) the first image is coarse (a
   fraction of the resolution, a quarter of the VSGLs, no indirect shadows: :func:`steps`); the
-  refined image follows on the next redraw, which the engine asks for with ``tag_redraw``. Each
-  step keeps its own light views (frame.run_frame ``store``), so a light move re-renders only
-  that light's RSM faces in both, and a camera move none.
+  refined image follows over the next redraws, which the engine asks for with ``tag_redraw``.
+  The refined step runs in slices of about :data:`REFINE_SLICE` seconds (:class:`Slice`), so the
+  UI never waits a whole frame: what a slice finished (light views, shading bands) is kept and
+  the next slice goes on from there. Each step keeps its own light views (frame.run_frame
+  ``store``), so a light move re-renders only that light's RSM faces in both, and a camera move
+  none. A view_update that changes nothing the frame reads (a selection change) keeps the
+  refinement going; a failure is reported once, not on every redraw, until something changes.
 * **Direct light of its own.** EEVEE cannot be layered under a Python engine
   (viewport-and-lights.md §1.6), so the image is the VSGL direct path: lights shadowed by their
   RSM depths, the world as ambient light and background, emission, plus the VSGL indirect term
@@ -27,11 +31,15 @@ import time
 
 import numpy as np
 
+from .core.shading import Cancelled
+from .reuse import snapshot_key
 from .scene.cache import SceneCache
 from .scene.world import CONSTANT_GRID
 
 #: radiance of the grey world that stands in when the popover's Scene World is off
 STUDIO_RADIANCE = 0.25
+#: seconds one redraw spends on the refined step before it hands the UI back
+REFINE_SLICE = 0.1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,11 +78,13 @@ def view_camera(view):
 
 def steps(settings, coarse):
     """The refinement steps after a change: ``[(pixel scale, FrameSettings)]``, coarse first.
-    ``coarse`` is the First Image divisor (1: the refined step only)."""
+    ``coarse`` is the First Image divisor (1: the refined step only). The image stays on the GPU,
+    so both steps are GLSL (:meth:`ViewportSession.draw` checks once that this GPU runs it)."""
     refined = dataclasses.replace(settings, direct=True, present=True, backend="glsl", indirect="vsgl")
     if coarse <= 1:
         return [(1, refined)]
-    first = dataclasses.replace(refined, vsgl_count=max(2, refined.vsgl_count // 4), visibility="off",
+    budget = None if refined.budget is None else (refined.budget[0] / 4.0, refined.budget[1])
+    first = dataclasses.replace(refined, vsgl_count=max(2, refined.vsgl_count // 4), budget=budget, visibility="off",
                                 area_samples=max(1, refined.area_samples // 2))
     return [(coarse, first), (1, refined)]
 
@@ -92,47 +102,99 @@ def shaded_snapshot(snapshot, view):
     return dataclasses.replace(snapshot, lights=lights, world=world, world_key=key)
 
 
+class Slice:
+    """The ``should_stop`` of one redraw's share of a sliced step: it stops once ``seconds`` have
+    passed — but never before it has been polled more often than the slice before it was (the
+    frame's polls come in the same order every slice, and what a slice finished is reused by the
+    next), so every slice gets at least one unit of new work done and the step always ends."""
+
+    def __init__(self, seconds, after=0, outer=None):
+        self.end, self.after, self.outer, self.polls = time.perf_counter() + seconds, after, outer, 0
+
+    def __call__(self):
+        self.polls += 1
+        if self.outer is not None and self.outer():
+            return True
+        return self.polls > self.after and time.perf_counter() > self.end
+
+
 class ViewportSession:
     """The state one region keeps between redraws: its scene cache, the last snapshot, the light
-    views of each refinement step, and the image of the last step drawn."""
+    views of each refinement step, what the refined step's slices finished, and the image of the
+    last step drawn."""
 
     def __init__(self):
         self.cache = SceneCache()
         self.snapshot = None
-        self.version = 0                 # bumped by every view_update
+        self.key = None                  # the snapshot's content (reuse.snapshot_key)
+        self.version = 0                 # bumped by every view_update that changed the content
         self.state = None                # (version, view, settings) of the image in progress
         self.step = -1
         self.image = None
         self.stores = []
+        self.partial = {}                # the sliced step's progress (frame.run_frame ``partial``)
+        self.polls = 0                   # polls the last cancelled slice got through
+        self.failed = False              # the state in progress failed: not retried until it changes
+        self.glsl = None                 # None, or why this GPU cannot run the GLSL backend
         self.last = {}                   # the last step's timings and statistics (bench, tests)
         self.messages = []
 
     def update(self, depsgraph, world_samples):
-        """``view_update``: read what changed (scene/cache.py) into a new snapshot."""
+        """``view_update``: read what changed (scene/cache.py) into a new snapshot; a change the
+        frame does not read (selection, a UI property) leaves the image in progress alone."""
         from .scene.export import export_scene
         t0 = time.perf_counter()
         self.snapshot = export_scene(depsgraph, 4, 4, None, world_samples, cache=self.cache, world=True)
-        self.version += 1
+        key = snapshot_key(self.snapshot)
+        if key != self.key:
+            self.key = key
+            self.version += 1
         self.last = {"export": time.perf_counter() - t0}
 
-    def draw(self, view, settings, coarse=2, should_stop=None):
+    def draw(self, view, settings, coarse=2, should_stop=None, slice_seconds=REFINE_SLICE):
         """``view_draw``: the image to present (a GPUTexture, or None before any update) and
-        whether a refinement step remains (the engine then calls ``tag_redraw``)."""
+        whether a refinement step remains (the engine then calls ``tag_redraw``). The refined
+        step runs for about ``slice_seconds`` per call (None: whole); a failure raises once and
+        then returns the last image until the view, the scene or the settings change."""
         if self.snapshot is None:
             return None, False
         plan = steps(settings, coarse)
         state = (self.version, view, plan)
         if state != self.state:
-            self.state, self.step = state, -1
-        if self.step + 1 < len(plan):
-            self.step += 1
-            self.image = self.render(view, plan, self.step, should_stop)
+            self.state, self.step, self.partial, self.polls, self.failed = state, -1, {}, 0, False
+        if self.failed or self.step + 1 >= len(plan):
+            return self.image, False
+        step = self.step + 1
+        sliced = step > 0 and slice_seconds is not None
+        stop = Slice(slice_seconds, self.polls, should_stop) if sliced else should_stop
+        try:
+            self._check_glsl(plan[-1][1].model)
+            image = self.render(view, plan, step, stop, self.partial if sliced else None)
+        except Cancelled:
+            if not sliced or (should_stop is not None and should_stop()):
+                raise
+            self.polls = stop.polls              # the next slice goes further than this one
+            return self.image, True
+        except Exception:
+            self.failed = True
+            raise
+        self.step, self.image, self.partial, self.polls = step, image, {}, 0
         return self.image, self.step + 1 < len(plan)
 
-    def render(self, view, plan, step, should_stop=None):
-        """Render refinement step ``step`` of ``plan`` for ``view`` (GPU context required)."""
-        from .gpu.raster import rasterize
+    def _check_glsl(self, model):
+        """Whether this GPU runs the GLSL backend (backend.resolve), asked once per session: the
+        viewport's image stays on the GPU, so without it there is nothing to draw."""
+        if self.glsl is None:
+            from .backend import resolve
+            self.glsl = resolve("GLSL", "float32", model)[1] or ""
+        if self.glsl:
+            raise RuntimeError(f"the Rendered viewport needs the GLSL backend: {self.glsl}")
+
+    def render(self, view, plan, step, should_stop=None, partial=None):
+        """Render refinement step ``step`` of ``plan`` for ``view`` (GPU context required);
+        ``partial``: what earlier slices of this step finished (frame.run_frame)."""
         from .frame import run_frame
+        from .gpu.raster import rasterize
         scale, settings = plan[step]
         while len(self.stores) < len(plan):
             self.stores.append({})
@@ -140,7 +202,8 @@ class ViewportSession:
         snap = dataclasses.replace(shaded_snapshot(self.snapshot, view), camera=view_camera(view), width=w,
                                    height=h)
         t0 = time.perf_counter()
-        result = run_frame(snap, rasterize, settings, should_stop=should_stop, store=self.stores[step])
+        result = run_frame(snap, rasterize, settings, should_stop=should_stop, store=self.stores[step],
+                           partial=partial)
         self.last = dict(self.last, step=step, size=(w, h), total=time.perf_counter() - t0,
                          timings=result.timings, stats=result.stats, sync=dict(self.cache.last))
         self.messages = result.messages

@@ -98,7 +98,10 @@ def test_viewport_frame_matches_f12_and_refines(vsgl_module, tmp_path):
     def frames():
         coarse, more0 = session.draw(view, settings, coarse=2)
         size0, step0 = (coarse.width, coarse.height), session.last["step"]
-        fine, more1 = session.draw(view, settings, coarse=2)
+        slices, more1 = 0, True
+        while more1 and slices < 100:                              # the refined step, in slices
+            fine, more1 = session.draw(view, settings, coarse=2)
+            slices += 1
         again, more2 = session.draw(view, settings, coarse=2)       # idle: nothing left to render
         return size0, step0, more0, more1, more2, again is fine, download(fine)
     size0, step0, more0, more1, more2, same, img = call_with_gpu_context(frames)

@@ -163,13 +163,17 @@ class GLSL:
         t0 = time.perf_counter()
         if tiles is not None and not culling.worth_it(tiles):
             mask = None
+        # a sliced frame (the viewport) keeps its finished bands and whether the ratio is applied
+        state = None if frame.partial is None else frame.partial.setdefault("shade", {})
         out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, s.model,
-                                                should_stop, frame.progress, eye, s.rough_cutoff, mask)
-        if vis is not None:
+                                                should_stop, frame.progress, eye, s.rough_cutoff, mask, state)
+        if vis is not None and not (state or {}).get("ratio"):
             t1 = time.perf_counter()
             ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],
                                                    s.visibility_scale, eye, should_stop)
             gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, s.visibility_scale, out_d, out_g)
+            if state is not None:
+                state["ratio"] = True
             timings["visibility"] = time.perf_counter() - t1
         timings["shade"] = time.perf_counter() - t0 - timings.get("visibility", 0.0)
         return (out_d, out_g), tiles

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core import vsgl
+from ..core.shading import Cancelled
 from ..gpu.direct import depth_tile
 from ..gpu.raster import upload_geometry
 from ..reuse import Reuse, scene_stamp, value_key
@@ -50,6 +51,7 @@ class Frame:
     cam_img: dict = None
     gbuf: object = None
     kernel_in: dict = None
+    partial: dict = None         # what earlier slices of a sliced frame finished (the viewport's)
 
     @property
     def eye(self):
@@ -72,7 +74,7 @@ class LightViews:
 
 
 def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
-              keep_intermediates=False, store=None) -> FrameResult:
+              keep_intermediates=False, store=None, partial=None) -> FrameResult:
     """Compute the VSGL passes of one frame; ``raster`` is :func:`gpu.raster.rasterize`.
 
     ``settings.backend`` is ``numpy`` or ``glsl`` (the latter needs the GPU context of
@@ -82,6 +84,9 @@ def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
     over the world; with ``settings.present`` (GLSL) that image stays on the GPU as
     ``FrameResult.image`` and no pass is read back. ``store``: where the light views are kept for
     the next frame (reuse.py) instead of the scene cache's own (the viewport keeps one per step).
+    A cancelled frame keeps the light views it finished in the store; ``partial`` (a dict kept by
+    the caller) also keeps its shading bands, so calling again with the same inputs goes on where
+    it stopped (the viewport's slices).
     """
     w, h = snapshot.width, snapshot.height
     if snapshot.camera is None:
@@ -89,6 +94,7 @@ def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
         return FrameResult(passes(zeros, zeros, None, w, h), {}, {},
                            [*snapshot.warnings, "The scene has no camera: VSGL passes are black"])
     frame = prepare(snapshot, raster, settings, should_stop, progress, keep_intermediates)
+    frame.partial = partial
     surface = camera(frame)
     views = light_views(frame, store, keep_intermediates)
     frame.messages += frame.geometry["warnings"]     # materials drawn flat: their shader did not compile
@@ -97,9 +103,13 @@ def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
     stats = {"vsgls": len(views.vsgls), "rsm_faces": len(views.faces), "rsm_faces_reused": views.reused,
              "pixels": surface[2] if surface is not None else None, "triangles": frame.snapshot.n_triangles,
              "backend": settings.backend}
-    vis = visibility(frame, views, stats)
+    try:
+        vis = visibility(frame, views, stats)
+        indirect, tiles = frame.backend.shade(frame, views.vsgls, vis)
+    except Cancelled:
+        keep_finished(frame, views.reuse)
+        raise
     inputs = direct_inputs(frame, views, stats) if frame.direct else None
-    indirect, tiles = frame.backend.shade(frame, views.vsgls, vis)
     extra, image = frame.backend.direct(frame, indirect, inputs) if frame.direct else ({}, None)
     if tiles is not None:
         stats.update(culling_stats(tiles))
@@ -185,41 +195,60 @@ def light_views(frame, store=None, keep_intermediates=False):
     count = s.vsgl_count if s.budget is None else budget_vsgl_count(snapshot.width * snapshot.height, *s.budget,
                                                                      sources(snapshot.lights))
     counts = [max(1, int(round(count * f.get("budget_share", 1.0)))) for f in faces]
-    keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, count, extent)
-            for f, count in zip(faces, counts)]
+    keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, n, extent) for f, n in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
     if frame.direct:           # a face reused without its shadow depth is rasterized again
         reused = [v if v is not None and v.get("depth") is not None else None for v in reused]
-    images = []
-    for f, view in zip(faces, reused):
-        check(frame.should_stop)
-        images.append(None if view is not None else
-                      drawlist.raster_face(frame.raster, frame.geometry, f, read=frame.read,
-                                           material=frame.reference))
-    timings["raster"] = time.perf_counter() - t0
-    rsms = [None if img is None else rsm_from_image(f, img) for f, img in zip(faces, images)] if frame.read else []
-    views = LightViews(faces, keys, reuse, extent, rsms, reused=sum(v is not None for v in reused))
-    if frame.reference:
+    views = LightViews(faces, keys, reuse, extent, [], reused=sum(v is not None for v in reused))
+    if frame.reference:        # the oracle sums the texels themselves, with the raw material inputs
+        for f in faces:
+            check(frame.should_stop)
+            views.rsms.append(rsm_from_image(f, drawlist.raster_face(frame.raster, frame.geometry, f, material=True)))
+        timings["raster"] = time.perf_counter() - t0
         return views
-    t0 = time.perf_counter()
     sets, views.depths = [], []
-    for i, f in enumerate(faces):
-        check(frame.should_stop)
-        view = reused[i]
-        if view is None:
-            vs_f = frame.backend.generate(frame, f, images[i], rsms[i] if rsms else None, counts[i], extent)
-            if "receivers" in f:
-                vs_f.receivers = np.tile(np.asarray(f["receivers"], float), (len(vs_f), 1))
-            view = {"vsgls": vs_f, "depth": depth_tile(images[i]["textures"]["position"], f) if frame.direct
-                    else None}
-            reuse.put(keys[i], view)
-        images[i] = None             # the RSM textures are no longer needed (GPU memory)
-        sets.append(view["vsgls"])
-        views.depths.append(view["depth"])
+    try:
+        for i, f in enumerate(faces):
+            check(frame.should_stop)
+            view = reused[i]
+            if view is None:
+                view, rsm = _face_view(frame, f, counts[i], extent)
+                reuse.put(keys[i], view)
+                if keep_intermediates:
+                    views.rsms.append(rsm)
+            sets.append(view["vsgls"])
+            views.depths.append(view["depth"])
+    except Cancelled:
+        keep_finished(frame, reuse)
+        raise
     views.vsgls = vsgl.VSGLSet.concatenate(sets)
-    timings["generate"] = time.perf_counter() - t0
     check(frame.should_stop)
     return views
+
+
+def keep_finished(frame, reuse):
+    """A cancelled frame that its caller goes on with (``partial``: the viewport's slices) keeps
+    the light views it finished; any other cancelled frame keeps nothing."""
+    if frame.partial is not None:
+        reuse.commit(cancelled=True)
+
+
+def _face_view(frame, face, count, extent):
+    """One RSM face rasterized and made into its VSGLs and, for the direct path, its shadow
+    depth: ``(view, core RSM or None)`` (the RSM where the frame reads the raster back). Its
+    textures go when it returns (GPU memory: one face's at a time)."""
+    t0 = time.perf_counter()
+    img = drawlist.raster_face(frame.raster, frame.geometry, face, read=frame.read)
+    rsm = rsm_from_image(face, img) if frame.read else None
+    t1 = time.perf_counter()
+    vs = frame.backend.generate(frame, face, img, rsm, count, extent)
+    if "receivers" in face:
+        vs.receivers = np.tile(np.asarray(face["receivers"], float), (len(vs), 1))
+    view = {"vsgls": vs, "depth": depth_tile(img["textures"]["position"], face) if frame.direct else None}
+    t2 = time.perf_counter()
+    frame.timings["raster"] = frame.timings.get("raster", 0.0) + t1 - t0
+    frame.timings["generate"] = frame.timings.get("generate", 0.0) + t2 - t1
+    return view, rsm
 
 
 def sources(lights):

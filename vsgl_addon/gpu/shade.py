@@ -98,7 +98,7 @@ def vsgl_table(vsgls, maps=None):
 
 
 def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None, progress=None,
-                   eye=None, rough_cutoff=None, cull=None):
+                   eye=None, rough_cutoff=None, cull=None, state=None):
     """Dispatch the kernel over a G-buffer already on the GPU.
 
     ``table`` is :func:`vsgl_table`; ``cull`` (optional) is a :class:`.mask.Mask` (the tiles'
@@ -106,17 +106,21 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     ``spec`` (rgb, w = GGX α) and optionally ``view`` (unit direction to the eye) to textures of ``width × height``; without
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
+    ``state`` (a dict, optional) keeps the outputs and the rows done across calls: a call that
+    was cancelled leaves them there, and the next call with the same inputs goes on from them.
     """
     import gpu
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
     from_eye = "view" not in gtex
     shader = _shader(model, from_eye, cull is not None)
-    out_d = textures.empty(width, height)
-    out_g = textures.empty(width, height)
+    state = {} if state is None else state
+    if "out" not in state:
+        state.update(out=(textures.empty(width, height), textures.empty(width, height)), row=0)
+    out_d, out_g = state["out"]
     band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
     groups_x = -(-width // LOCAL)
-    for row0 in range(0, height, band):
+    for row0 in range(state["row"], height, band):
         if should_stop is not None and should_stop():
             raise Cancelled()
         rows = min(band, height - row0)
@@ -144,6 +148,7 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
         shader.uniform_float("var_floor", float(floor))
         shader.uniform_float("rough_cutoff", 2.0 if rough_cutoff is None else float(rough_cutoff))
         gpu.compute.dispatch(shader, groups_x, -(-rows // LOCAL), 1)
+        state["row"] = row0 + rows
         if progress is not None:
             progress(min(1.0, (row0 + rows) / height))
     return out_d, out_g

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import visibility as cvis
+from ..core.shading import Cancelled
 from . import textures
 
 _SHADERS = {}
@@ -144,7 +145,6 @@ def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, ey
     ``maps``; positions about ``frame_origin``):
     the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh)."""
     import gpu
-    from ..core.shading import Cancelled
     f = int(factor)
     bw, bh = -(-width // f), -(-height // f)
     from_eye = "view" not in gtex
@@ -226,7 +226,8 @@ def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
 
 def render_maps(geometry, maps, far, should_stop=None):
     """Rasterize the atlas of ``maps`` over ``geometry``'s ``pos``/``nor`` arrays (frame-local,
-    origin 0; ``far`` bounds every distance): returns the R32F atlas texture (``maps.shape``)."""
+    origin 0; ``far`` bounds every distance): returns the R32F atlas texture (``maps.shape``).
+    ``should_stop`` is polled between draws (raises core.shading.Cancelled)."""
     import gpu
     from gpu_extras.batch import batch_for_shader
     h, w = maps.shape
@@ -246,8 +247,10 @@ def render_maps(geometry, maps, far, should_stop=None):
             gpu.state.face_culling_set("NONE")
             gpu.state.clip_distances_set(4)
             total = 6 * maps.count
+            cancelled = False
             for i0 in range(0, total, INSTANCES_PER_DRAW):
                 if should_stop is not None and should_stop():
+                    cancelled = True     # raised below, once the GPU state is reset
                     break
                 shader.bind()
                 shader.uniform_sampler("map_tab", tab)
@@ -260,6 +263,8 @@ def render_maps(geometry, maps, far, should_stop=None):
             gpu.state.clip_distances_set(0)
             gpu.state.depth_test_set("NONE")
             gpu.state.depth_mask_set(False)
+            if cancelled:            # never a partly drawn atlas: a caller might keep it
+                raise Cancelled()
     return atlas
 
 
