@@ -2,6 +2,7 @@
 import bpy
 
 from . import eevee_twin, engine, properties, ui
+from .gpu import release_shaders
 from .scene import cache
 from .. import operators
 
@@ -21,6 +22,7 @@ class _EngineRegistration:
         bpy.utils.unregister_class(engine.VSGLRenderEngine)
         cache.release_all()
         cache.free_released()     # the module goes: nothing would free them later
+        release_shaders()
 
 
 @bpy.app.handlers.persistent          # kept across file loads, as eevee_twin.py's handlers
