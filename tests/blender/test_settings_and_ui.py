@@ -20,9 +20,12 @@ def _mod(name):
 
 
 def _high_point_light(scene, shadow_maps):
-    """Quality High, the demo's spot turned into a point light (6 RSM faces × 256 VSGLs), Shadow Map
-    Size 256 and ``shadow_maps`` maps: the UI's largest Shadow Maps do not fit the atlas."""
-    scene.vsgl.quality = "HIGH"
+    """2048 VSGLs of the demo's spot turned into a point light (6 RSM faces of 64² share them),
+    Shadow Map Size 256 and ``shadow_maps`` maps: the UI's largest Shadow Maps do not fit the atlas."""
+    scene.vsgl.quality = "CUSTOM"
+    scene.vsgl.clustering = "importance"
+    scene.vsgl.vsgl_count = 2048
+    scene.vsgl.rsm_resolution = 64
     scene.vsgl.direct_source = "NONE"
     scene.vsgl.shadow_resolution = 256
     scene.vsgl.shadow_maps = shadow_maps
