@@ -223,6 +223,7 @@ def test_default_cube_first_f12_is_a_whole_image(vsgl_module, tmp_path, capfd):
     assert abs(ratio - 1.0) < 0.05 and err < 0.10
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["default cube", "lit scene"])
 def test_direct_path_against_eevee_direct(vsgl_module, tmp_path, which):
     """The VSGL direct path against what the EEVEE twin would add (EEVEE, ray tracing off): the

@@ -303,6 +303,7 @@ def test_objects_without_materials_and_other_node_trees(demo_scene, tmp_path, ca
     assert "Red Wall (ShaderNodeWireframe)" in out
 
 
+@pytest.mark.slow
 def test_4k_frame_within_3_gb(extension_zip, tmp_path):
     """A 3840×2160 demo frame (GLSL, no EEVEE twin), rendered to a multilayer EXR in a fresh
     process: the whole process — Blender included — peaks below 3 GiB (measured 2.3 GiB; an empty
