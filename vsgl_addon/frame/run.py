@@ -192,9 +192,7 @@ def light_views(frame, store=None, keep_intermediates=False):
                   scene_stamp(snapshot, frame.geometry))
     extent = scene_extent(snapshot)
     glsl = frame.backend.name == "glsl"
-    count = s.vsgl_count if s.budget is None else budget_vsgl_count(snapshot.width * snapshot.height, *s.budget,
-                                                                     sources(snapshot.lights))
-    counts = [max(1, int(round(count * f.get("budget_share", 1.0)))) for f in faces]
+    counts = face_counts(frame, faces)
     keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, n, extent) for f, n in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
     if frame.direct:           # a face reused without its shadow depth is rasterized again
@@ -249,6 +247,31 @@ def _face_view(frame, face, count, extent):
     frame.timings["raster"] = frame.timings.get("raster", 0.0) + t1 - t0
     frame.timings["generate"] = frame.timings.get("generate", 0.0) + t2 - t1
     return view, rsm
+
+
+def face_counts(frame, faces):
+    """The clusters of each RSM face: VSGL Count × the face's share of its light
+    (views.light_faces), at least one. Under Time Budget the count per source is the rule's
+    (budget_vsgl_count), halved while the faces' VSGLs exceed the budget's pairs — a cluster is up
+    to two VSGLs, its diffuse and its glossy lobe (core.vsgl.generate), and each face at least one
+    cluster; a frame with more light views than the budget allows says so."""
+    s, snapshot = frame.settings, frame.snapshot
+
+    def per_face(count):
+        return [max(1, int(round(count * f.get("budget_share", 1.0)))) for f in faces]
+    if s.budget is None:
+        return per_face(s.vsgl_count)
+    pixels = snapshot.width * snapshot.height
+    allowed = s.budget[0] * 1e-3 * s.budget[1] * 1e6 / max(pixels, 1)      # VSGLs in all
+    count = budget_vsgl_count(pixels, *s.budget, sources(snapshot.lights))
+    while count > 2 and 2 * sum(per_face(count)) > allowed:
+        count //= 2
+    counts = per_face(count)
+    if 2 * sum(counts) > allowed:
+        frame.messages.append(f"Time Budget: the frame's {len(faces)} light views take up to {2 * sum(counts)} "
+                              f"VSGLs, more than the {allowed:.0f} its budget allows at this resolution and "
+                              "throughput")
+    return counts
 
 
 def sources(lights):
