@@ -89,8 +89,9 @@ def test_vsgl_count_is_per_light(demo_scene, kind):
 
 def test_budget_rule_meets_its_budget(demo_scene):
     """Time Budget: the frame's pixel × VSGL pairs stay within budget × throughput — with a point
-    light (six faces), an emissive patch and the world's suns as sources — and use at least a
-    quarter of it (K is a power of two, each source's faces round up)."""
+    light (six faces), an emissive patch and the world's suns as sources — and use at least an
+    eighth of it: K is a power of two (½), a cluster is counted as two lobes where some have one
+    (½), and clusters without power are dropped."""
     from bl_ext.user_default.vsgl.vsgl_addon.properties import frame_settings
     light = bpy.data.objects["Spot"]
     light.data.type = "POINT"
@@ -108,7 +109,7 @@ def test_budget_rule_meets_its_budget(demo_scene):
     st = _frame_stats(demo_scene, frame_settings(demo_scene), 64, 36)
     pairs, budget = st["vsgls"] * 64 * 36, 50.0e-3 * 10.0e6
     print(st["vsgls"], pairs / budget)
-    assert 0.25 * budget <= pairs <= budget
+    assert 0.125 * budget <= pairs <= budget
 
 
 def test_quality_presets_resolve_in_frame_settings(demo_scene):
