@@ -152,19 +152,23 @@ class GLSL:
         local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
         table = gpu_shade.vsgl_table(local, None if vis is None else vis[0])
         floor = shading.variance_floor(local)
+        # a sliced frame (the viewport) keeps its culling, finished bands and whether the ratio is applied
+        state = None if frame.partial is None else frame.partial.setdefault("shade", {})
         mask = tiles = None
-        if s.cull_tolerance is not None:
+        if s.cull_tolerance is not None and state is not None and "cull" in state:
+            mask, tiles = state["cull"]
+        elif s.cull_tolerance is not None:
             t0 = time.perf_counter()
             mask, tiles = gpu_cull.cull_textures(kernel_in, w, h, table, len(local),
                                                  (shading.variance_floor(local, np.float64), floor),
                                                  s.model, s.cull_tolerance, eye, s.rough_cutoff)
             timings["cull"] = time.perf_counter() - t0
+            if state is not None:
+                state["cull"] = (mask, tiles)
             check(should_stop)
         t0 = time.perf_counter()
         if tiles is not None and not culling.worth_it(tiles):
             mask = None
-        # a sliced frame (the viewport) keeps its finished bands and whether the ratio is applied
-        state = None if frame.partial is None else frame.partial.setdefault("shade", {})
         out_d, out_g = gpu_shade.shade_textures(kernel_in, w, h, table, len(local), floor, s.model,
                                                 should_stop, frame.progress, eye, s.rough_cutoff, mask, state)
         if vis is not None and not (state or {}).get("ratio"):

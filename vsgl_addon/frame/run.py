@@ -152,11 +152,16 @@ def prepare(snapshot, raster, settings, should_stop=None, progress=None, keep_in
 
 def camera(frame, material=None):
     """The camera raster (``frame.cam_img``; the raw material targets for the oracle) and its
-    surface passes (Depth, Normal, covered pixels) as the backend reads them."""
+    surface passes (Depth, Normal, covered pixels) as the backend reads them; a sliced frame
+    (``partial``) keeps its raster for the next slice."""
     t0 = time.perf_counter()
-    frame.cam_img = drawlist.raster_camera(frame.snapshot, frame.raster, frame.origin, frame.geometry,
-                                           read=frame.read, material=frame.reference if material is None else material,
-                                           emission=frame.direct)
+    kept = {} if frame.partial is None else frame.partial     # a sliced frame rasterizes its camera once
+    if "camera" not in kept:
+        kept["camera"] = drawlist.raster_camera(frame.snapshot, frame.raster, frame.origin, frame.geometry,
+                                                read=frame.read,
+                                                material=frame.reference if material is None else material,
+                                                emission=frame.direct)
+    frame.cam_img = kept["camera"]
     surface = frame.backend.camera(frame)
     frame.timings["camera"] = time.perf_counter() - t0
     return surface

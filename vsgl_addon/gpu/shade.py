@@ -22,6 +22,8 @@ MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
 _SHADERS = {}
 #: (pixel × VSGL) pairs per dispatch: small enough for a responsive cancel and no GPU watchdog
 BAND_PAIRS = 1 << 24
+#: pairs per band of a resumable call (``state``): short units for a frame run in slices
+SLICE_BAND_PAIRS = 1 << 20
 LOCAL = 8
 
 
@@ -107,18 +109,20 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     ``view``, ``eye = (position, axis, orthographic)`` of the camera gives it per pixel, as the
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
     ``state`` (a dict, optional) keeps the outputs and the rows done across calls: a call that
-    was cancelled leaves them there, and the next call with the same inputs goes on from them.
+    was cancelled leaves them there, and the next call with the same inputs goes on from them (its
+    bands hold :data:`SLICE_BAND_PAIRS` pairs, so each is a short unit of a sliced frame).
     """
     import gpu
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
     from_eye = "view" not in gtex
     shader = _shader(model, from_eye, cull is not None)
+    pairs = BAND_PAIRS if state is None else SLICE_BAND_PAIRS
     state = {} if state is None else state
     if "out" not in state:
         state.update(out=(textures.empty(width, height), textures.empty(width, height)), row=0)
     out_d, out_g = state["out"]
-    band = max(LOCAL, (BAND_PAIRS // max(1, width * max(k, 1))) // LOCAL * LOCAL)
+    band = max(LOCAL, (pairs // max(1, width * max(k, 1))) // LOCAL * LOCAL)
     groups_x = -(-width // LOCAL)
     for row0 in range(state["row"], height, band):
         if should_stop is not None and should_stop():
