@@ -68,19 +68,28 @@ def run_size(w, h, repeats):
         return feed_updates(session, scene, edit)
 
     def draw_steps(view):
-        """(first image s, refined image s), each ending with a read of the image."""
-        out = []
-        for _ in range(2 if coarse > 1 else 1):
+        """(first image s, refined image s, longest redraw of the refinement s, its redraws): the
+        refined step runs in slices (viewport.REFINE_SLICE), one redraw each, until it is done;
+        each figure ends with a read of the image, so the GPU's queued work is counted."""
+        t0 = time.perf_counter()
+        image, more = session.draw(view, settings, coarse)
+        download(image)
+        first = time.perf_counter() - t0
+        if coarse <= 1:
+            return first, first, first, 1
+        t_refine, longest, redraws = time.perf_counter(), 0.0, 0
+        while more:
             t0 = time.perf_counter()
-            image, _more = session.draw(view, settings, coarse)
+            image, more = session.draw(view, settings, coarse)
             download(image)
-            out.append(time.perf_counter() - t0)
-        return out + [out[-1]] * (2 - len(out))
+            longest, redraws = max(longest, time.perf_counter() - t0), redraws + 1
+        return first, time.perf_counter() - t_refine, longest, redraws
 
     view = camera_view(scene, w, h)
     session.update(bpy.context.evaluated_depsgraph_get(), scene.vsgl.world_samples)   # the first view_update
     cold = call_with_gpu_context(lambda: draw_steps(view))
-    rows = {"cold": {"first_ms": 1e3 * cold[0], "refined_ms": 1e3 * cold[1]}}
+    rows = {"cold": {"first_ms": 1e3 * cold[0], "refined_ms": 1e3 * cold[1], "longest_redraw_ms": 1e3 * cold[2],
+                     "redraws": cold[3]}}
     samples = {k: [] for k in ("camera move", "light move", "material edit")}
     reuse = {}
     for r in range(repeats):
@@ -101,6 +110,8 @@ def run_size(w, h, repeats):
         rows[name] = {"sync_ms": 1e3 * statistics.median(v[0] for v in vals),
                       "first_ms": 1e3 * statistics.median(v[0] + v[1] for v in vals),
                       "refined_ms": 1e3 * statistics.median(v[2] for v in vals),
+                      "longest_redraw_ms": 1e3 * statistics.median(v[3] for v in vals),
+                      "redraws": int(statistics.median(v[4] for v in vals)),
                       "rsm_faces": reuse[name].get("rsm_faces"), "rsm_faces_reused": reuse[name].get("rsm_faces_reused"),
                       "meshes_read": reuse[name]["sync"].get("meshes_read"),
                       "materials_recompiled": reuse[name]["sync"].get("materials_recompiled")}
@@ -111,20 +122,23 @@ def report(results, out):
     lines = ["# Rendered viewport latency", "",
              "`python bench/viewport_latency.py` — the demo scene through the viewport's frame function "
              "(viewport.ViewportSession), Standard viewport quality, first image at half resolution "
-             "with a quarter of the VSGLs and no indirect shadows, then the refined image. "
+             "with a quarter of the VSGLs and no indirect shadows, then the refined image, in slices of "
+             "about 0.1 s a redraw (the longest redraw is how long the UI waits at most). "
              f"Medians of {results['repeats']}; machine: {results['machine']}, GL: {results['renderer']}. "
              f"Target: first image ≤ {TARGET_MS:.0f} ms at 480×270.", "",
              "A camera move calls no view_update (sync 0, nothing read). A material edit changes what "
              "every lit surface bounces, so every light view is rendered again, and on llvmpipe the "
              "material's two raster shaders compile again.", "",
-             "| region | change | sync (view_update) ms | first image ms | refined image ms | RSM faces reused | "
-             "meshes read | materials recompiled |", "|---|---|---|---|---|---|---|---|"]
+             "| region | change | sync (view_update) ms | first image ms | refined image ms | longest redraw ms | "
+             "redraws | RSM faces reused | meshes read | materials recompiled |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for size, rows in results["sizes"].items():
         for name, r in rows.items():
             faces = "" if r.get("rsm_faces") is None else f"{r['rsm_faces_reused']}/{r['rsm_faces']}"
             read = "" if r.get("meshes_read") is None else r["meshes_read"]
             sync = "" if name == "cold" else f"{r['sync_ms']:.0f}"     # cold: shaders compiled, every view made
             lines.append(f"| {size} | {name} | {sync} | {r['first_ms']:.0f} | {r['refined_ms']:.0f} | "
+                         f"{r['longest_redraw_ms']:.0f} | {r['redraws']} | "
                          f"{faces} | {read} | {', '.join(r.get('materials_recompiled') or [])} |")
     with open(os.path.join(out, "viewport_latency.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")

@@ -174,7 +174,8 @@ class GLSL:
         if vis is not None and not (state or {}).get("ratio"):
             t1 = time.perf_counter()
             ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],
-                                                   s.visibility_scale, eye, should_stop)
+                                                   s.visibility_scale, eye, should_stop,
+                                                   state=None if state is None else state.setdefault("ratio bands", {}))
             gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, s.visibility_scale, out_d, out_g)
             if state is not None:
                 state["ratio"] = True

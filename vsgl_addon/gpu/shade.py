@@ -22,8 +22,6 @@ MODEL_IDS = {name: i for i, name in enumerate(MODELS)}
 _SHADERS = {}
 #: (pixel × VSGL) pairs per dispatch: small enough for a responsive cancel and no GPU watchdog
 BAND_PAIRS = 1 << 24
-#: pairs per band of a resumable call (``state``): short units for a frame run in slices
-SLICE_BAND_PAIRS = 1 << 20
 LOCAL = 8
 
 
@@ -110,14 +108,14 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     raster sees it (one full-frame texture less). Returns the (diffuse, glossy) output textures.
     ``state`` (a dict, optional) keeps the outputs and the rows done across calls: a call that
     was cancelled leaves them there, and the next call with the same inputs goes on from them (its
-    bands hold :data:`SLICE_BAND_PAIRS` pairs, so each is a short unit of a sliced frame).
+    bands hold textures.SLICE_BAND_PAIRS pairs, so each is a short unit of a sliced frame).
     """
     import gpu
     if model not in MODEL_IDS:
         raise ValueError(f"unknown receiver model {model!r}; expected one of {MODELS}")
     from_eye = "view" not in gtex
     shader = _shader(model, from_eye, cull is not None)
-    pairs = BAND_PAIRS if state is None else SLICE_BAND_PAIRS
+    pairs = BAND_PAIRS if state is None else textures.SLICE_BAND_PAIRS
     state = {} if state is None else state
     if "out" not in state:
         state.update(out=(textures.empty(width, height), textures.empty(width, height)), row=0)

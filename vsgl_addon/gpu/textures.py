@@ -11,6 +11,10 @@ import numpy as np
 
 _SHADER_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders")
 
+#: pairs per dispatch band of a resumable kernel call (a frame run in slices, the viewport's):
+#: short units, so a slice never waits long for one
+SLICE_BAND_PAIRS = 1 << 20
+
 
 def shader_source(*names):
     """Concatenated GLSL sources from ``shaders/`` (the toolbox first, then the kernel)."""

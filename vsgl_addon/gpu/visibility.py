@@ -139,20 +139,26 @@ def _ratio_shader(factor, view_from_eye):
 
 
 def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, eye=None, should_stop=None,
-                   frame_origin=(0.0, 0.0, 0.0)):
+                   frame_origin=(0.0, 0.0, 0.0), state=None):
     """The visibility ratio per block (``shaders/vis_ratio.glsl``) over a G-buffer on the GPU
     (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = its VSGL table built with
     ``maps``; positions about ``frame_origin``):
-    the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh)."""
+    the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh). ``state`` (a
+    dict, optional) keeps the texture and the rows done across calls, as shade_textures does, in
+    bands of textures.SLICE_BAND_PAIRS pairs."""
     import gpu
     f = int(factor)
     bw, bh = -(-width // f), -(-height // f)
     from_eye = "view" not in gtex
     shader = _ratio_shader(f, from_eye)
-    out = textures.empty(bw, bh)
+    pairs = (1 << 23) if state is None else textures.SLICE_BAND_PAIRS
+    state = {} if state is None else state
+    if "out" not in state:
+        state.update(out=textures.empty(bw, bh), row=0)
+    out = state["out"]
     vtab = map_table(maps, frame_origin)
-    band = max(8, ((1 << 23) // max(1, bw * max(k, 1))) // 8 * 8)
-    for row0 in range(0, bh, band):
+    band = max(8, (pairs // max(1, bw * max(k, 1))) // 8 * 8)
+    for row0 in range(state["row"], bh, band):
         if should_stop is not None and should_stop():
             raise Cancelled()
         rows = min(band, bh - row0)
@@ -172,6 +178,7 @@ def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, ey
         shader.uniform_int("bsize", (int(bw), int(bh)))
         shader.uniform_float("var_floor", float(floor))
         gpu.compute.dispatch(shader, -(-bw // 8), -(-rows // 8), 1)
+        state["row"] = row0 + rows
     return out, bw, bh
 
 
