@@ -209,7 +209,7 @@ def direct_light(source, reference, twin):
     """``(draw, notes)`` for Direct Light ``source``: whether the frame draws VSGL's direct light, and
     the ``(report level, message)`` lines that say what the image holds, given what compositing does
     with the EEVEE twin (``twin``, eevee_twin.TwinState). The brute-force reference draws no direct
-    light (pipeline._reference_frame), so it never falls back to VSGL's; a group of an older VSGL
+    light (frame/reference.reference_frame), so it never falls back to VSGL's; a group of an older VSGL
     adds EEVEE's light whatever ``source`` says, which only a warning can tell."""
     if source == "EEVEE":
         if twin.problem not in (eevee_twin.NOT_SET_UP, eevee_twin.NO_COMPOSITING):

@@ -2,7 +2,7 @@
 VSGLs generated from it and the visibility maps are reused when nothing they are made of changed.
 
 The rule is a fixed function of the frame's inputs, never of timing or history beyond the last
-frame: a face is reused when the scene's stamp (:func:`scene_stamp`: every instance's mesh content,
+frame (or, for the viewport's slices, the last try of the same frame): a face is reused when the scene's stamp (:func:`scene_stamp`: every instance's mesh content,
 matrix, materials and object texels, by value) and the face's own
 key (its light, view-projection — the local origin included — resolution and receiver class, and
 the settings that shape it) both equal the last frame's. A reused face is then bit for bit the one
@@ -54,10 +54,10 @@ def scene_stamp(snapshot, geometry):
 
 def snapshot_key(snapshot):
     """Everything a frame reads of a snapshot besides the camera and size, by content: the
-    instances (mesh digest, slot materials, matrix, object texels), the materials' generated
+    instances (mesh digest, slot materials, matrix, ray visibility, object texels), the materials' generated
     sources, the images' pixels, the lights and the world. Two exports with one key render the
     same frame (the viewport keeps refining across a view_update that changed nothing of it)."""
-    return value_key([(snapshot.meshes[i.mesh].digest, i.slot_rows, i.matrix) for i in snapshot.instances],
+    return value_key([(snapshot.meshes[i.mesh].digest, i.slot_rows, i.matrix, i.ray_class) for i in snapshot.instances],
                      snapshot.objects, [m.key for m in snapshot.materials], sorted(snapshot.image_digests.items()),
                      snapshot.lights, snapshot.world_key, list(snapshot.warnings))
 
@@ -84,11 +84,15 @@ class Reuse:
         self.current[key] = value
         return value
 
-    def commit(self, cancelled=False):
-        """Keep this frame's views for the next; a ``cancelled`` frame (frame/run.keep_finished)
-        keeps the last frame's views as well as what it finished, a view being a function of its
-        key."""
+    def commit(self, wanted=None):
+        """Keep this frame's views for the next. A cancelled frame that its caller goes on with
+        (frame/run.keep_finished) passes the keys it ``wanted``: it keeps what it finished and
+        those of the last frame's views among them not yet looked up, a view being a function of
+        its key — never more than one frame's views."""
         if self.store is not None:
-            views = {**self.previous, **self.current} if cancelled else self.current
+            views = dict(self.current)
+            for key in wanted or ():
+                if key not in views and key in self.previous:
+                    views[key] = self.previous[key]
             self.store.clear()
             self.store.update(stamp=self.stamp, views=views)

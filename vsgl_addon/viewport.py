@@ -104,9 +104,10 @@ def shaded_snapshot(snapshot, view):
 
 class Slice:
     """The ``should_stop`` of one redraw's share of a sliced step: it stops once ``seconds`` have
-    passed — but never before it has been polled more often than the slice before it was (the
-    frame's polls come in the same order every slice, and what a slice finished is reused by the
-    next), so every slice gets at least one unit of new work done and the step always ends."""
+    passed — but never before it has been polled more often than the slice before it was. The
+    frame's polls come in the same order every slice (what a slice finished is reused by the next
+    and polled all the same; only reused visibility maps skip their few polls), so every slice
+    gets at least one unit of new work done and the step always ends."""
 
     def __init__(self, seconds, after=0, outer=None):
         self.end, self.after, self.outer, self.polls = time.perf_counter() + seconds, after, outer, 0

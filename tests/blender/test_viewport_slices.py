@@ -74,6 +74,34 @@ def test_selection_change_does_not_restart_refinement(vsgl_module):
     feed_updates(session, scene, move)
     assert session.version == version + 1             # a real change restarts it
 
+    def hide_from_glossy():
+        next(ob for ob in scene.objects if ob.type == "MESH").visible_glossy = False
+    feed_updates(session, scene, hide_from_glossy)
+    assert session.version == version + 2             # so does a ray-visibility change
+
+
+def test_cancelled_slices_keep_one_frames_views(vsgl_module):
+    """A light dragged while the refined step is sliced: each cancelled slice keeps what it
+    finished, but never more than one frame's light views (its faces and visibility maps)."""
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
+    from bl_ext.user_default.vsgl.vsgl_addon.properties import frame_settings
+    from bl_ext.user_default.vsgl.vsgl_addon.viewport import feed_updates
+    scene = lit_scene(occluder=True)
+    view, settings = camera_view(scene), frame_settings(scene)
+    session = _session(scene)
+    sizes, faces = [], []
+    for _ in range(4):
+        call_with_gpu_context(lambda: session.draw(view, settings, coarse=2))            # coarse, whole
+        faces.append(session.last["stats"]["rsm_faces"])  # the refined step has the same faces
+        for _ in range(15):                 # zero-second slices: past its light views, not to its end
+            call_with_gpu_context(lambda: session.draw(view, settings, coarse=2, slice_seconds=0.0))
+        sizes.append(len(session.stores[1].get("views", {})))
+
+        def drag():
+            bpy.data.objects["SPOT"].location.x += 0.05
+        feed_updates(session, scene, drag)
+    assert 0 < max(sizes) <= max(faces) + 1, (sizes, faces)
+
 
 def test_a_failure_is_reported_once(vsgl_module):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context

@@ -155,16 +155,17 @@ class GLSL:
         # a sliced frame (the viewport) keeps its culling, finished bands and whether the ratio is applied
         state = None if frame.partial is None else frame.partial.setdefault("shade", {})
         mask = tiles = None
-        if s.cull_tolerance is not None and state is not None and "cull" in state:
-            mask, tiles = state["cull"]
-        elif s.cull_tolerance is not None:
-            t0 = time.perf_counter()
-            mask, tiles = gpu_cull.cull_textures(kernel_in, w, h, table, len(local),
-                                                 (shading.variance_floor(local, np.float64), floor),
-                                                 s.model, s.cull_tolerance, eye, s.rough_cutoff)
-            timings["cull"] = time.perf_counter() - t0
-            if state is not None:
-                state["cull"] = (mask, tiles)
+        if s.cull_tolerance is not None:
+            if state is not None and "cull" in state:
+                mask, tiles = state["cull"]
+            else:
+                t0 = time.perf_counter()
+                mask, tiles = gpu_cull.cull_textures(kernel_in, w, h, table, len(local),
+                                                     (shading.variance_floor(local, np.float64), floor),
+                                                     s.model, s.cull_tolerance, eye, s.rough_cutoff)
+                timings["cull"] = time.perf_counter() - t0
+                if state is not None:
+                    state["cull"] = (mask, tiles)
             check(should_stop)
         t0 = time.perf_counter()
         if tiles is not None and not culling.worth_it(tiles):

@@ -16,7 +16,7 @@ import numpy as np
 from ..core import direct as core_direct
 from ..core.direct import Samples, ShadowFaces
 from ..scene.cache import content_digest
-from .lights import kind_of
+from .lights import kind_of, texel_size
 
 
 def shadow_faces(faces):
@@ -54,10 +54,7 @@ def shadow_maps(faces, picked, depth):
         axis[j] = f["axis"]
         ortho[j] = f["ortho"]
         front[j] = f.get("front_half", False)
-        if f["ortho"]:
-            texel[j] = 2.0 * f["radius"] * f["window"] / f["resolution"]
-        else:
-            texel[j] = 2.0 * np.tan(0.5 * f["fov"]) * f["window"] / f["resolution"]
+        texel[j] = texel_size(f)
     return ShadowFaces(vp, eye, ortho, axis, texel, front, list(depth))
 
 

@@ -6,8 +6,8 @@ its RSM is a hemicube at its centre (projection.emitter_faces, core.lights.area_
 Close to a large emitter that point is wrong: each texel's flux is integrated over the emitter's
 rectangle instead (core.lights.near_field_flux, exact at any distance for a Lambertian emitter).
 A narrow spread has no such form, so such an emitter is cut into k×k stratified pieces of area
-A/k², each its own hemicube at N/k texels a side (as many texels in all) with a share 1/k² of
-the VSGL budget; k follows from where its far-field RSM lands its flux
+A/k², each its own hemicube at N/k texels a side (as many texels in all), its faces sharing the
+light's VSGL count with the others' by image area (views.light_faces); k follows from where its far-field RSM lands its flux
 (core.lights.near_field_splits).
 
 Emissive surfaces (any material whose tree emits, scene/nodes/closures.py) are grouped into

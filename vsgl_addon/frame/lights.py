@@ -19,19 +19,22 @@ import numpy as np
 
 from ..core import lights as core_lights
 from ..core.direct import ELEMENT, POINT, SUN
+from ..scene.export import box_corners
+from ..scene.world import LUMINANCE
 from .projection import emitter_faces, emitter_frame, look_at, orthographic, perspective
 
-LUMINANCE = np.array([0.21263912, 0.71516913, 0.07219276])
 CUBE_AXES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
-
-
-def _corners(lo, hi):
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
 def _texel_plane(face):
     """2 tan(φ/2)·window/N: a perspective face's texel side on the plane at distance 1."""
     return 2.0 * np.tan(0.5 * face["fov"]) * face["window"] / face["resolution"] if face["fov"] else 0.0
+
+
+def texel_size(face):
+    """A face's texel side: in world units on an orthographic face (a sun's), on the plane at
+    distance 1 on a perspective one."""
+    return SunKind._texel(face) if face["ortho"] else _texel_plane(face)
 
 
 class LightKind:
@@ -65,7 +68,7 @@ class PointKind(LightKind):
         return [(np.array(a, float), 0.5 * np.pi, (0, 0, 1)) for a in CUBE_AXES]
 
     def rsm_faces(self, light, lo, hi):
-        corners = _corners(lo, hi)
+        corners = box_corners(lo, hi)
         far = max(float(np.max(np.linalg.norm(corners - light["position"], axis=1))) * 1.01, 1e-6)
         near = far * 1e-4
         return [{"view_proj": perspective(fov, near, far) @ look_at(light["position"], axis, up), "fov": fov,
@@ -170,7 +173,7 @@ class AreaKind(LightKind):
                  "area": area} for o in off]
 
     def rsm_faces(self, light, lo, hi):
-        corners = _corners(lo, hi)
+        corners = box_corners(lo, hi)
         return [dict(f, piece=piece) for piece in light["pieces"]
                 for f in emitter_faces(light, piece.get("eye", piece["position"]), corners)]
 

@@ -1,4 +1,4 @@
-"""One frame: prepare → light views → visibility → shade → direct → output.
+"""One frame: prepare → camera → light views → visibility → shade → direct → output.
 
 Plain data in, plain data out; the engine and the viewport only feed it and write or present the
 passes. Everything is expressed relative to one local origin (the centre of the scene's bounds) so
@@ -26,7 +26,7 @@ from .output import culling_stats, passes
 from .reference import reference_frame
 from .settings import NO_SOURCE, FrameResult, budget_vsgl_count
 from .views import rsm_faces
-from .visibility import visibility
+from .visibility import visibility, visibility_key
 
 
 @dataclass
@@ -107,10 +107,13 @@ def run_frame(snapshot, raster, settings, should_stop=None, progress=None,
         vis = visibility(frame, views, stats)
         indirect, tiles = frame.backend.shade(frame, views.vsgls, vis)
     except Cancelled:
-        keep_finished(frame, views.reuse)
+        keep_finished(frame, views)
         raise
-    inputs = direct_inputs(frame, views, stats) if frame.direct else None
-    extra, image = frame.backend.direct(frame, indirect, inputs) if frame.direct else ({}, None)
+    extra, image = ({}, None)
+    if frame.direct:
+        t0 = time.perf_counter()
+        extra, image = frame.backend.direct(frame, indirect, direct_inputs(frame, views, stats))
+        frame.timings["direct"] = time.perf_counter() - t0
     if tiles is not None:
         stats.update(culling_stats(tiles))
     views.reuse.commit()
@@ -221,19 +224,19 @@ def light_views(frame, store=None, keep_intermediates=False):
                     views.rsms.append(rsm)
             sets.append(view["vsgls"])
             views.depths.append(view["depth"])
+        check(frame.should_stop)
     except Cancelled:
-        keep_finished(frame, reuse)
+        keep_finished(frame, views)
         raise
     views.vsgls = vsgl.VSGLSet.concatenate(sets)
-    check(frame.should_stop)
     return views
 
 
-def keep_finished(frame, reuse):
+def keep_finished(frame, views):
     """A cancelled frame that its caller goes on with (``partial``: the viewport's slices) keeps
-    the light views it finished; any other cancelled frame keeps nothing."""
+    the light views and visibility maps it finished; any other cancelled frame keeps nothing."""
     if frame.partial is not None:
-        reuse.commit(cancelled=True)
+        views.reuse.commit(wanted=[*views.keys, visibility_key(views, frame.settings)])
 
 
 def _face_view(frame, face, count, extent):

@@ -28,7 +28,7 @@ class FrameSettings:
     chunk_pairs: int = 32768
     budget: tuple | None = None     # Time Budget quality: (ms, M pairs/s); vsgl_count from :func:`budget_vsgl_count`
     direct: bool = False            # the VSGL direct path: lights (RSM depths as shadows), world, emission
-    area_samples: int = 4           # elements per side of each area piece in the direct path (direct_light.py)
+    area_samples: int = 4           # elements per side of each area piece in the direct path (frame/direct.py)
     transparent: bool = False       # Film > Transparent: no world behind geometry, alpha = coverage
     present: bool = False           # keep the composited image on the GPU (FrameResult.image; the viewport)
 

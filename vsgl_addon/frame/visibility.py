@@ -26,6 +26,11 @@ def visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read):
     return maps, atlas
 
 
+def visibility_key(views, settings):
+    """The reuse key of the frame's visibility maps: its light views' keys and the maps' settings."""
+    return ("visibility", tuple(views.keys), settings.visibility_resolution, settings.visibility_maps)
+
+
 def visibility(frame, views, stats):
     """``(Maps, atlas)`` of the frame's VSGLs, reused while their keys are unchanged, or None
     (indirect shadows off, no VSGLs, or nothing can occlude)."""
@@ -36,7 +41,7 @@ def visibility(frame, views, stats):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
         return None
     t0 = time.perf_counter()
-    key = ("visibility", tuple(views.keys), s.visibility_resolution, s.visibility_maps)
+    key = visibility_key(views, s)
     vis = views.reuse.get(key) or views.reuse.put(key, visibility_maps(
         vs, frame.snapshot, frame.origin, views.extent, s, frame.should_stop, read=frame.backend.name == "numpy"))
     frame.timings["visibility maps"] = time.perf_counter() - t0

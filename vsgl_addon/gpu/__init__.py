@@ -7,5 +7,7 @@ def release_shaders():
     exit. Kept until Python tears the modules down, they are freed after the GPU backend has gone
     (a SIGSEGV after the render was written)."""
     from . import cull, direct, generate, raster, shade, visibility
-    for module in (cull, direct, generate, raster, shade, visibility):
+    for module in (cull, direct, generate, shade, visibility):
         module._SHADERS.clear()
+    with raster._LOCK:                      # the raster's cache is shared by threads (gpu/raster.py)
+        raster._SHADERS.clear()

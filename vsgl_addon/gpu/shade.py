@@ -122,9 +122,11 @@ def shade_textures(gtex, width, height, table, k, floor, model, should_stop=None
     out_d, out_g = state["out"]
     band = max(LOCAL, (pairs // max(1, width * max(k, 1))) // LOCAL * LOCAL)
     groups_x = -(-width // LOCAL)
-    for row0 in range(state["row"], height, band):
+    for row0 in range(0, height, band):
         if should_stop is not None and should_stop():
             raise Cancelled()
+        if row0 < state["row"]:          # done by an earlier call: still polled, so the polls
+            continue                     # come in the same order every call (viewport.Slice)
         rows = min(band, height - row0)
         shader.bind()
         for name, key in (("g_pos", "pos"), ("g_nor", "nor"), ("g_albedo", "albedo"), ("g_spec", "spec"),

@@ -158,9 +158,11 @@ def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, ey
     out = state["out"]
     vtab = map_table(maps, frame_origin)
     band = max(8, (pairs // max(1, bw * max(k, 1))) // 8 * 8)
-    for row0 in range(state["row"], bh, band):
+    for row0 in range(0, bh, band):
         if should_stop is not None and should_stop():
             raise Cancelled()
+        if row0 < state["row"]:          # done by an earlier call (polled all the same)
+            continue
         rows = min(band, bh - row0)
         shader.bind()
         for name, tex in (("g_pos", gtex["pos"]), ("g_nor", gtex["nor"]), ("g_spec", gtex["spec"]),

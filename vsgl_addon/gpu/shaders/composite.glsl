@@ -1,4 +1,4 @@
-/* The presented image (frame/backend.NumPy.direct.s twin): direct + indirect + emission on geometry, the
+/* The presented image (frame/backend.NumPy.direct is its twin): direct + indirect + emission on geometry, the
  * world behind it (core/direct.equirect_lookup along the pixel's view ray) unless transparent;
  * alpha = coverage when transparent, else 1. size = (width, height, flags, 0), flags = 1·(has world)
  * + 2·(transparent) + 4·(has indirect). */
