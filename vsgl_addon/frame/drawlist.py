@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..reuse import value_key
+from ..reuse import scene_stamp, value_key
 from ..scene.objects import OBJECT_TEXELS, normal_matrices, slot_material_rows
 from .projection import translate
 
@@ -52,8 +52,10 @@ def geometry(snapshot, origin):
     objects = instance_table(snapshot, origin)
     kept = {} if snapshot.cache is None else snapshot.cache.textures
     digests = {**snapshot.image_digests, "__objects__": value_key(objects), "__lut__": "principled"}
-    return {"draws": draws, "objects": objects, "images": snapshot.images,
-            "gpu_images": GPUTextures(kept, digests), "origin": np.asarray(origin, np.float64)}
+    geometry = {"draws": draws, "objects": objects, "images": snapshot.images,
+                "gpu_images": GPUTextures(kept, digests), "origin": np.asarray(origin, np.float64)}
+    geometry["stamp"] = scene_stamp(snapshot, geometry)   # what the frame's kept work is keyed by
+    return geometry
 
 
 class GPUTextures(dict):

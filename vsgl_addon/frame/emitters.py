@@ -28,7 +28,7 @@ import numpy as np
 
 from ..core import lights as core_lights
 from ..core.numerics import normalize
-from ..reuse import Reuse, scene_stamp, value_key
+from ..reuse import Reuse, value_key
 from .drawlist import raster_face, subset_geometry
 from .lights import LUMINANCE, face_flux, far_field_piece, kind_of
 from .projection import look_at, orthographic, translate
@@ -52,7 +52,7 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
     messages = []
     # measurements are kept between the frames of a scene cache while the scene (by content,
     # reuse.scene_stamp) and the light are unchanged: a camera-only animation measures once
-    measured = Reuse(None if snapshot.cache is None else snapshot.cache.emitters, scene_stamp(snapshot, geometry))
+    measured = Reuse(None if snapshot.cache is None else snapshot.cache.emitters, geometry["stamp"])
     patches, unmeasured = measured.get("patches") or measured.put("patches", emissive_patches(snapshot, raster,
                                                                                                geometry, origin))
     if unmeasured:

@@ -17,7 +17,7 @@ from ..core import vsgl
 from ..core.shading import Cancelled
 from ..gpu.direct import depth_tile
 from ..gpu.raster import upload_geometry
-from ..reuse import Reuse, scene_stamp, value_key
+from ..reuse import Reuse, value_key
 from . import direct as frame_direct
 from . import drawlist, emitters
 from .backend import backend_for, check
@@ -196,8 +196,7 @@ def light_views(frame, store=None, keep_intermediates=False):
     s, snapshot, timings = frame.settings, frame.snapshot, frame.timings
     t0 = time.perf_counter()
     faces = face_list(frame)
-    reuse = Reuse(reuse_store(snapshot, frame.reference or keep_intermediates, store),
-                  scene_stamp(snapshot, frame.geometry))
+    reuse = Reuse(reuse_store(snapshot, frame.reference or keep_intermediates, store), frame.geometry["stamp"])
     extent = scene_extent(snapshot)
     glsl = frame.backend.name == "glsl"
     counts = face_counts(frame, faces)
