@@ -20,6 +20,7 @@ from .memory import FrameMemory
 from .properties import frame_settings, world_samples
 from .scene.cache import free_released, release_render_cache, render_cache
 from .scene.export import PANORAMIC_MESSAGE, export_scene, panoramic
+from .scene.lights import eevee_node_mismatch
 
 #: the last F12 frame's timings (export included), statistics, cache sync, peak resident memory and
 #: (with VSGL_TRACE_MEMORY=1, memory.py) peak Python memory: bench/scene_scale.py and tests read it
@@ -123,6 +124,9 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                                     world_samples(scene), cache=render_cache(scene.name, layer),
                                     world=settings.direct)
             t_export = time.perf_counter() - t_export
+            mismatch = eevee_node_mismatch(snapshot.lights) if eevee_direct(scene.vsgl.direct_source, self.twin) else None
+            if mismatch:
+                self.report({"WARNING"}, mismatch)
             memory.sample()
             if self.test_break():
                 return self._write({}, w, h, layer, transparent)
@@ -226,6 +230,12 @@ def direct_light(source, reference, twin):
     if source == "VSGL" and reference:
         notes.append(("WARNING", REFERENCE_NO_DIRECT))
     return source == "VSGL" and not reference, notes
+
+
+def eevee_direct(source, twin):
+    """Whether the composite adds the EEVEE twin's direct light (:func:`direct_light`'s cases)."""
+    return twin.ungated or (source == "EEVEE" and twin.problem not in (eevee_twin.NOT_SET_UP,
+                                                                       eevee_twin.NO_COMPOSITING))
 
 
 def border_region(render, width, height):

@@ -7,6 +7,11 @@ radiance ``L = P·colour/(π·A)`` (``normalize`` off: ``P·colour/π``), A = su
 disk or ellipse, the sizes scaled by the object's X and Y axes (Cycles ``light.cpp``,
 principled.md §5); one-sided along −Z, with Cycles' spread. Its direct light stays EEVEE's.
 
+A light's node tree (``use_nodes`` and ``node_tree``, as Cycles reads them: ``blender/shader.cpp``
+``sync_lights`` builds the light's shader from the tree only when both are set, else an Emission of
+Strength 1 and white) scales the colour by its emission: :func:`node_tree_factor` evaluates it where
+it is constant. EEVEE ignores light node trees.
+
 Ray visibility, as Cycles applies it to next-event estimation (``light_object_shader_flags``,
 ``_surface_shader_exclude``): a light invisible to diffuse rays lights no diffuse closure, one
 invisible to glossy rays no glossy closure — so an RSM texel's diffuse or glossy VPL component
@@ -27,8 +32,41 @@ def light_colour(data):
     return color * 2.0 ** float(getattr(data, "exposure", 0.0))
 
 
+def light_output(tree):
+    """The Light Output Cycles renders: the active one of those for All or Cycles, else the first."""
+    outs = [n for n in tree.nodes if n.bl_idname == "ShaderNodeOutputLight" and n.target in ("ALL", "CYCLES")]
+    return next((n for n in outs if n.is_active_output), outs[0] if outs else None)
+
+
+def node_tree_factor(data):
+    """``(factor RGB, constant)``: what a light's node tree multiplies its strength by, as Cycles'
+    shader gives it — Strength·Color of an Emission node into the Light Output's Surface, both
+    unlinked; no output, or a Surface fed by nothing, is black (``scene/shader.cpp``: an unconnected
+    Surface emits zero), and so is a muted Emission node (it passes nothing through: measured with
+    Cycles 5.0.1, a muted Emission leaves its light black). Without nodes (``use_nodes`` off or no
+    tree) 1. Anything else (a linked socket, a texture, another node) is not constant here: factor
+    1 and ``constant`` False, so the light is lit as if without nodes."""
+    one = np.ones(3)
+    tree = getattr(data, "node_tree", None)
+    if not getattr(data, "use_nodes", False) or tree is None:
+        return one, True
+    out = light_output(tree)
+    links = [k for k in out.inputs["Surface"].links if not k.is_muted] if out is not None else []
+    if not links:
+        return np.zeros(3), True
+    node = links[0].from_node
+    if node.mute and not node.internal_links:
+        return np.zeros(3), True       # muted with nothing to pass through (an Emission): black in Cycles
+    if node.bl_idname != "ShaderNodeEmission" or node.mute:
+        return one, False
+    color, strength = node.inputs["Color"], node.inputs["Strength"]
+    if color.is_linked or strength.is_linked:
+        return one, False
+    return np.array(color.default_value[:3], float) * float(strength.default_value), True
+
+
 def export_lights(depsgraph):
-    lights, skipped = [], []
+    lights, skipped, noded = [], [], []
     for inst in depsgraph.object_instances:
         obj = inst.object
         if obj.type != "LIGHT":
@@ -43,7 +81,10 @@ def export_lights(depsgraph):
         m = np.array(inst.matrix_world, dtype=np.float64)
         axis = -m[:3, 2]
         axis = axis / max(np.linalg.norm(axis), 1e-30)
-        color = light_colour(data)
+        factor, constant = node_tree_factor(data)
+        if not constant:
+            noded.append(obj.name)
+        color = light_colour(data) * factor
         entry = {"name": obj.name, "type": data.type, "position": m[:3, 3].copy(), "axis": axis,
                  "up": m[:3, 1] / max(np.linalg.norm(m[:3, 1]), 1e-30)}
         if data.type == "SUN":
@@ -56,6 +97,7 @@ def export_lights(depsgraph):
         if data.type == "SPOT":
             entry["spot_size"] = float(data.spot_size)
             entry["spot_blend"] = float(data.spot_blend)
+        entry["node_factor"] = factor    # what EEVEE, which ignores light nodes, leaves out
         entry["components"] = (float(obj.visible_diffuse), float(obj.visible_glossy))
         entry["shadow"] = bool(getattr(data, "use_shadow", True))   # the VSGL direct path's shadow
         power = entry.get("intensity", entry.get("irradiance", entry.get("radiance")))
@@ -66,7 +108,21 @@ def export_lights(depsgraph):
     if skipped:
         warnings.append("VSGL indirect light is cast by spot, point, sun and area lights only; skipped: "
                         + ", ".join(skipped))
+    if noded:
+        warnings.append("VSGL reads a light's node tree only as an Emission node of constant Strength and Color "
+                        "into the Light Output; lit as if without nodes: " + ", ".join(noded))
     return lights, warnings
+
+
+def eevee_node_mismatch(lights):
+    """The message for a frame whose direct light is EEVEE's, which ignores light node trees, where a
+    light's tree scales it (VSGL's and Cycles' light do follow the tree), else None."""
+    names = [e["name"] for e in lights if not np.allclose(e.get("node_factor", 1.0), 1.0)]
+    if not names:
+        return None
+    return ("EEVEE ignores light node trees: the EEVEE twin's direct light from " + ", ".join(names)
+            + " is not scaled by its Emission node as Cycles' and VSGL's indirect light are, so direct and "
+            "indirect light will not match (Direct Light: VSGL follows the node trees)")
 
 
 def area_light(data, matrix):
