@@ -117,3 +117,96 @@ def test_light_node_tree_direct_matches_cycles(vsgl_module, tmp_path):
     ratio = ours.reshape(-1, 3).mean(0) / ref.reshape(-1, 3).mean(0)
     print("VSGL / Cycles direct per channel:", np.round(ratio, 3))
     assert np.all(np.abs(ratio - 1.0) < 0.03)
+
+
+def direct_pair(scene, tmp_path):
+    """(VSGL's direct pass, Cycles' direct light at 64 spp), (H·W, 3) rows top-down."""
+    ref = cycles_direct(scene, tmp_path).reshape(-1, 3)
+    ours = rgb(vsgl_direct(scene, tmp_path), "ViewLayer.VSGL Direct").reshape(-1, 3)
+    return ours, ref
+
+
+SHAPES = [  # (kind, height of the light over the floor, radius, soft falloff)
+    ("POINT", 0.2, 0.5, False),     # the floor cuts the sphere: inside it, across its horizon
+    ("POINT", 1.0, 0.5, False),
+    ("POINT", 3.0, 0.5, False),
+    ("POINT", 0.2, 0.5, True),
+    ("POINT", 1.0, 0.5, True),
+    ("SPOT", 0.5, 0.3, True),
+    ("SPOT", 0.3, 0.4, False),
+]
+
+
+@pytest.mark.parametrize("kind,height,radius,soft", SHAPES)
+def test_radius_and_soft_falloff_match_cycles_direct(vsgl_module, tmp_path, kind, height, radius, soft):
+    """A point or spot light of radius r (Cycles' sphere, or with soft falloff the disk facing the
+    receiver) 0.2–3 m over a floor seen from above: VSGL's direct light against Cycles' (64 spp),
+    image mean and mean |error| over the lit pixels."""
+    scene, _ = light_over_floor(kind, height, radius, soft)
+    ours, ref = direct_pair(scene, tmp_path)
+    lum = ref @ [0.2126, 0.7152, 0.0722]
+    lit = lum > 0.02 * lum.max()
+    ratio = ours[lit].mean() / ref[lit].mean()
+    err = np.abs(ours[lit] - ref[lit]).mean() / ref[lit].mean()
+    print(f"{kind} h {height} r {radius} soft {soft}: VSGL / Cycles {ratio:.3f}, mean |error| {100 * err:.1f} %")
+    assert abs(ratio - 1.0) < 0.03 and err < 0.08
+
+
+@pytest.mark.parametrize("soft", [False, True])
+def test_direct_light_of_a_radius_agrees_on_both_backends(vsgl_module, tmp_path, soft):
+    """The GLSL direct path (gpu/shaders/direct.glsl) against its numpy twin (core/direct.py) for a
+    spot of radius 0.4 m 0.3 m over the floor: inside the sphere, across its horizon, its cone
+    averaged over the disk."""
+    scene, _ = light_over_floor("SPOT", 0.3, 0.4, soft)
+    g, n = (rgb(vsgl_direct(scene, tmp_path, b, b), "ViewLayer.VSGL Direct") for b in ("GLSL", "NUMPY"))
+    assert np.abs(g - n).mean() < 0.005 * n.mean()
+
+
+def wall_halves(scene, tmp_path, wall):
+    ours, ref = direct_pair(scene, tmp_path)
+    x = np.tile((np.arange(W) + 0.5) / W * 4.0 - 2.0, H)        # the floor's x under each pixel
+    near, far = x < wall - 0.1, x > wall + 0.1
+    return [(ours[m].mean(), ref[m].mean()) for m in (near, far)]
+
+
+def test_sphere_beside_a_wall_matches_cycles(vsgl_module, tmp_path):
+    """A point light of radius 0.5 m, 1 m over the floor, with a wall 0.8 m from its centre
+    (outside its radius): the floor on the light's side of the wall against Cycles."""
+    scene, _ = light_over_floor("POINT", 1.0, 0.5, True, wall=0.8)
+    (near, near_ref), (far, far_ref) = wall_halves(scene, tmp_path, 0.8)
+    print(f"wall at 0.8 m: near side VSGL / Cycles {near / near_ref:.3f}; far side VSGL {far:.5f}, "
+          f"Cycles {far_ref:.5f}")
+    assert abs(near / near_ref - 1.0) < 0.03 and far_ref < 1e-3 and far < 1e-3
+
+
+@pytest.mark.xfail(strict=True, reason="the light is seen from its centre: with a wall 0.3 m from the "
+                   "centre of a 0.5 m light, Cycles lights the far side from the disk's part past the "
+                   "wall and the near side without it; VSGL gives the far side nothing and the near side "
+                   "the whole disk (frame/lights.PointKind)")
+def test_light_through_a_wall_within_its_radius(vsgl_module, tmp_path):
+    scene, _ = light_over_floor("POINT", 1.0, 0.5, True, wall=0.3)
+    (near, near_ref), (far, far_ref) = wall_halves(scene, tmp_path, 0.3)
+    print(f"wall at 0.3 m: near side VSGL / Cycles {near / near_ref:.3f}; far side VSGL {far:.5f}, "
+          f"Cycles {far_ref:.5f} (near side's Cycles {near_ref:.4f})")
+    assert abs(near / near_ref - 1.0) < 0.03 and abs(far / far_ref - 1.0) < 0.2
+
+
+def test_radius_shapes_the_bounce_as_cycles(vsgl_module, tmp_path):
+    """The RSM's flux from a 0.5 m light with soft falloff 1 m from a wall (the disk's
+    1/(d² + r²), 20 % below 1/d² near the wall): the floor's one-bounce light off the wall, VSGL
+    on both backends against Cycles one bounce (2 × 64 spp), on the floor between the light and the
+    wall (0.55 < x < 0.95) — there the light's own disk (which Cycles' bounce rays hit and stop at)
+    never stands between a receiver and the wall."""
+    from test_light_units import cycles_indirect, vsgl_indirect
+    scene, _ = light_over_floor("POINT", 1.0, 0.5, True, energy=100.0, wall=1.0)
+    ref = 0.5 * (cycles_indirect(scene, tmp_path, 1, 64) + cycles_indirect(scene, tmp_path, 2, 64))
+    x = np.tile((np.arange(W) + 0.5) / W * 4.0 - 2.0, H).reshape(H, W)
+    strip = (x > 0.55) & (x < 0.95)
+    out = {}
+    for backend in ("GLSL", "NUMPY"):
+        scene.vsgl.backend = backend
+        img = vsgl_indirect(scene, tmp_path, "VSGL")
+        out[backend] = img[strip].mean() / ref[strip].mean()
+    print("bounce off the wall, VSGL / Cycles:", {k: round(v, 3) for k, v in out.items()})
+    assert all(abs(v - 1.0) < 0.05 for v in out.values())
+    assert abs(out["GLSL"] / out["NUMPY"] - 1.0) < 0.01

@@ -4,7 +4,11 @@ plus the world as ambient light and background — the VSGL direct path (viewpor
 Lights are cut into **samples** (:class:`Samples`), each a point-like or directional emitter:
 
 * point / spot (kind 0): radiant intensity ``I`` (W/sr, core.lights units), the spot's cone mask
-  :func:`core.lights.spot_cone_falloff`; irradiance at distance d: ``E = I·mask/d²``;
+  :func:`core.lights.spot_cone_falloff` (averaged over the light's cap,
+  :func:`core.lights.spot_cap_mask`), and Cycles' shape (radius r: a sphere, or with soft falloff
+  a disk facing the receiver); irradiance on a receiver at distance d whose normal makes θ with
+  the direction to the centre: ``E = I·mask·falloff·cap`` (:func:`core.lights.local_light_irradiance`:
+  ``I·mask·cos θ/d²`` for r = 0; the light partly below the horizon still lights it);
 * sun (kind 1): irradiance ``E`` (W/m²) along ``axis``;
 * area element (kind 2): a patch of area dA of an area light or emissive surface with radiance L,
   ``E = L·dA·cos θ_e·g(θ_e)/d²`` (θ_e from its normal, g Cycles' spread profile,
@@ -14,8 +18,11 @@ A receiver of the camera G-buffer answers with the same Principled factors as th
 (gpu/raster.py, core/principled.receiver_weights), at the light's own direction l — the indirect
 term's rough shortcut (gpu/shaders/shade.glsl ``lobe_weight``) taken exactly::
 
-    L_d = ρ_d/π · (n·l)⁺ · E
-    L_g = [s·f_ggx(n, v, l; α)·R(h·v) + c·f_ggx(n, v, l; α_c)] · (n·l)⁺ · E
+    L_d = ρ_d/π · E_n
+    L_g = [s·f_ggx(n, v, l; α)·R(h·v) + c·f_ggx(n, v, l; α_c)] · E_n
+
+with E_n the irradiance on the receiver — ``(n·l)⁺·E`` for the sun and the area elements, the
+cap's for a point or spot light (the BRDF taken at its centre's direction).
 
 ρ_d the diffuse factor, s the base lobe's factor and R its Fresnel relative to the lobe average
 (core/principled.fresnel_ratio), c the coat's factor, f_ggx the F = 1 GGX BRDF (core/brdf).
@@ -56,7 +63,8 @@ class Samples:
     (n, 3: I, E or L·dA), ``cone`` (n, 2: a spot's (cos(size/2), (1 − cos(size/2))·blend), an
     element's spread (tan(s/2), k) or (0, 0) for none), ``area`` (n,) dA of an element,
     ``components`` (n, 2: diffuse, glossy factors), ``faces`` (n, 2: first, count of its shadow
-    faces; count 0: unshadowed)."""
+    faces; count 0: unshadowed), ``shape`` (n, 2: a point or spot light's radius and soft-falloff
+    flag)."""
     kind: np.ndarray
     position: np.ndarray
     axis: np.ndarray
@@ -65,6 +73,7 @@ class Samples:
     area: np.ndarray
     components: np.ndarray
     faces: np.ndarray
+    shape: np.ndarray
 
     def __len__(self):
         return int(self.kind.shape[0])
@@ -81,7 +90,8 @@ class Samples:
                     out[i] = r[name]
             return out
         return Samples(col("kind", 0, np.int32), col("position", 3), col("axis", 3), col("power", 3),
-                       col("cone", 2), col("area", 0), col("components", 2), col("faces", 2, np.int32))
+                       col("cone", 2), col("area", 0), col("components", 2), col("faces", 2, np.int32),
+                       col("shape", 2))
 
 
 @dataclass
@@ -103,43 +113,46 @@ class ShadowFaces:
         return int(self.view_proj.shape[0])
 
 
-def irradiance(s: Samples, i, x):
-    """(unit direction to the light (m, 3), irradiance E (m, 3)) of sample ``i`` at points ``x``."""
+def irradiance(s: Samples, i, x, n):
+    """(unit direction to the light (m, 3), irradiance E_n (m, 3) on the receivers) of sample ``i``
+    at points ``x`` with normals ``n``."""
     kind = int(s.kind[i])
     if kind == SUN:
         l = np.broadcast_to(-normalize(s.axis[i]), x.shape)
-        return l, np.broadcast_to(s.power[i], x.shape)
+        return l, s.power[i] * np.maximum(dot(n, l), 0.0)[:, None]
     d = s.position[i] - x
     r2 = np.einsum("ij,ij->i", d, d)
     l = d / np.sqrt(np.maximum(r2, 1e-300))[:, None]
     if kind == POINT:
-        r2 = np.maximum(r2, 1e-12)
+        radius, soft = float(s.shape[i, 0]), bool(s.shape[i, 1] > 0.5)
         fall = np.ones_like(r2)
-        if s.cone[i, 1] > 0.0:
-            c = dot(-l, normalize(s.axis[i]))
-            x_ = np.clip((c - s.cone[i, 0]) / s.cone[i, 1], 0.0, 1.0)
-            fall = x_ * x_ * (3.0 - 2.0 * x_)
-        return l, s.power[i] * (fall / r2)[:, None]
+        if s.cone[i, 1] > 0.0:    # the cone mask over the light's cap (core.lights.spot_cap_mask)
+            s2 = core_lights.cap_half_angle_sin2(r2, radius, soft)
+            fall = core_lights.spot_cap_mask(l, n, s2, normalize(s.axis[i]), *s.cone[i])
+            if not soft:          # inside the sphere Cycles applies no cone (spot.h)
+                fall = np.where(r2 <= radius * radius, 1.0, fall)
+        falloff, cap = core_lights.local_light_irradiance(np.maximum(r2, 1e-12), dot(n, l), radius, soft)
+        return l, s.power[i] * (fall * falloff * cap)[:, None]
     cos_e = dot(-l, normalize(s.axis[i]))
     spread = np.pi if s.cone[i, 1] <= 0.0 else 2.0 * np.arctan(s.cone[i, 0])
     g = core_lights.spread_profile(cos_e, spread)
-    e = np.maximum(cos_e, 0.0) * g / np.maximum(r2, max(float(s.area[i]), 1e-12))
+    e = np.maximum(cos_e, 0.0) * g * np.maximum(dot(n, l), 0.0) / np.maximum(r2, max(float(s.area[i]), 1e-12))
     return l, s.power[i] * e[:, None]
 
 
 def response(g, l, e):
     """(diffuse, glossy) radiance (m, 3) of G-buffer receivers ``g`` (core.shading.GBuffer,
-    frame-local) lit by irradiance ``e`` from direction ``l`` (module docstring)."""
+    frame-local) lit by irradiance ``e`` (on the receiver) from direction ``l`` (module docstring)."""
     n, v = g.normal, g.view
-    cos = np.maximum(dot(n, l), 0.0) * (dot(n, v) > 0.0)
-    diffuse = g.albedo * (cos / np.pi)[:, None] * e
+    front = (dot(n, v) > 0.0).astype(np.float64)
+    diffuse = g.albedo * (front / np.pi)[:, None] * e
     h = normalize(v + l, fallback=(0.0, 0.0, 1.0))
     base = specular_brdf(n, v, l, g.alpha)
     if g.fresnel is not None:
         base = base * fresnel_ratio(g.fresnel, np.clip(dot(h, v), 0.0, 1.0))
-    glossy = g.specular * (base * cos)[:, None]
+    glossy = g.specular * base[:, None]
     if g.coat is not None:
-        glossy = glossy + (g.coat * specular_brdf(n, v, l, g.coat_alpha) * cos)[:, None]
+        glossy = glossy + (g.coat * specular_brdf(n, v, l, g.coat_alpha))[:, None]
     return diffuse, glossy * e
 
 
@@ -195,7 +208,7 @@ def direct(g, s: Samples, faces: ShadowFaces | None = None):
         return diffuse, glossy
     sub = g.take(np.flatnonzero(ok))
     for i in range(len(s)):
-        l, e = irradiance(s, i, sub.position)
+        l, e = irradiance(s, i, sub.position, sub.normal)
         if faces is not None and s.faces[i, 1] > 0:
             e = e * shadow(faces, int(s.faces[i, 0]), int(s.faces[i, 1]), sub.position, sub.normal)[:, None]
         d, gl = response(sub, l, e)

@@ -18,13 +18,21 @@ import numpy as np
 from .numerics import asf, dot, normalize
 
 
+def spot_cone(spot_size, spot_blend):
+    """``(cos(size/2), (1 − cos(size/2))·blend)``: the spot mask's edge and width in cosine."""
+    cos_half = float(np.cos(0.5 * spot_size))
+    return cos_half, max((1.0 - cos_half) * spot_blend, 1e-8)
+
+
+def cone_mask(cos_to_axis, cos_half, width):
+    """``smoothstep((cos θ − cos_half)/width)`` (Cycles ``spot_light_attenuation``)."""
+    x = np.clip((asf(cos_to_axis) - cos_half) / width, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def spot_cone_falloff(cos_to_axis, spot_size, spot_blend):
     """Blender's spot mask for the cosine to the spot axis (EEVEE ``light_spot_attenuation``)."""
-    c = asf(cos_to_axis)
-    cos_half = np.cos(0.5 * spot_size)
-    width = max((1.0 - cos_half) * spot_blend, 1e-8)
-    x = np.clip((c - cos_half) / width, 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
+    return cone_mask(cos_to_axis, *spot_cone(spot_size, spot_blend))
 
 
 def perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution, window=1.0):
@@ -42,19 +50,131 @@ def perspective_texel_solid_angle(positions, light_position, face_axis, fov, res
     return np.where(c > 0, plane * plane * c ** 3, 0.0), c
 
 
+def cap_irradiance(cos_theta, sin2_sigma):
+    """``E/(π L sin²σ)``: the irradiance of a uniform cone of directions of radiance L and half
+    angle σ at a point whose normal makes θ with the cone's axis, the cone clipped to the point's
+    upper hemisphere, over that of the whole cone seen head on — the spherical cap's illuminance
+    with horizon (Snyder 1996, "Area light sources for real-time graphics"; Lagarde & de Rousiers
+    2014, "Moving Frostbite to PBR" §4.7.2). With x = cot σ, y = −x cot θ:
+
+        cos θ ≥ sin σ:        π sin²σ cos θ                         (the cap above the horizon)
+        |cos θ| < sin σ:      sin²σ (cos θ acos y − x sin θ √(1−y²)) + atan(sin θ √(1−y²) / x)
+        cos θ ≤ −sin σ:       0
+
+    It tends to ``max(cos θ, 0)`` as σ → 0 (a point light) and is exact for any emitter that fills
+    such a cone with constant radiance: a sphere, or a disk facing the point."""
+    c = np.clip(asf(cos_theta), -1.0, 1.0)
+    s2 = np.clip(asf(sin2_sigma), 0.0, 1.0)
+    sin_s = np.sqrt(s2)
+    band = (np.abs(c) < sin_s) & (s2 > 1e-12)
+    sin_t = np.sqrt(np.maximum(1.0 - c * c, 1e-24))
+    x = np.sqrt(1.0 - s2) / np.where(band, sin_s, 1.0)
+    y = np.clip(-x * c / sin_t, -1.0, 1.0)
+    root = sin_t * np.sqrt(1.0 - y * y)
+    clipped = s2 * (c * np.arccos(y) - x * root) + np.arctan2(root, x)
+    return np.where(band, clipped / (np.pi * np.where(band, s2, 1.0)), np.maximum(c, 0.0))
+
+
+def local_light_irradiance(dist2, cos_theta, radius=0.0, soft=False):
+    """``E/I`` as ``(falloff, cap)``: the irradiance per unit intensity that a point or spot light of radius r gives a
+    receiver at squared distance d² from its centre whose normal makes θ with the direction to
+    it, as Cycles 5.0 evaluates it (``kernel/light/point.h``): radiance ``L = I/(πr²)`` (eval_fac
+    ``1/(π·4πr²)`` of the power P = 4πI, ``scene/light.cpp``), over
+
+    * a sphere of radius r (``use_soft_falloff`` off): a cap of ``sin²σ = r²/d²``, so
+      ``E = I/d² · cap``; inside it (d ≤ r) the whole hemisphere, ``E = πL = I/r²``;
+    * a disk of radius r facing the receiver (soft falloff, the default): ``sin²σ = r²/(r²+d²)``,
+      so ``E = I/(d² + r²) · cap`` — the soft ``1/(d² + r²)`` falloff head on;
+
+    with ``cap`` = :func:`cap_irradiance`. r = 0 is the point light, ``I·max(cos θ, 0)/d²``.
+    Returns ``(falloff, cap)``, their product E/I (the falloff 1/d², 1/(d² + r²) or 1/r²; cap 1
+    inside the sphere)."""
+    d2 = np.maximum(asf(dist2), 1e-24)
+    r2 = float(radius) ** 2
+    if soft:
+        return 1.0 / (d2 + r2), cap_irradiance(cos_theta, r2 / (d2 + r2))
+    inside = d2 <= r2
+    cap = cap_irradiance(cos_theta, np.where(inside, 0.0, r2 / d2))
+    return np.where(inside, 1.0 / max(r2, 1e-24), 1.0 / d2), np.where(inside, 1.0, cap)
+
+
+#: rings × azimuths of the quadrature of a spot's cone mask over its light's cap (spot_cap_mask)
+CAP_MASK_SIDE = 8
+
+
+def cap_half_angle_sin2(dist2, radius, soft):
+    """sin²σ of the cone of directions a point or spot light of radius r fills seen from squared
+    distance d²: r²/(d² + r²) for the facing disk (soft falloff), r²/d² for the sphere (1 inside)."""
+    d2 = np.maximum(asf(dist2), 1e-24)
+    r2 = float(radius) ** 2
+    return r2 / (d2 + r2) if soft else np.minimum(r2 / d2, 1.0)
+
+
+def spot_cap_mask(to_light, normals, sin2_sigma, spot_axis, cos_half, width, side=CAP_MASK_SIDE):
+    """A spot's cone mask averaged over its light's cap, as Cycles applies it per light sample
+    (``kernel/light/spot.h``: the mask of the direction from each point of the disk or sphere to
+    the receiver): ``∫ m(−ω) max(n·ω, 0) dω / ∫ max(n·ω, 0) dω`` over the cap of half angle σ
+    about ``to_light``, by a ``side × side`` midpoint rule (rings equal in solid angle ×
+    azimuths); ``(cos_half, width)`` from :func:`spot_cone`. σ = 0 gives the mask of the centre's
+    direction exactly."""
+    l = normalize(asf(to_light))
+    nrm = asf(normals)
+    s2 = np.clip(asf(sin2_sigma), 0.0, 1.0)
+    cos_s = np.sqrt(1.0 - s2)
+    ref = np.where(np.abs(l[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    e1 = normalize(np.cross(l, ref))
+    e2 = np.cross(l, e1)
+    axis = np.asarray(spot_axis, np.float64)
+    num = np.zeros(l.shape[:-1])
+    den = np.zeros(l.shape[:-1])
+    for j in range(side):
+        u = 1.0 - (j + 0.5) / side * (1.0 - cos_s)          # cos of the angle from the cap's centre
+        sin_a = np.sqrt(np.maximum(1.0 - u * u, 0.0))
+        for k in range(side):
+            phi = (k + 0.5) / side * 2.0 * np.pi
+            w_dir = (sin_a * np.cos(phi))[..., None] * e1 + (sin_a * np.sin(phi))[..., None] * e2 + u[..., None] * l
+            w = np.maximum(dot(nrm, w_dir), 0.0)
+            num += cone_mask(dot(-w_dir, axis), cos_half, width) * w
+            den += w
+    centre = cone_mask(dot(-l, axis), cos_half, width)
+    return np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), centre)
+
+
 def local_light_texel_flux(positions, light_position, face_axis, fov, resolution, intensity_rgb,
-                           spot=None, window=1.0):
+                           spot=None, window=1.0, normals=None, radius=0.0, soft=False):
     """Incident flux (RGB) of the texels of one perspective RSM face of a point or spot light.
 
-    ``intensity_rgb`` is in W/sr; ``spot = (spot_size, spot_blend)`` applies the cone mask;
+    ``intensity_rgb`` is in W/sr; ``spot = (spot_size, spot_blend)`` applies the cone mask (the
+    face's axis is the spot's; with a radius averaged over the light's cap, :func:`spot_cap_mask`);
     ``window`` as in :func:`perspective_texel_solid_angle`.
-    Also returns the unit direction from each texel towards the light.
+    A point light: ``Φ = I·Δω``. A light of ``radius`` r > 0 (a sphere, or with ``soft`` the
+    facing disk): the texel's irradiance times its area, ``Φ = E(x)·dA``, E from
+    :func:`local_light_irradiance` at the texel's normal (turned to face the light: the RSM sees
+    the side it lights) and ``dA = Δω·d²/|cos θ_x|`` — I·Δω again as r → 0. Where the light is
+    partly below the texel's horizon (cap > cos θ_x) cos θ_x is floored at the texel's angular size
+    √Δω, where its footprint stops growing.
+    Also returns the unit direction from each texel towards the light('s centre).
     """
     omega, c = perspective_texel_solid_angle(positions, light_position, face_axis, fov, resolution, window)
-    if spot is not None:
-        omega = omega * spot_cone_falloff(c, *spot)
-    flux = omega[..., None] * np.asarray(intensity_rgb, dtype=np.float64)
-    to_light = normalize(np.asarray(light_position, dtype=np.float64) - asf(positions))
+    p = asf(positions)
+    mask = 1.0 if spot is None else spot_cone_falloff(c, *spot)
+    d = np.asarray(light_position, np.float64) - p
+    to_light = normalize(d)
+    if radius > 0.0 and normals is not None:
+        d2 = np.einsum("...k,...k->...", d, d)
+        nrm = normalize(asf(normals))
+        facing = np.where(dot(nrm, to_light)[..., None] < 0.0, -nrm, nrm)
+        cos_x = dot(facing, to_light)
+        if spot is not None:
+            mask = spot_cap_mask(to_light, facing, cap_half_angle_sin2(d2, radius, soft), face_axis,
+                                 *spot_cone(*spot))
+            if not soft:                      # inside the sphere Cycles applies no cone (spot.h)
+                mask = np.where(d2 <= radius * radius, 1.0, mask)
+        falloff, cap = local_light_irradiance(d2, cos_x, radius, soft)
+        # cap/cos θ_x is 1 where the whole light is above the texel's horizon (cap = cos θ_x)
+        grazing = np.maximum(cos_x, np.minimum(np.sqrt(omega), cap))
+        omega = omega * falloff * d2 * np.where(cap > 0.0, cap / np.maximum(grazing, 1e-30), 0.0)
+    flux = (omega * mask)[..., None] * np.asarray(intensity_rgb, dtype=np.float64)
     return flux, to_light
 
 

@@ -61,8 +61,15 @@ class LightKind:
         raise NotImplementedError
 
 
+def shape_of(light):
+    """``(radius, soft)`` of a point or spot light: Cycles' sphere of that radius, or with soft
+    falloff its disk facing the receiver (core.lights.local_light_irradiance); radius 0: a point."""
+    return float(light.get("radius", 0.0)), bool(light.get("soft_falloff", False))
+
+
 class PointKind(LightKind):
-    """A point light: radiant intensity I (W/sr), six 90° faces of a cube at its position."""
+    """A point light: radiant intensity I (W/sr), six 90° faces of a cube at its position (its
+    centre: the RSM does not see the part of its sphere past a wall within its radius)."""
 
     def _axes(self, light):
         return [(np.array(a, float), 0.5 * np.pi, (0, 0, 1)) for a in CUBE_AXES]
@@ -79,19 +86,21 @@ class PointKind(LightKind):
         return None
 
     def texel_flux(self, face, pos, nor=None):
+        """The texels' flux; with ``nor``, from the light's sphere or disk (core.lights.local_light_texel_flux)."""
         light = face["light"]
         return core_lights.local_light_texel_flux(pos, face["eye"], face["axis"], face["fov"], face["resolution"],
-                                                  light["intensity"], self._spot(light), face["window"])
+                                                  light["intensity"], self._spot(light), face["window"], nor,
+                                                  *shape_of(light))
 
     def flux_terms(self, face):
         spot = self._spot(face["light"])
         return ("spot" if spot else "point", face["eye"], face["axis"], face["light"]["intensity"],
-                _texel_plane(face), spot), {}
+                _texel_plane(face), spot), {"shape": shape_of(face["light"])}
 
     def direct_samples(self, light, faces_of, origin, side):
         return [{"kind": POINT, "position": np.asarray(light["position"], float) - origin, "axis": light["axis"],
                  "power": light["intensity"], "components": light.get("components", (1.0, 1.0)),
-                 "faces": faces_of()}]
+                 "faces": faces_of(), "shape": shape_of(light)}]
 
     def power(self, light, snapshot):
         """4πI (the spot as if uncut)."""

@@ -98,7 +98,7 @@ def sample_table(s):
         tab[1, :, :3], tab[1, :, 3] = s.axis, s.area
         tab[2, :, :3], tab[2, :, 3] = s.power, s.components[:, 0]
         tab[3, :, :2], tab[3, :, 2] = s.cone, s.components[:, 1]
-        tab[4, :, :2] = s.faces
+        tab[4, :, :2], tab[4, :, 2:] = s.faces, s.shape
     return textures.pack_table(list(tab))
 
 

@@ -65,7 +65,7 @@ def _moments_shader():
     return _SHADERS["moments"]
 
 
-def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=None, emitter=None):
+def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=None, emitter=None, shape=(0.0, False)):
     """Push constants of the VPL kernel for one RSM face (same units as core.lights).
 
     ``kind`` is ``point``, ``spot``, ``sun`` or ``area``; ``plane = 2 tan(φ/2)/N``; ``light_rgb`` is
@@ -75,10 +75,13 @@ def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=N
     axis and the half sides of its rectangle (``emitter = (normal, spread, right, (hu, hv))``:
     ``emit_axis = (normal, hv)``, ``emit_right = (right, hu)``, core.lights.near_field_flux) and
     whether it occludes and the rectangle's centre (``emitter[4:6]``; ``light_position`` is the
-    RSM's eye).
+    RSM's eye). ``shape = (radius, soft)`` of a point or spot light goes in as
+    ``emit_right = (radius, soft, 0, 0)`` (core.lights.local_light_texel_flux).
     """
     cos_half, width, code = 1.0, 1.0, {"point": 0.0, "spot": 1.0, "sun": 2.0, "area": 3.0}[kind]
     normal, right, centre = (0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    if kind in ("point", "spot"):
+        right = (float(shape[0]), float(bool(shape[1])), 0.0, 0.0)
     if spot is not None:
         cos_half = float(np.cos(0.5 * spot[0]))
         width = max((1.0 - cos_half) * spot[1], 1e-8)

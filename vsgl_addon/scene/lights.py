@@ -1,8 +1,10 @@
 """Blender lights → plain dicts with radiometric quantities (core conventions, blender-5.md §7).
 
 Point and spot: radiant intensity ``I = P/(4π)·colour`` W/sr (the spot is not renormalised by its
-cone); sun: irradiance ``S·colour`` W/m². The colour is Cycles' strength colour (principled.md §5,
-``blender/light.cpp``): ``color × temperature_color (if use_temperature) × 2^exposure``. Area:
+cone), from a sphere of ``radius`` (``shadow_soft_size``) or, with ``soft_falloff``, a disk of that
+radius facing the receiver (Cycles ``kernel/light/point.h``); sun: irradiance ``S·colour`` W/m².
+The colour is Cycles' strength colour (principled.md §5, ``blender/light.cpp``):
+``color × temperature_color (if use_temperature) × 2^exposure``. Area:
 radiance ``L = P·colour/(π·A)`` (``normalize`` off: ``P·colour/π``), A = su·sv or π/4·su·sv for a
 disk or ellipse, the sizes scaled by the object's X and Y axes (Cycles ``light.cpp``,
 principled.md §5); one-sided along −Z, with Cycles' spread. Its direct light stays EEVEE's.
@@ -94,6 +96,10 @@ def export_lights(depsgraph):
             entry["radiance"] = float(data.energy) * color / (np.pi * (entry["area"] if data.normalize else 1.0))
         else:
             entry["intensity"] = float(data.energy) / (4.0 * np.pi) * color
+        if data.type in ("POINT", "SPOT"):
+            # Cycles' sphere (soft falloff off) or facing disk of this radius, not scaled by the object
+            entry["radius"] = max(float(getattr(data, "shadow_soft_size", 0.0)), 0.0)
+            entry["soft_falloff"] = bool(getattr(data, "use_soft_falloff", True))
         if data.type == "SPOT":
             entry["spot_size"] = float(data.spot_size)
             entry["spot_blend"] = float(data.spot_blend)

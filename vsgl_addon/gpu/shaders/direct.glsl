@@ -1,6 +1,7 @@
 /* Direct light at the camera G-buffer: the GLSL twin of core/direct.py (direct, shadow, ambient).
  * Samples table (gpu/direct.sample_table), per sample: 0 (position, kind), 1 (axis, element area),
- * 2 (power, diffuse factor), 3 (cone, glossy factor, 0), 4 (first shadow face, face count, 0, 0).
+ * 2 (power, diffuse factor), 3 (cone, glossy factor, 0), 4 (first shadow face, face count, radius,
+ * soft falloff).
  * Face table (gpu/direct.face_table), per face: 0–3 view_proj rows, 4 (eye, ortho), 5 (axis,
  * texel side), 6 (atlas x, atlas y, resolution, front half). */
 
@@ -42,8 +43,8 @@ float shadow_lookup(int first, int count, vec3 x, vec3 nn)
   return 1.0;
 }
 
-/* core/direct.irradiance */
-vec3 sample_irradiance(int i, vec3 x, out vec3 l)
+/* core/direct.irradiance: the irradiance on the receiver (x, normal nn) */
+vec3 sample_irradiance(int i, vec3 x, vec3 nn, out vec3 l)
 {
   vec4 r0 = sample_row(i, 0);
   vec4 r1 = sample_row(i, 1);
@@ -53,18 +54,23 @@ vec3 sample_irradiance(int i, vec3 x, out vec3 l)
   vec3 axis = safe_normalize(r1.xyz, vec3(0.0, 0.0, -1.0));
   if (kind == 1) {
     l = -axis;
-    return r2.rgb;
+    return r2.rgb * max(dot(nn, l), 0.0);
   }
   vec3 d = r0.xyz - x;
   float r2d = dot(d, d);
   l = d * inversesqrt(max(r2d, FLT_MIN));
   if (kind == 0) {
+    vec4 r4 = sample_row(i, 4);
+    bool soft = r4.w > 0.5;
     float fall = 1.0;
-    if (r3.y > 0.0) {
-      float t = clamp((dot(-l, axis) - r3.x) / r3.y, 0.0, 1.0);
-      fall = t * t * (3.0 - 2.0 * t);
+    if (r3.y > 0.0) {   /* the cone mask over the light's cap */
+      fall = spot_cap_mask(l, nn, cap_half_angle_sin2(r2d, r4.z, soft), axis, r3.x, r3.y);
+      if (!soft && r2d <= r4.z * r4.z) {
+        fall = 1.0; /* inside the sphere Cycles applies no cone (spot.h) */
+      }
     }
-    return r2.rgb * (fall / max(r2d, 1e-12));
+    vec2 fc = local_light_irradiance(max(r2d, 1e-12), dot(nn, l), r4.z, soft);
+    return r2.rgb * (fall * fc.x * fc.y);
   }
   float ce = dot(-l, axis);
   float g = ce > 0.0 ? 1.0 : 0.0;
@@ -72,7 +78,7 @@ vec3 sample_irradiance(int i, vec3 x, out vec3 l)
     float tan_t = sqrt(max(1.0 - ce * ce, 0.0)) / ce;
     g = max((r3.x - tan_t) * r3.y, 0.0);
   }
-  return r2.rgb * (max(ce, 0.0) * g / max(r2d, max(r1.w, 1e-12)));
+  return r2.rgb * (max(ce, 0.0) * g * max(dot(nn, l), 0.0) / max(r2d, max(r1.w, 1e-12)));
 }
 
 /* the world's SH irradiance (core/direct.sh_irradiance): 9 texels of world_sh */
@@ -113,9 +119,8 @@ void main()
     float front = dot(n, v) > 0.0 ? 1.0 : 0.0;
     for (int i = 0; i < n_samples; i++) {
       vec3 l;
-      vec3 e = sample_irradiance(i, x, l);
-      float cosl = max(dot(n, l), 0.0) * front;
-      if (!(cosl > 0.0) || !(max(e.r, max(e.g, e.b)) > 0.0)) {
+      vec3 e = sample_irradiance(i, x, n, l) * front;
+      if (!(max(e.r, max(e.g, e.b)) > 0.0)) {
         continue;
       }
       vec4 r4 = sample_row(i, 4);
@@ -125,13 +130,13 @@ void main()
       }
       vec4 r2 = sample_row(i, 2);
       vec4 r3 = sample_row(i, 3);
-      acc_d += albedo.rgb * (cosl / M_PI_F) * e * r2.w;
+      acc_d += albedo.rgb * (1.0 / M_PI_F) * e * r2.w;
       vec3 h = safe_normalize(v + l, n);
       vec3 gl = spec.rgb * (ggx_brdf(n, v, l, alpha) * fresnel_ratio(fr, eta, dot(h, v)));
       if (albedo.w > 0.0) {
         gl += vec3(albedo.w * ggx_brdf(n, v, l, alpha_c));
       }
-      acc_g += gl * cosl * e * r3.z;
+      acc_g += gl * e * r3.z;
     }
     if (has_world > 0) {
       float mu = clamp(dot(n, v), 0.0, 1.0);

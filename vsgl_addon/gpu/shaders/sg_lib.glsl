@@ -478,3 +478,73 @@ float asg_asg_product_integral(vec3 xa, vec3 ya, vec3 za, float la, float ma,
   float smooth_ = max(dot(e, zl), 0.0) * max(e.z, 0.0);
   return min(smooth_ * exp(-max(w[i0], 0.0)) * M_PI_F / sqrt(gap), TWO_PI_F);
 }
+
+/* E/(π L sin²σ) of a uniform cone of half angle σ clipped to the horizon of a normal at cos θ
+ * from its axis: the spherical cap's irradiance with horizon (core/lights.cap_irradiance). */
+float cap_irradiance(float c, float s2)
+{
+  c = clamp(c, -1.0, 1.0);
+  s2 = clamp(s2, 0.0, 1.0);
+  float sin_s = sqrt(s2);
+  if (!(abs(c) < sin_s) || !(s2 > 1e-12)) {
+    return max(c, 0.0);
+  }
+  float sin_t = sqrt(max(1.0 - c * c, 1e-24));
+  float x = sqrt(1.0 - s2) / sin_s;
+  float y = clamp(-x * c / sin_t, -1.0, 1.0);
+  float root = sin_t * sqrt(1.0 - y * y);
+  float e = s2 * (c * acos(y) - x * root) + atan(root, x);
+  return e / (M_PI_F * s2);
+}
+
+/* (falloff, cap) of a point or spot light of radius r at squared distance d2, normal at cos θ to
+ * it: Cycles' sphere, or with soft falloff its facing disk (core/lights.local_light_irradiance) */
+vec2 local_light_irradiance(float d2, float c, float radius, bool soft)
+{
+  float r2 = radius * radius;
+  d2 = max(d2, 1e-24);
+  if (soft) {
+    return vec2(1.0 / (d2 + r2), cap_irradiance(c, r2 / (d2 + r2)));
+  }
+  if (d2 <= r2) {
+    return vec2(1.0 / max(r2, 1e-24), 1.0);
+  }
+  return vec2(1.0 / d2, cap_irradiance(c, r2 / d2));
+}
+
+/* a spot's cone mask averaged over its light's cap (half angle σ about l, weighted by max(n·ω, 0))
+ * by an 8 × 8 midpoint rule: core/lights.spot_cap_mask */
+float spot_cap_mask(vec3 l, vec3 n, float s2, vec3 axis, float cos_half, float width)
+{
+  float cos_s = sqrt(1.0 - clamp(s2, 0.0, 1.0));
+  vec3 ref = abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  vec3 e1 = normalize(cross(l, ref));
+  vec3 e2 = cross(l, e1);
+  float num = 0.0, den = 0.0;
+  for (int j = 0; j < 8; j++) {
+    float u = 1.0 - (float(j) + 0.5) / 8.0 * (1.0 - cos_s);
+    float sin_a = sqrt(max(1.0 - u * u, 0.0));
+    for (int k = 0; k < 8; k++) {
+      float phi = (float(k) + 0.5) / 8.0 * 2.0 * M_PI_F;
+      vec3 w_dir = sin_a * cos(phi) * e1 + sin_a * sin(phi) * e2 + u * l;
+      float w = max(dot(n, w_dir), 0.0);
+      float t = clamp((dot(-w_dir, axis) - cos_half) / width, 0.0, 1.0);
+      num += t * t * (3.0 - 2.0 * t) * w;
+      den += w;
+    }
+  }
+  if (den > 0.0) {
+    return num / den;
+  }
+  float t = clamp((dot(-l, axis) - cos_half) / width, 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+/* sin²σ of the cap a point or spot light of radius r fills from squared distance d2
+ * (core/lights.cap_half_angle_sin2) */
+float cap_half_angle_sin2(float d2, float radius, bool soft)
+{
+  float r2 = radius * radius;
+  d2 = max(d2, 1e-24);
+  return soft ? r2 / (d2 + r2) : min(r2 / d2, 1.0);
+}

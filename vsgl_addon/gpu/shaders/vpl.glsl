@@ -3,7 +3,7 @@
  * glossy lobe as an axis with its Banerjee mean resultant length (§2.4). FLUX_FROM_TEXTURE = 1
  * reads flux and the direction to the light from textures (RSMs given as arrays); 0 computes them
  * from the light: light_params = (texel plane size 2tan(φ/2)/N, cos(spot/2), blend width, kind),
- * kind 0 point, 1 spot, 2 sun (light_rgb is then the flux per texel and face_axis the sun's
+ * kind 0 point, 1 spot (emit_right.xy: radius and soft falloff), 2 sun (light_rgb is then the flux per texel and face_axis the sun's
  * direction), 3 an area piece (light_rgb = L·A, emit_axis its normal, light_params.yz its spread
  * (tan(s/2), k), y < 0 for none: core/lights.area_texel_flux). */
 /* E/L at x (normal n) from the rectangle (centre c, half sides along r and u), clipped to x's
@@ -94,9 +94,33 @@ void main()
         omega *= max(ce, 0.0) * g;
       }
     }
-    else if (light_params.w > 0.5) {
-      float s = clamp((c - light_params.y) / light_params.z, 0.0, 1.0);
-      omega *= s * s * (3.0 - 2.0 * s);
+    else {
+      float mask = 1.0;
+      if (light_params.w > 0.5) {
+        float s = clamp((c - light_params.y) / light_params.z, 0.0, 1.0);
+        mask = s * s * (3.0 - 2.0 * s);
+      }
+      float radius = emit_right.x;
+      if (radius > 0.0) {
+        /* a sphere or facing disk of radius r: E(x)·dA, dA = Δω·d²/|cos θ_x|
+         * (core/lights.local_light_texel_flux) */
+        vec3 d = light_pos - p4.xyz;
+        float d2 = max(dot(d, d), 1e-24);
+        bool soft = emit_right.y > 0.5;
+        vec3 facing = dot(n, -ray) < 0.0 ? -n : n;
+        float cos_x = dot(facing, -ray);
+        vec2 fc = local_light_irradiance(d2, cos_x, radius, soft);
+        if (light_params.w > 0.5) {
+          mask = spot_cap_mask(-ray, facing, cap_half_angle_sin2(d2, radius, soft), face_axis,
+                               light_params.y, light_params.z);
+        }
+        if (!soft && d2 <= radius * radius) {
+          mask = 1.0; /* inside the sphere Cycles applies no cone (spot.h) */
+        }
+        float grazing = max(cos_x, min(sqrt(omega), fc.y));
+        omega *= fc.y > 0.0 ? fc.x * d2 * fc.y / max(grazing, 1e-30) : 0.0;
+      }
+      omega *= mask;
     }
     flux = omega * light_rgb;
     to_light = -ray;
