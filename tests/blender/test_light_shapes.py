@@ -97,7 +97,8 @@ def test_muted_emission_is_black_as_in_cycles(vsgl_module, tmp_path):
 
 def test_eevee_direct_with_light_nodes_is_named(vsgl_module):
     """EEVEE ignores light node trees: a frame whose direct light is the twin's says which lights
-    it will not match; a tree that scales nothing says nothing."""
+    it will not match; a tree that scales nothing, or a frame without the twin's light, says
+    nothing."""
     from bl_ext.user_default.vsgl.vsgl_addon.scene.lights import eevee_node_mismatch
     scene, data = light_over_floor()
     emission_tree(data, 5.0, (1.0, 0.5, 0.25))
@@ -105,6 +106,13 @@ def test_eevee_direct_with_light_nodes_is_named(vsgl_module):
     assert msg and data.name in msg and "EEVEE" in msg
     emission_tree(data, 1.0, (1.0, 1.0, 1.0))
     assert eevee_node_mismatch(exported(scene)[0]) is None
+    # the message goes with the frames whose composite adds the twin's light (engine.eevee_direct)
+    from bl_ext.user_default.vsgl.vsgl_addon import eevee_twin
+    from bl_ext.user_default.vsgl.vsgl_addon.engine import eevee_direct
+    assert eevee_direct("EEVEE", eevee_twin.TwinState(None, True, False))
+    assert not eevee_direct("EEVEE", eevee_twin.TwinState(eevee_twin.NOT_SET_UP))
+    assert not eevee_direct("VSGL", eevee_twin.TwinState(None, True, False))
+    assert eevee_direct("VSGL", eevee_twin.TwinState(None, True, True))
 
 
 def test_light_node_tree_direct_matches_cycles(vsgl_module, tmp_path):

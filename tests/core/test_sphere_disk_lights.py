@@ -141,3 +141,35 @@ def test_texel_flux_at_radius_zero_is_today():
         assert np.array_equal(flux[:, 0], omega)
     near, _ = local_light_texel_flux(pos, eye, (0, 0, -1), np.pi / 2, 16, np.ones(3), normals=nor, radius=1e-6)
     assert np.allclose(near[:, 0], omega, rtol=1e-9)
+
+
+def test_spot_cap_mask_matches_a_fine_quadrature():
+    """A spot's cone mask averaged over its light's cap (core.lights.spot_cap_mask: 32 arcs about
+    the axis, exact early-outs) against a 400 × 800 midpoint rule over the cap of
+    ∫ m(−ω) max(n·ω, 0) dω / ∫ max(n·ω, 0) dω, for caps inside, outside and across the cone's edge
+    (a 17° cap straddling the 2.6° blend)."""
+    from vsgl_addon.core.lights import cone_mask, spot_cap_mask, spot_cone
+    cos_half, width = spot_cone(np.radians(75.0), 0.15)
+    axis = np.array([0.0, 0.0, -1.0])
+    n = 400
+    for beta in np.radians([0.0, 20.0, 33.0, 37.5, 42.0, 60.0]):
+        for sigma in (0.0, 0.05, 0.3):
+            l = -np.array([np.sin(beta), 0.0, -np.cos(beta)])      # receiver → light, the light above
+            nrm = normalize_(np.array([0.3, 0.1, -1.0]) * -1)
+            got = float(spot_cap_mask(l[None], nrm[None], np.sin(sigma) ** 2, axis, cos_half, width)[0])
+            if sigma == 0.0:
+                ref = float(cone_mask(np.dot(-l, axis), cos_half, width))
+            else:
+                e1, e2, a = frame(l)
+                u = 1.0 - (np.arange(n) + 0.5) / n * (1.0 - np.cos(sigma))
+                phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2.0 * np.pi
+                uu, pp = np.meshgrid(u, phi, indexing="ij")
+                s = np.sqrt(1.0 - uu * uu)
+                w = (s * np.cos(pp))[..., None] * e1 + (s * np.sin(pp))[..., None] * e2 + uu[..., None] * a
+                wt = np.maximum(w @ nrm, 0.0)
+                ref = float((cone_mask(-(w @ axis), cos_half, width) * wt).sum() / wt.sum())
+            assert abs(got - ref) < 0.005, (np.degrees(beta), sigma, got, ref)
+
+
+def normalize_(v):
+    return v / np.linalg.norm(v)

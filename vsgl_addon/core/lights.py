@@ -98,8 +98,8 @@ def local_light_irradiance(dist2, cos_theta, radius=0.0, soft=False):
     return np.where(inside, 1.0 / max(r2, 1e-24), 1.0 / d2), np.where(inside, 1.0, cap)
 
 
-#: rings × azimuths of the quadrature of a spot's cone mask over its light's cap (spot_cap_mask)
-CAP_MASK_SIDE = 8
+#: nodes of the quadrature of a spot's cone mask over its light's cap (spot_cap_mask)
+CAP_MASK_NODES = 32
 
 
 def cap_half_angle_sin2(dist2, radius, soft):
@@ -110,34 +110,55 @@ def cap_half_angle_sin2(dist2, radius, soft):
     return r2 / (d2 + r2) if soft else np.minimum(r2 / d2, 1.0)
 
 
-def spot_cap_mask(to_light, normals, sin2_sigma, spot_axis, cos_half, width, side=CAP_MASK_SIDE):
+def spot_cap_mask(to_light, normals, sin2_sigma, spot_axis, cos_half, width, nodes=CAP_MASK_NODES):
     """A spot's cone mask averaged over its light's cap, as Cycles applies it per light sample
     (``kernel/light/spot.h``: the mask of the direction from each point of the disk or sphere to
-    the receiver): ``∫ m(−ω) max(n·ω, 0) dω / ∫ max(n·ω, 0) dω`` over the cap of half angle σ
-    about ``to_light``, by a ``side × side`` midpoint rule (rings equal in solid angle ×
-    azimuths); ``(cos_half, width)`` from :func:`spot_cone`. σ = 0 gives the mask of the centre's
-    direction exactly."""
+    the receiver): ``∫ m(−ω) n·ω dω / ∫ n·ω dω`` over the cap of half angle σ about ``to_light``;
+    ``(cos_half, width)`` from :func:`spot_cone`.
+
+    The mask depends only on the angle t of ω to b = −axis, so the cap is cut into the arcs of the
+    circles about b: at t the arc within σ of the cap's centre (at β from b) spans azimuths
+    |ψ| ≤ ψ₀, ``cos ψ₀ = (cos σ − cos t cos β)/(sin t sin β)``, and ``∫ n·ω dψ`` over it is
+    ``2ψ₀ cos t (n·b) + 2 sin ψ₀ sin t (n·e)``, e the unit direction of the centre across b (the
+    horizon is not clipped: each arc's weight floored at 0). t runs over [β − σ, β + σ], by a
+    ``nodes``-point midpoint rule on t = t₀ + (t₁ − t₀)(1 − cos πu)/2 (denser at the ends, where
+    ψ₀ has its square roots). Where that range is all inside the cone's full strength (or all
+    outside it) the mask is 1 (or 0) exactly; σ = 0 gives the mask of the centre's direction."""
     l = normalize(asf(to_light))
-    nrm = asf(normals)
-    s2 = np.clip(asf(sin2_sigma), 0.0, 1.0)
-    cos_s = np.sqrt(1.0 - s2)
-    ref = np.where(np.abs(l[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-    e1 = normalize(np.cross(l, ref))
-    e2 = np.cross(l, e1)
-    axis = np.asarray(spot_axis, np.float64)
-    num = np.zeros(l.shape[:-1])
-    den = np.zeros(l.shape[:-1])
-    for j in range(side):
-        u = 1.0 - (j + 0.5) / side * (1.0 - cos_s)          # cos of the angle from the cap's centre
-        sin_a = np.sqrt(np.maximum(1.0 - u * u, 0.0))
-        for k in range(side):
-            phi = (k + 0.5) / side * 2.0 * np.pi
-            w_dir = (sin_a * np.cos(phi))[..., None] * e1 + (sin_a * np.sin(phi))[..., None] * e2 + u[..., None] * l
-            w = np.maximum(dot(nrm, w_dir), 0.0)
-            num += cone_mask(dot(-w_dir, axis), cos_half, width) * w
-            den += w
-    centre = cone_mask(dot(-l, axis), cos_half, width)
-    return np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), centre)
+    b = -np.asarray(spot_axis, np.float64)
+    s2 = np.broadcast_to(np.clip(asf(sin2_sigma), 0.0, 1.0), l.shape[:-1])
+    beta = np.arccos(np.clip(dot(l, b), -1.0, 1.0))
+    sigma = np.arcsin(np.sqrt(s2))
+    out = np.where(np.cos(np.minimum(beta + sigma, np.pi)) >= cos_half + width, 1.0, 0.0)
+    mixed = (out == 0.0) & (np.cos(np.maximum(beta - sigma, 0.0)) > cos_half) & (sigma > 0.0)
+    point = (out == 0.0) & (sigma <= 0.0)
+    out = np.where(point, cone_mask(dot(l, b), cos_half, width), out)
+    if not mixed.any():
+        return out
+    l, beta, sigma = l[mixed], beta[mixed], sigma[mixed]
+    nrm = np.broadcast_to(asf(normals), mixed.shape + (3,))[mixed]
+    e = normalize(l - dot(l, b)[:, None] * b, fallback=normalize(np.cross(b, [1.0, 0.0, 0.0] if abs(b[0]) < 0.9
+                                                                               else [0.0, 1.0, 0.0])))
+    nb, ne = nrm @ b, dot(nrm, e)
+    t0, t1 = np.maximum(beta - sigma, 0.0), np.minimum(beta + sigma, np.pi)
+    num = np.zeros(l.shape[0])
+    den = np.zeros(l.shape[0])
+    for k in range(nodes):
+        u = (k + 0.5) / nodes
+        t = t0 + (t1 - t0) * 0.5 * (1.0 - np.cos(np.pi * u))
+        dt = (t1 - t0) * 0.5 * np.pi * np.sin(np.pi * u) / nodes
+        st, ct = np.sin(t), np.cos(t)
+        q = st * np.sin(beta)
+        c = (np.cos(sigma) - ct * np.cos(beta)) / np.where(q > 1e-12, q, 1.0)
+        c = np.where(q > 1e-12, c, np.where(np.cos(sigma) - ct * np.cos(beta) > 0.0, 2.0, -2.0))
+        psi = np.arccos(np.clip(c, -1.0, 1.0))
+        arc = np.maximum(2.0 * psi * ct * nb + 2.0 * np.sin(psi) * st * ne, 0.0) * st * dt
+        num += cone_mask(ct, cos_half, width) * arc
+        den += arc
+    centre = cone_mask(dot(l, b), cos_half, width)
+    out = out.copy()
+    out[mixed] = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), centre)
+    return out
 
 
 def local_light_texel_flux(positions, light_position, face_axis, fov, resolution, intensity_rgb,

@@ -512,32 +512,45 @@ vec2 local_light_irradiance(float d2, float c, float radius, bool soft)
   return vec2(1.0 / d2, cap_irradiance(c, r2 / d2));
 }
 
-/* a spot's cone mask averaged over its light's cap (half angle σ about l, weighted by max(n·ω, 0))
- * by an 8 × 8 midpoint rule: core/lights.spot_cap_mask */
+/* a spot's cone mask averaged over its light's cap (half angle σ about l, weighted by n·ω): the
+ * arcs of the circles about b = −axis, 32 nodes in t (core/lights.spot_cap_mask) */
 float spot_cap_mask(vec3 l, vec3 n, float s2, vec3 axis, float cos_half, float width)
 {
-  float cos_s = sqrt(1.0 - clamp(s2, 0.0, 1.0));
-  vec3 ref = abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
-  vec3 e1 = normalize(cross(l, ref));
-  vec3 e2 = cross(l, e1);
+  vec3 b = -axis;
+  s2 = clamp(s2, 0.0, 1.0);
+  float beta = acos(clamp(dot(l, b), -1.0, 1.0));
+  float sigma = asin(sqrt(s2));
+  float x = clamp((dot(l, b) - cos_half) / width, 0.0, 1.0);
+  float centre = x * x * (3.0 - 2.0 * x);
+  if (cos(min(beta + sigma, M_PI_F)) >= cos_half + width) {
+    return 1.0; /* the whole cap at the cone's full strength */
+  }
+  if (!(cos(max(beta - sigma, 0.0)) > cos_half)) {
+    return 0.0; /* the whole cap outside the cone */
+  }
+  if (!(sigma > 0.0)) {
+    return centre;
+  }
+  vec3 fb = normalize(cross(b, abs(b.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+  vec3 e = safe_normalize(l - dot(l, b) * b, fb);
+  float nb = dot(n, b), ne = dot(n, e);
+  float t0 = max(beta - sigma, 0.0), t1 = min(beta + sigma, M_PI_F);
   float num = 0.0, den = 0.0;
-  for (int j = 0; j < 8; j++) {
-    float u = 1.0 - (float(j) + 0.5) / 8.0 * (1.0 - cos_s);
-    float sin_a = sqrt(max(1.0 - u * u, 0.0));
-    for (int k = 0; k < 8; k++) {
-      float phi = (float(k) + 0.5) / 8.0 * 2.0 * M_PI_F;
-      vec3 w_dir = sin_a * cos(phi) * e1 + sin_a * sin(phi) * e2 + u * l;
-      float w = max(dot(n, w_dir), 0.0);
-      float t = clamp((dot(-w_dir, axis) - cos_half) / width, 0.0, 1.0);
-      num += t * t * (3.0 - 2.0 * t) * w;
-      den += w;
-    }
+  for (int k = 0; k < 32; k++) {
+    float u = (float(k) + 0.5) / 32.0;
+    float t = t0 + (t1 - t0) * 0.5 * (1.0 - cos(M_PI_F * u));
+    float dt = (t1 - t0) * 0.5 * M_PI_F * sin(M_PI_F * u) / 32.0;
+    float st = sin(t), ct = cos(t);
+    float q = st * sin(beta);
+    float top = cos(sigma) - ct * cos(beta);
+    float c = q > 1e-12 ? top / q : (top > 0.0 ? 2.0 : -2.0);
+    float psi = acos(clamp(c, -1.0, 1.0));
+    float arc = max(2.0 * psi * ct * nb + 2.0 * sin(psi) * st * ne, 0.0) * st * dt;
+    float y = clamp((ct - cos_half) / width, 0.0, 1.0);
+    num += y * y * (3.0 - 2.0 * y) * arc;
+    den += arc;
   }
-  if (den > 0.0) {
-    return num / den;
-  }
-  float t = clamp((dot(-l, axis) - cos_half) / width, 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
+  return den > 0.0 ? num / den : centre;
 }
 
 /* sin²σ of the cap a point or spot light of radius r fills from squared distance d2
