@@ -9,7 +9,8 @@ size and samples) against the ``VSGL Direct`` pass (Direct Light: VSGL, the othe
 their defaults) of the extension built from ``--source`` (the working tree, or a git revision:
 bench/material_response.extension_source). Prints the image-mean ratio VSGL / Cycles and the
 correlation of the pixels' luminances, for the whole image and the pixels Cycles lights most
-(top 10 %). ``--lights`` also prints what scene/lights.export_lights makes of the ten lights;
+(top 10 %), and the frame's timings, VSGLs and light views (RSM faces: a light cut where its radius
+reaches past a fixture, frame/emitters.cut_light, has six lights' views). ``--lights`` also prints what scene/lights.export_lights makes of the ten lights;
 ``--per-light`` each light alone (the others hidden): Cycles' image mean, VSGL's, and VSGL's with
 the light's shadows off (what its centre's shadow maps take away); ``--split`` also the lights cut
 into six smaller lights on their extent (:func:`split`: what pieces would give), whole and, with
@@ -90,6 +91,7 @@ def vsgl_direct(scene, tmp):
     if "VSGL timings" not in log:
         raise RuntimeError(f"VSGL render failed:\n{log}")
     notes = [line for line in log.splitlines() if "VSGL" in line and "timings" not in line]
+    notes += [line[line.index("VSGL timings"):] for line in log.splitlines() if "VSGL timings" in line]
     return mr.layer(path, "VSGL Direct"), notes
 
 

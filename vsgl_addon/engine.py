@@ -153,7 +153,7 @@ class VSGLRenderEngine(bpy.types.RenderEngine):
                               .format(settings.backend, result.stats.get("vsgls", 0), t.get("raster", 0), t.get("generate", 0),
                                       t.get("shade", 0), time.perf_counter() - t_start))
             print(f"VSGL timings ({settings.backend}): " + ", ".join(f"{k} {v * 1000:.1f} ms" for k, v in t.items())
-                  + f", VSGLs {result.stats.get('vsgls', 0)}, "
+                  + f", VSGLs {result.stats.get('vsgls', 0)}, light views {result.stats.get('rsm_faces', 0)}, "
                   + (f"peak Python memory {python_peak:.1f} MiB" if python_peak is not None
                      else f"resident memory {peak:.0f} MiB")
                   + _reuse_note(snapshot.cache.last, result.stats)

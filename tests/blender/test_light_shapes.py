@@ -24,10 +24,11 @@ def emission_tree(data, strength, color):
     return data.node_tree, em
 
 
-def light_over_floor(kind="POINT", height=1.0, radius=0.0, soft=False, energy=20.0, wall=None):
+def light_over_floor(kind="POINT", height=1.0, radius=0.0, soft=False, energy=20.0, wall=None, wall_faces=-1):
     """A white Lambert floor (4 m) under a point or spot light at ``height`` (the spot aimed straight
     down, 120°), an orthographic camera looking straight down at it from 5 m, a black world;
-    ``wall`` = x of a wall (a plane facing −X, 4 m) beside the light. Returns (scene, light data)."""
+    ``wall`` = x of a wall (a plane facing −X, 4 m; ``wall_faces`` +X: towards the room beyond it)
+    beside the light. Returns (scene, light data)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.data.scenes.new("shapes")
     scene.render.resolution_x, scene.render.resolution_y = W, H
@@ -37,7 +38,8 @@ def light_over_floor(kind="POINT", height=1.0, radius=0.0, soft=False, energy=20
     scene.world = world
     plane("Floor", 4.0, (0, 0, 0), (0, 0, 0), principled("white", (0.8, 0.8, 0.8)), scene)
     if wall is not None:
-        plane("Wall", 4.0, (wall, 0, 2.0), (0, math.radians(-90), 0), principled("grey", (0.6, 0.6, 0.6)), scene)
+        plane("Wall", 4.0, (wall, 0, 2.0), (0, math.radians(90 * wall_faces), 0),
+              principled("grey", (0.6, 0.6, 0.6)), scene)
     data = bpy.data.lights.new(kind, kind)
     data.energy = energy
     data.shadow_soft_size = radius
@@ -187,10 +189,11 @@ def test_sphere_beside_a_wall_matches_cycles(vsgl_module, tmp_path):
     assert abs(near / near_ref - 1.0) < 0.03 and far_ref < 1e-3 and far < 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="the light is seen from its centre: with a wall 0.3 m from the "
-                   "centre of a 0.5 m light, Cycles lights the far side from the disk's part past the "
-                   "wall and the near side without it; VSGL gives the far side nothing and the near side "
-                   "the whole disk (frame/lights.PointKind)")
+@pytest.mark.xfail(strict=True, reason="a wall facing the light 0.3 m from the centre of a 0.5 m light: "
+                   "Cycles lights the far side from the disk's part past the wall and the near side "
+                   "without it; the light is not cut (frame/emitters.nearest_geometry: a surface facing "
+                   "the light is a floor across its sphere, exact uncut), so VSGL gives the far side "
+                   "nothing and the near side the whole disk")
 def test_light_through_a_wall_within_its_radius(vsgl_module, tmp_path):
     scene, _ = light_over_floor("POINT", 1.0, 0.5, True, wall=0.3)
     (near, near_ref), (far, far_ref) = wall_halves(scene, tmp_path, 0.3)
@@ -218,3 +221,41 @@ def test_radius_shapes_the_bounce_as_cycles(vsgl_module, tmp_path):
     print("bounce off the wall, VSGL / Cycles:", {k: round(v, 3) for k, v in out.items()})
     assert all(abs(v - 1.0) < 0.05 for v in out.values())
     assert abs(out["GLSL"] / out["NUMPY"] - 1.0) < 0.01
+
+
+def test_light_poking_through_a_wall_lights_the_room(vsgl_module, tmp_path):
+    """A point light of radius 0.3 m (soft falloff) whose centre is 0.1 m behind a wall facing the
+    room beyond it: Cycles
+    lights the room beyond the wall (x > 0.2) from the part of the light's disk in front of it;
+    VSGL, seeing the light from its centre, gave the room nothing — cut into pieces
+    (frame/emitters.cut_light) its direct light and the bounce on the room's floor are within 25 %
+    of Cycles'."""
+    from test_light_units import cycles_indirect, vsgl_indirect
+    scene, _ = light_over_floor("POINT", 1.0, 0.3, True, energy=100.0, wall=0.1, wall_faces=1)
+    (_, _), (room, room_ref) = wall_halves(scene, tmp_path, 0.1)
+    x = np.tile((np.arange(W) + 0.5) / W * 4.0 - 2.0, H).reshape(H, W)
+    strip = x > 0.2
+    ref = 0.5 * (cycles_indirect(scene, tmp_path, 1, 64) + cycles_indirect(scene, tmp_path, 2, 64))
+    bounce = vsgl_indirect(scene, tmp_path, "VSGL")
+    print(f"room beyond the wall: direct VSGL / Cycles {room / room_ref:.3f}, "
+          f"bounce {bounce[strip].mean() / ref[strip].mean():.3f}")
+    assert abs(room / room_ref - 1.0) < 0.25
+    assert abs(bounce[strip].mean() / ref[strip].mean() - 1.0) < 0.25
+
+
+def test_light_far_from_geometry_is_not_cut(vsgl_module):
+    """The same light 2 m from any geometry costs nothing extra: as many light views and VSGLs as
+    a point light of no radius at its place (its six faces, fitted alike)."""
+    from test_savings import _frame_stats, frame_package
+    p = frame_package()
+    settings = p.FrameSettings(rsm_resolution=32, vsgl_count=64, visibility="off")
+    stats = []
+    for radius in (0.3, 0.0):
+        scene, _ = light_over_floor("POINT", 2.0, radius, True)
+        stats.append(_frame_stats(scene, settings))
+    assert stats[0]["rsm_faces"] == stats[1]["rsm_faces"] and stats[0]["vsgls"] == stats[1]["vsgls"]
+    walled = []
+    for radius in (0.3, 0.0):        # behind a wall it is cut: its pieces' views besides
+        scene, _ = light_over_floor("POINT", 1.0, radius, True, wall=0.1, wall_faces=1)
+        walled.append(_frame_stats(scene, settings)["rsm_faces"])
+    assert walled[0] > walled[1]

@@ -422,3 +422,58 @@ def near_field_flux(omega, radiance, positions, normals, eye, emit_axis, polygon
         w = np.clip(2.0 - 2.0 * np.abs(height) / (CONTACT_SHADOW * size), 0.0, 1.0)
         weight = weight * np.clip(1.0 - w * e_poly / np.pi, 0.0, 1.0)
     return weight[:, None] * np.asarray(radiance, np.float64)
+
+
+# ---- lights whose radius reaches past nearby geometry ----------------------------------------
+
+#: a point or spot light of radius r is cut when geometry comes within CUT_REACH·r of its centre
+CUT_REACH = 1.5
+#: the pieces of a cut light: ± its three local axes
+CUT_PIECES = 6
+
+
+def point_triangle_distance(p, tri):
+    """Distance (T,) from point ``p`` (3,) to each triangle of ``tri`` (T, 3, 3): to its plane where
+    p projects inside it, else to the nearest of its three edges (segment distance; Ericson,
+    *Real-Time Collision Detection* §5.1.5, taken region by region). Degenerate triangles fall back
+    to their edges."""
+    p = np.asarray(p, np.float64)
+    a, b, c = (np.asarray(tri, np.float64)[:, i] for i in range(3))
+    n = np.cross(b - a, c - a)
+    nn = np.einsum("ij,ij->i", n, n)
+    ok = nn > 1e-30
+    unit = n / np.sqrt(np.where(ok, nn, 1.0))[:, None]
+    h = np.einsum("ij,ij->i", p - a, unit)
+    q = p - h[:, None] * unit                         # p projected onto each plane
+    inside = ok.copy()
+    for u, v in ((a, b), (b, c), (c, a)):             # q on the inner side of every edge
+        inside &= np.einsum("ij,ij->i", np.cross(v - u, q - u), n) >= 0.0
+    best = np.where(inside, np.abs(h), np.inf)
+    for u, v in ((a, b), (b, c), (c, a)):
+        e = v - u
+        t = np.clip(np.einsum("ij,ij->i", p - u, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-30), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(p - (u + t[:, None] * e), axis=1))
+    return best
+
+
+def cut_spread(nearest, radius, reach=CUT_REACH):
+    """How far a point or spot light of radius r is cut, 0…1, from the distance of the geometry
+    nearest its centre: 0 (whole) at ``reach·r`` and beyond, rising linearly to 1 at r (the geometry
+    touching its sphere) and held there closer in — continuous in the distance, so the pieces'
+    offsets (:func:`cut_offsets`) grow from 0 as geometry comes near."""
+    r = float(radius)
+    if not r > 0.0 or not np.isfinite(nearest):
+        return 0.0
+    return float(np.clip((reach * r - float(nearest)) / ((reach - 1.0) * r), 0.0, 1.0))
+
+
+def cut_offsets(radius, spread, frame):
+    """(offsets (CUT_PIECES, 3), piece radius) of a light of radius r cut ``spread`` (0…1) of the
+    way: one piece along each of ± the light's three local axes (``frame`` rows), at
+    ``spread·r/√2`` from the centre — a disk's rms radius, where a sixth of a sphere's visible disk
+    sits on average — each of the light's radius r (a smaller one lights the fixture's own outside,
+    right by a piece, far more than the part of the sphere past it does: the bounce doubles). At
+    spread 0 the six pieces coincide with the light: each a sixth of it, together exactly the light."""
+    axes = np.asarray(frame, np.float64)
+    dirs = np.concatenate([axes, -axes])[[0, 3, 1, 4, 2, 5]]
+    return dirs * (spread * float(radius) / np.sqrt(2.0)), float(radius)

@@ -10,6 +10,12 @@ A/k², each its own hemicube at N/k texels a side (as many texels in all), its f
 light's VSGL count with the others' by image area (views.light_faces); k follows from where its far-field RSM lands its flux
 (core.lights.near_field_splits).
 
+A point or spot light whose centre sits within 1.5 r behind geometry (inside a fixture: the spots
+1 cm inside washitsu's bars, the point in its paper lantern) is cut into six lights along its axes
+(:func:`cut_light`), offset continuously from 0 as the geometry comes near, each with its own
+views and a sixth of its power and VSGL count — Cycles lights the room from the part of its sphere
+outside; seen from its centre alone the fixture hides it all.
+
 Emissive surfaces (any material whose tree emits, scene/nodes/closures.py) are grouped into
 patches: the emitting triangles of one object whose face normals share a dominant axis (±X, ±Y,
 ±Z). A patch radiates as a flat emitter of its vector area ``m = Σ Aᵢ nᵢ`` (exact in every
@@ -29,6 +35,7 @@ import numpy as np
 from ..core import lights as core_lights
 from ..core.numerics import normalize
 from ..reuse import Reuse, value_key
+from ..scene.export import bounding_points
 from .drawlist import raster_face, subset_geometry
 from .lights import LUMINANCE, face_flux, far_field_piece, kind_of
 from .projection import look_at, orthographic, translate
@@ -81,6 +88,14 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
         lights += world
     out = []
     for light in lights:
+        if light["type"] in ("POINT", "SPOT") and light.get("radius", 0.0) > 0.0:
+            key = value_key("nearest geometry", light["position"], light["radius"])
+            reach = core_lights.CUT_REACH * light["radius"]
+            nearest = measured.get(key)
+            if nearest is None:
+                nearest = measured.put(key, nearest_geometry(snapshot, light["position"], reach))
+            out += cut_light(light, core_lights.cut_spread(nearest, light["radius"]))
+            continue
         if light["type"] == "AREA":
             light = dict(light)
             key = value_key("pieces per side", light, fit)
@@ -90,6 +105,48 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
         out.append(light)
     measured.commit()
     return dataclasses.replace(snapshot, lights=out), messages
+
+
+def nearest_geometry(snapshot, centre, reach):
+    """Distance from ``centre`` to the nearest triangle of the scene that it is behind (its face
+    normal turned away from the centre: the inside of a fixture, the back of a wall), or ``inf``
+    beyond ``reach``: only instances whose world box comes within reach, and of those only the
+    triangles whose own box does, are measured exactly (core.lights.point_triangle_distance).
+    Geometry the light faces is left out: a floor crossing the light's sphere hides nothing the
+    light's own shape does not (core.lights.cap_irradiance clips the sphere at the receiver's
+    horizon), so the whole light is exact there and pieces would only lose the part below it."""
+    centre = np.asarray(centre, np.float64)
+    best = np.inf
+    for i, inst in enumerate(snapshot.instances):
+        box = bounding_points(snapshot.meshes[inst.mesh], inst.matrix)
+        if np.linalg.norm(np.maximum(np.maximum(box.min(0) - centre, centre - box.max(0)), 0.0)) > reach:
+            continue
+        tri = snapshot.instance_triangles(i)
+        gap = np.maximum(np.maximum(tri.min(1) - centre, centre - tri.max(1)), 0.0)
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        behind = np.einsum("ij,ij->i", centre - tri[:, 0], normal) < 0.0
+        near = behind & (np.einsum("ij,ij->i", gap, gap) <= reach * reach)
+        if near.any():
+            best = min(best, float(core_lights.point_triangle_distance(centre, tri[near]).min()))
+    return best if best <= reach else np.inf
+
+
+def cut_light(light, spread):
+    """A point or spot light as the lights it is cut into (core.lights.cut_offsets along its local
+    axes: right, up, its axis), each of 1/n of its intensity and of its VSGL count, or the light
+    itself where nothing is near (``spread`` 0: it costs nothing extra). Cycles lights a room from
+    the part of a light's sphere outside a fixture its centre sits in; the pieces, each seen from
+    its own position, let the part outside light it."""
+    if spread <= 0.0:
+        return [light]
+    axis = np.asarray(light["axis"], np.float64)
+    up = np.asarray(light["up"], np.float64)
+    offsets, radius = core_lights.cut_offsets(light["radius"], spread, [np.cross(up, axis), up, axis])
+    n = len(offsets)
+    return [dict(light, name=f"{light.get('name', 'light')} (piece {i + 1}/{n})",
+                 position=np.asarray(light["position"], np.float64) + o, radius=radius,
+                 intensity=np.asarray(light["intensity"], np.float64) / n,
+                 budget_share=light.get("budget_share", 1.0) / n) for i, o in enumerate(offsets)]
 
 
 def source_power(light, snapshot):

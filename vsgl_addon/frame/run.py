@@ -283,8 +283,9 @@ def face_counts(frame, faces):
 
 def sources(lights):
     """The VSGL sources of the Time Budget rule: every light and emissive patch, and the world
-    as one (its suns share one light's count)."""
-    return sum(1 for light in lights if not light.get("world")) + any(light.get("world") for light in lights)
+    as one (its suns share one light's count, as a cut light's pieces do: frame/emitters.cut_light)."""
+    return (round(sum(light.get("budget_share", 1.0) for light in lights if not light.get("world")))
+            + any(light.get("world") for light in lights))
 
 
 def reuse_store(snapshot, private, store=None):
