@@ -478,3 +478,86 @@ float asg_asg_product_integral(vec3 xa, vec3 ya, vec3 za, float la, float ma,
   float smooth_ = max(dot(e, zl), 0.0) * max(e.z, 0.0);
   return min(smooth_ * exp(-max(w[i0], 0.0)) * M_PI_F / sqrt(gap), TWO_PI_F);
 }
+
+/* E/(π L sin²σ) of a uniform cone of half angle σ clipped to the horizon of a normal at cos θ
+ * from its axis: the spherical cap's irradiance with horizon (core/lights.cap_irradiance). */
+float cap_irradiance(float c, float s2)
+{
+  c = clamp(c, -1.0, 1.0);
+  s2 = clamp(s2, 0.0, 1.0);
+  float sin_s = sqrt(s2);
+  if (!(abs(c) < sin_s) || !(s2 > 1e-12)) {
+    return max(c, 0.0);
+  }
+  float sin_t = sqrt(max(1.0 - c * c, 1e-24));
+  float x = sqrt(1.0 - s2) / sin_s;
+  float y = clamp(-x * c / sin_t, -1.0, 1.0);
+  float root = sin_t * sqrt(1.0 - y * y);
+  float e = s2 * (c * acos(y) - x * root) + atan(root, x);
+  return e / (M_PI_F * s2);
+}
+
+/* (falloff, cap) of a point or spot light of radius r at squared distance d2, normal at cos θ to
+ * it: Cycles' sphere, or with soft falloff its facing disk (core/lights.local_light_irradiance) */
+vec2 local_light_irradiance(float d2, float c, float radius, bool soft)
+{
+  float r2 = radius * radius;
+  d2 = max(d2, 1e-24);
+  if (soft) {
+    return vec2(1.0 / (d2 + r2), cap_irradiance(c, r2 / (d2 + r2)));
+  }
+  if (d2 <= r2) {
+    return vec2(1.0 / max(r2, 1e-24), 1.0);
+  }
+  return vec2(1.0 / d2, cap_irradiance(c, r2 / d2));
+}
+
+/* a spot's cone mask averaged over its light's cap (half angle σ about l, weighted by n·ω): the
+ * arcs of the circles about b = −axis, 32 nodes in t (core/lights.spot_cap_mask) */
+float spot_cap_mask(vec3 l, vec3 n, float s2, vec3 axis, float cos_half, float width)
+{
+  vec3 b = -axis;
+  s2 = clamp(s2, 0.0, 1.0);
+  float beta = acos(clamp(dot(l, b), -1.0, 1.0));
+  float sigma = asin(sqrt(s2));
+  float x = clamp((dot(l, b) - cos_half) / width, 0.0, 1.0);
+  float centre = x * x * (3.0 - 2.0 * x);
+  if (cos(min(beta + sigma, M_PI_F)) >= cos_half + width) {
+    return 1.0; /* the whole cap at the cone's full strength */
+  }
+  if (!(cos(max(beta - sigma, 0.0)) > cos_half)) {
+    return 0.0; /* the whole cap outside the cone */
+  }
+  if (!(sigma > 0.0)) {
+    return centre;
+  }
+  vec3 fb = normalize(cross(b, abs(b.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+  vec3 e = safe_normalize(l - dot(l, b) * b, fb);
+  float nb = dot(n, b), ne = dot(n, e);
+  float t0 = max(beta - sigma, 0.0), t1 = min(beta + sigma, M_PI_F);
+  float num = 0.0, den = 0.0;
+  for (int k = 0; k < 32; k++) {
+    float u = (float(k) + 0.5) / 32.0;
+    float t = t0 + (t1 - t0) * 0.5 * (1.0 - cos(M_PI_F * u));
+    float dt = (t1 - t0) * 0.5 * M_PI_F * sin(M_PI_F * u) / 32.0;
+    float st = sin(t), ct = cos(t);
+    float q = st * sin(beta);
+    float top = cos(sigma) - ct * cos(beta);
+    float c = q > 1e-12 ? top / q : (top > 0.0 ? 2.0 : -2.0);
+    float psi = acos(clamp(c, -1.0, 1.0));
+    float arc = max(2.0 * psi * ct * nb + 2.0 * sin(psi) * st * ne, 0.0) * st * dt;
+    float y = clamp((ct - cos_half) / width, 0.0, 1.0);
+    num += y * y * (3.0 - 2.0 * y) * arc;
+    den += arc;
+  }
+  return den > 0.0 ? num / den : centre;
+}
+
+/* sin²σ of the cap a point or spot light of radius r fills from squared distance d2
+ * (core/lights.cap_half_angle_sin2) */
+float cap_half_angle_sin2(float d2, float radius, bool soft)
+{
+  float r2 = radius * radius;
+  d2 = max(d2, 1e-24);
+  return soft ? r2 / (d2 + r2) : min(r2 / d2, 1.0);
+}
