@@ -70,6 +70,20 @@ def sun_texel_flux(n_texels, texel_size, irradiance_rgb, sun_direction):
     return flux, to_light
 
 
+def hole_weight(resolution, hole):
+    """Per texel (row-major, row 0 at the bottom) of an N×N face, the share of its square outside
+    the rectangle ``hole = (x0, y0, x1, y1)`` in texel units: ``1 − |texel ∩ hole|``.
+
+    A sun's whole-scene view under its camera-fitted view (frame/views.sun_views) keeps only what
+    the fitted view does not hold; the overlap is measured, not tested at the texel centre, so the
+    two views tile the light's beam exactly and the weight moves continuously with the hole."""
+    x0, y0, x1, y1 = (float(v) for v in hole)
+    t = np.arange(resolution, dtype=np.float64)
+    ox = np.clip(np.minimum(t + 1.0, x1) - np.maximum(t, x0), 0.0, 1.0)
+    oy = np.clip(np.minimum(t + 1.0, y1) - np.maximum(t, y0), 0.0, 1.0)
+    return (1.0 - oy[:, None] * ox[None, :]).reshape(-1)
+
+
 def square_frustum_solid_angle(fov):
     """Solid angle of a square pyramid of full angle φ: ``4 asin(sin²(φ/2))`` (hard case 20)."""
     return 4.0 * np.arcsin(np.sin(0.5 * fov) ** 2)

@@ -127,7 +127,7 @@ class GLSL:
         if frame.present:
             return None
         tex = frame.cam_img["textures"]
-        pos = download(tex["position"])
+        pos = frame.cam_img["position"] = download(tex["position"])     # the suns' views fit to it too
         valid = pos[:, 3] > 0.5
         nrm = download(tex["normal"])
         return surface_passes(pos[:, :3], nrm[:, :3], valid, frame.snapshot, frame.origin)

@@ -115,7 +115,8 @@ class SpotKind(PointKind):
 
 
 class SunKind(LightKind):
-    """A sun: irradiance E (W/m²) along its axis, one orthographic face over the scene."""
+    """A sun: irradiance E (W/m²) along its axis, one orthographic face over the scene (fitted to
+    the camera's receivers in frame/views.sun_views, the whole scene behind it)."""
 
     def rsm_faces(self, light, lo, hi):
         centre = 0.5 * (lo + hi)
@@ -130,12 +131,19 @@ class SunKind(LightKind):
         return 2.0 * face["radius"] * face["window"] / face["resolution"]
 
     def texel_flux(self, face, pos, nor=None):
+        """E·t² per texel; the whole-scene view behind a camera-fitted one keeps the share of each
+        texel outside the fitted view's window (``hole``: frame/views.sun_views)."""
         light = face["light"]
-        return core_lights.sun_texel_flux(pos.shape[0], self._texel(face), light["irradiance"], light["axis"])
+        flux, to_light = core_lights.sun_texel_flux(pos.shape[0], self._texel(face), light["irradiance"],
+                                                    light["axis"])
+        if "hole" in face:
+            flux *= core_lights.hole_weight(face["resolution"], face["hole"])[:, None]
+        return flux, to_light
 
     def flux_terms(self, face):
         light = face["light"]
-        return ("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * self._texel(face) ** 2), {}
+        return ("sun", (0, 0, 0), light["axis"], np.asarray(light["irradiance"]) * self._texel(face) ** 2), \
+            {"hole": face.get("hole")}
 
     def direct_samples(self, light, faces_of, origin, side):
         return [{"kind": SUN, "axis": light["axis"], "power": light["irradiance"],

@@ -16,6 +16,7 @@ import numpy as np
 from ..core import vsgl
 from ..core.shading import Cancelled
 from ..gpu.direct import depth_tile
+from ..gpu.textures import download
 from ..gpu.raster import upload_geometry
 from ..reuse import Reuse, value_key
 from . import direct as frame_direct
@@ -50,6 +51,7 @@ class Frame:
     timings: dict = field(default_factory=dict)
     cam_img: dict = None
     gbuf: object = None
+    receivers: np.ndarray = None  # a sample of the camera's visible points (frame-local) the suns fit to
     kernel_in: dict = None
     partial: dict = None         # what earlier slices of a sliced frame finished (the viewport's)
 
@@ -166,17 +168,41 @@ def camera(frame, material=None):
                                                 emission=frame.direct)
     frame.cam_img = kept["camera"]
     surface = frame.backend.camera(frame)
+    frame.receivers = visible_points(frame)
     frame.timings["camera"] = time.perf_counter() - t0
     return surface
 
 
+#: the most visible points a sun's view is fitted to (a fixed stride over the covered pixels)
+RECEIVER_SAMPLES = 1 << 15
+
+
+def visible_points(frame):
+    """Every k-th covered pixel's position (frame-local, at most :data:`RECEIVER_SAMPLES`) where a
+    sun's view will be fitted to them (views.sun_views), else None. Read from the G-buffer where
+    it was read back, else the position target alone is downloaded (kept with the camera raster,
+    which a sliced frame keeps)."""
+    img, snapshot = frame.cam_img, frame.snapshot
+    s = frame.settings
+    if not (s.fit_rsm and s.fit_camera) or not any(light["type"] == "SUN" for light in snapshot.lights):
+        return None
+    if frame.gbuf is not None:
+        pos = frame.gbuf.position[frame.gbuf.valid]
+    else:
+        if "position" not in img:
+            img["position"] = download(img["textures"]["position"])
+        pos = img["position"][img["position"][:, 3] > 0.5, :3]
+    return np.asarray(pos[::max(1, -(-len(pos) // RECEIVER_SAMPLES))], np.float64)
+
+
 def face_list(frame):
-    """The frame's RSM faces (frame/views.py), once per receiver class (drawlist.receiver_faces);
+    """The frame's RSM faces (frame/views.py: a sun's fitted to ``frame.receivers``), once per
+    receiver class (drawlist.receiver_faces);
     with indirect shadows on, an emissive surface shadows its own bounce
     (core.lights.near_field_flux)."""
     s = frame.settings
     faces = drawlist.receiver_faces(frame.snapshot, rsm_faces(frame.snapshot, frame.origin, s.rsm_resolution,
-                                                              s.fit_rsm))
+                                                              s.fit_rsm, frame.receivers))
     if not frame.reference and s.visibility != "off":
         for f in faces:
             f["emitter_occludes"] = f["light"].get("shape") == "PATCH"

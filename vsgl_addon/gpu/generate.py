@@ -65,7 +65,7 @@ def _moments_shader():
     return _SHADERS["moments"]
 
 
-def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=None, emitter=None):
+def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=None, emitter=None, hole=None):
     """Push constants of the VPL kernel for one RSM face (same units as core.lights).
 
     ``kind`` is ``point``, ``spot``, ``sun`` or ``area``; ``plane = 2 tan(φ/2)/N``; ``light_rgb`` is
@@ -75,7 +75,8 @@ def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=N
     axis and the half sides of its rectangle (``emitter = (normal, spread, right, (hu, hv))``:
     ``emit_axis = (normal, hv)``, ``emit_right = (right, hu)``, core.lights.near_field_flux) and
     whether it occludes and the rectangle's centre (``emitter[4:6]``; ``light_position`` is the
-    RSM's eye).
+    RSM's eye). ``hole``: a sun's texel rectangle (x0, y0, x1, y1) whose share of each texel it
+    drops (core.lights.hole_weight), in ``emit_right``, which a sun does not use otherwise.
     """
     cos_half, width, code = 1.0, 1.0, {"point": 0.0, "spot": 1.0, "sun": 2.0, "area": 3.0}[kind]
     normal, right, centre = (0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
@@ -90,6 +91,8 @@ def light_uniforms(kind, light_position, face_axis, light_rgb, plane=0.0, spot=N
         centre = tuple(map(float, emitter[5]))
         # no spread: z says whether the (opaque, emissive) emitter occludes its bounce
         cos_half, width = spread_normalization(emitter[1]) or (-1.0, 1.0 if emitter[4] else 0.0)
+    if hole is not None:
+        right = tuple(map(float, hole))
     return {"light_pos": tuple(map(float, light_position)), "face_axis": tuple(map(float, face_axis)),
             "light_rgb": tuple(map(float, light_rgb)), "light_params": (float(plane), cos_half, width, code),
             "emit_axis": normal, "emit_right": right, "emit_centre": centre}

@@ -3,8 +3,9 @@
  * glossy lobe as an axis with its Banerjee mean resultant length (§2.4). FLUX_FROM_TEXTURE = 1
  * reads flux and the direction to the light from textures (RSMs given as arrays); 0 computes them
  * from the light: light_params = (texel plane size 2tan(φ/2)/N, cos(spot/2), blend width, kind),
- * kind 0 point, 1 spot, 2 sun (light_rgb is then the flux per texel and face_axis the sun's
- * direction), 3 an area piece (light_rgb = L·A, emit_axis its normal, light_params.yz its spread
+ * kind 0 point, 1 spot, 2 sun (light_rgb is then the flux per texel, face_axis the sun's
+ * direction and emit_right the texel rectangle whose share it drops: core/lights.hole_weight),
+ * 3 an area piece (light_rgb = L·A, emit_axis its normal, light_params.yz its spread
  * (tan(s/2), k), y < 0 for none: core/lights.area_texel_flux). */
 /* E/L at x (normal n) from the rectangle (centre c, half sides along r and u), clipped to x's
  * upper hemisphere: Lambert's formula (core/lights.polygon_irradiance) */
@@ -56,7 +57,9 @@ void main()
   to_light = safe_normalize(texelFetch(r_tolight, px, 0).xyz, vec3(0.0, 0.0, 1.0));
 #else
   if (abs(light_params.w - 2.0) < 0.5) {
-    flux = light_rgb;
+    /* 1 − |texel ∩ hole| (an empty rectangle where there is none) */
+    vec2 over = clamp(min(vec2(px) + 1.0, emit_right.zw) - max(vec2(px), emit_right.xy), 0.0, 1.0);
+    flux = light_rgb * (1.0 - over.x * over.y);
     to_light = -face_axis;
   }
   else {
