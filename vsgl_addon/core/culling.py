@@ -36,6 +36,11 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
 * Planar (pg2015 plus boxes): a flat diffuse cluster's box under a smooth receiver adds at most
   ``coef·8π I(η)/A`` at any distance (:func:`box_bound`), 0 where the tile is behind its plane,
   every mirror direction points away from it or the box lies outside every pixel's lobe cone.
+* Planar, diffuse: near a flat diffuse cluster the kernel blends in the box's form factor
+  (core/planar.box_diffuse), at most ``(2I(η)/A)·min(1, R²/d_min²)`` (the projected solid angle
+  of the box's bounding sphere of radius R over π), 0 where the tile is behind its plane or
+  beyond the fade's NEAR_NONE·R (:func:`box_diffuse_bound`); a blend of two weights is below
+  the larger of their bounds.
 ``F_D``, ``F_G`` (:data:`LOBE_FACTORS`) absorb the closed-form integrals' overshoot of the exact
 ones (the capped ASG × SG form reaches 1.157·I(κ) at κ = 1; the erfc clamped-cosine form stays
 within 1 + 10⁻⁹ of I(κ)/π); ``tests/core/test_culling.py`` checks every bound against the shading
@@ -51,7 +56,7 @@ import numpy as np
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
 from .principled import fresnel_ratio_bound
 from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral
-from .planar import BOX_REACH, box_radiance
+from .planar import BOX_REACH, NEAR_NONE, box_radiance
 from .shading import PAPER_LOBES, planar_boxes
 from .vsgl import DIFFUSE, VSGLSet
 
@@ -251,6 +256,21 @@ def box_bound(coef, stats, sel, vsgls, rough_cutoff, u, theta_t, d_min):
     return b
 
 
+def box_diffuse_bound(stats, sel, vsgls, d_min):
+    """The planar model's diffuse weight of a flat Lambertian cluster's box (core/planar.box_diffuse
+    × 2I(η)/A × its weight, as core/shading._near_diffuse blends it in) at any pixel of the tiles
+    ``sel``: F/π ≤ min(1, R²/d_min²) with R the box's half-diagonal; 0 where the tile's sphere is
+    behind the box's plane or at least NEAR_NONE·R from its mean (no pixel takes the box there)."""
+    normal, _, _, half, weight = planar_boxes(vsgls, np.float64)
+    r2 = (half[:, 0] ** 2 + half[:, 1] ** 2)[None, :]
+    dm2 = d_min * d_min
+    cover = np.where(dm2 > r2, r2 / np.where(dm2 > r2, dm2, 1.0), 1.0)
+    b = (box_radiance(np.asarray(vsgls.sharpness, np.float64), half) * weight)[None, :] * cover
+    height = dot(stats["centre"][sel][:, None, :] - np.asarray(vsgls.mean, np.float64)[None], normal[None])
+    behind = height + stats["radius"][sel][:, None] <= 0.0
+    return np.where(behind | (dm2 >= NEAR_NONE * NEAR_NONE * r2), 0.0, b)
+
+
 def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_cutoff=None):
     """``B`` (n_tiles, K): upper bound of VSGL l's radiance (largest channel) at any covered
     pixel of each tile, module docstring. ``tiles`` restricts to those tile ids;
@@ -301,6 +321,7 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
     b_g = b_g * em
     if model == "planar" and vsgls.covariance is not None:
         b_g = np.maximum(b_g, box_bound(coef, stats, sel, vsgls, rough_cutoff, u, theta_t, d_min))
+        b_d = np.maximum(b_d, box_diffuse_bound(stats, sel, vsgls, d_min))
     if model not in PAPER_LOBES:
         b_d = b_d * em
     b = jmax[None, :] * (stats["rho_d"][sel][:, None] * b_d + stats["rho_s"][sel][:, None] * b_g)

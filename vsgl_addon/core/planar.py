@@ -40,6 +40,22 @@ better described by what it is, a patch of that surface:
   tiles a plane stays a partition of unity under convolution, so a near-mirror receiver sees the
   boxes blend into each other over a seam instead of a mosaic of steps.
 
+* **Diffuse receiver × box** (:func:`box_diffuse`). A point or ball at the cluster's mean lights
+  a receiver beside a large cluster (a wall's foot by a sunlit floor) by the 1/d² and the grazing
+  emission cosine of its far centre, where the receiver sees the near part of the floor under a
+  wide angle: metres-wide clusters gave such pixels 0.28 of the brute force. The box's exact
+  irradiance is ``E = L·F`` with ``L = Φ/(πA)`` and F its projected solid angle, Lambert's
+  formula ``F = ½|Σ_j Θ_j n·(p_j × p_{j+1})/|p_j × p_{j+1}||`` (Arvo 1995, Eq. 5; core/lights
+  ``polygon_irradiance``) over the rectangle clipped to the receiver's upper hemisphere, with
+  ``Θ_j = atan2(|p_j × p_{j+1}|, p_j·p_{j+1})`` (float32 keeps small angles that acos loses).
+  The clip is the rectangle's edges cut at the receiver's tangent plane plus the one edge along
+  the horizon from where the outline leaves the hemisphere to where it comes back (a convex
+  outline crosses it twice or not at all), so no variable-length polygon is formed per pair.
+  It is one-sided (0 behind the plane, reached over :data:`FRONT_MIN` of the box's size in
+  front of it, where rounding decides the side) and blended into the ball's Eq. 3 from
+  :data:`NEAR_FULL` to :data:`NEAR_NONE` half-diagonals R from the mean (:func:`near_weight`),
+  where the two agree to O(R²/d²) and the clipped sum would cancel in float32.
+
 Float32: every quantity is formed about the cluster's own mean (the receiver's offset x − μ, a
 difference of local-origin positions), and the plane's 2 × 2 covariance from products of unit
 vectors and variances — no 3 × 3 eigen-decomposition per pair (the asg-asg lesson); a lobe axis
@@ -64,6 +80,10 @@ PARALLEL_MIN, BANDWIDTH_MIN = 1e-6, 1e-8
 #: a half side is never below this fraction of the other, and a box's narrower side's variance
 #: never below its square of the wider's; a box has at least MIN_TEXELS texels
 MIN_ASPECT, MIN_TEXELS = 1e-3, 4
+
+#: a diffuse receiver takes the box's form factor up to NEAR_FULL half-diagonals from its mean,
+#: blended into the ball's Eq. 3 by NEAR_NONE (bench/near_field.py)
+NEAR_FULL, NEAR_NONE = 4.0, 8.0
 
 #: deviations of the lobe's footprint beyond a box's edge from which the box adds nothing
 BOX_REACH = 4.0
@@ -243,3 +263,52 @@ def box_glossy(x, n, asg, mu, normal, e1, e2, half, eta):
     uc, vc = np.clip(u0, -a1, a1), np.clip(v0, -a2, a2)          # the hit clamped into the box
     y = uc[..., None] * e1_ + vc[..., None] * e2_ - rel          # box point − x
     return w.astype(dt, copy=False), normalize(y, fallback=(0.0, 0.0, 1.0)).astype(dt, copy=False)
+
+
+def near_weight(d, half):
+    """The box diffuse's share at distance ``d`` from a box's mean: 1 within NEAR_FULL of its
+    half-diagonals R = √(a₁² + a₂²), 0 beyond NEAR_NONE, a smoothstep of d/R between."""
+    r = np.sqrt(half[..., 0] ** 2 + half[..., 1] ** 2)
+    num = NEAR_NONE * r - d
+    ok = num > 0.0                                  # then r > 0 and the quotient ≤ NEAR_NONE/4
+    t = np.minimum(np.where(ok, num / np.where(ok, (NEAR_NONE - NEAR_FULL) * r, 1.0), 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def _edge_term(p, q, n):
+    """Lambert's term of the edge p → q seen from the origin: ``Θ·n·(p × q)/|p × q|`` with the
+    angle ``Θ = atan2(|p × q|, p·q)`` (neither need be unit); 0 for a degenerate edge."""
+    c = cross(p, q)
+    s = np.sqrt(dot(c, c))
+    ok = s > 0.0
+    return np.where(ok, np.arctan2(s, dot(p, q)) * dot(n, c) / np.where(ok, s, 1.0), 0.0)
+
+
+def box_diffuse(rel, n, normal, e1, e2, half):
+    """``F/π`` (…,): the projected solid angle over π that receivers at ``rel = x − μ`` with
+    normals ``n`` see of the rectangles ``(normal, e1, e2, half)`` about their means, clipped to
+    the receivers' upper hemispheres (module docstring; every argument broadcasts over the
+    leading axes). Times the box's radiance 2I(η)/A (:func:`box_radiance`) it is the diffuse
+    weight E/π per unit J. 0 behind the plane, ramping up over FRONT_MIN·max(a₁, a₂) in front."""
+    a1, a2 = half[..., 0:1], half[..., 1:2]
+    corners = [s1 * a1 * e1 + s2 * a2 * e2 - rel for s1, s2 in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    heights = [dot(p, n) for p in corners]
+    total = np.zeros(heights[0].shape, heights[0].dtype)
+    exit_ = entry = None
+    for i in range(4):
+        p, q, sp, sq = corners[i], corners[(i + 1) % 4], heights[i], heights[(i + 1) % 4]
+        up_p, up_q = sp > 0.0, sq > 0.0
+        den = sp - sq
+        t = np.where(up_p != up_q, sp / np.where(den != 0.0, den, 1.0), 0.0)
+        cut = p + t[..., None] * (q - p)                          # where the edge meets the horizon
+        start = np.where(up_p[..., None], p, cut)
+        end = np.where(up_q[..., None], q, cut)
+        total = total + np.where(up_p | up_q, _edge_term(start, end, n), 0.0)
+        leaves, enters = (up_p & ~up_q)[..., None], (~up_p & up_q)[..., None]
+        exit_ = np.where(leaves, cut, 0.0 if exit_ is None else exit_)
+        entry = np.where(enters, cut, 0.0 if entry is None else entry)
+    crossed = np.any([h > 0.0 for h in heights], 0) & ~np.all([h > 0.0 for h in heights], 0)
+    total = total + np.where(crossed, _edge_term(exit_, entry, n), 0.0)
+    h = dot(rel, normal)
+    front = np.clip(h / (FRONT_MIN * np.maximum(np.maximum(a1[..., 0], a2[..., 0]), FLT_MIN)), 0.0, 1.0)
+    return (np.minimum(0.5 * np.abs(total) / np.pi, 1.0) * front).astype(heights[0].dtype, copy=False)

@@ -24,7 +24,10 @@ Receiver models (``model``):
              of its texels (core/planar.py: the reflection lobe carried onto the cluster's plane
              and integrated over a soft-edged box), blended back to pg2015's ball as the cluster
              folds over an edge. Continuous reflections of walls instead of one blob per VSGL,
-             and no fade at a wall's foot (issue 15).
+             and no fade at a wall's foot (issue 15). Diffuse receivers near such a cluster
+             take the rectangle's exact form factor (core/planar.box_diffuse), faded into Eq. 3
+             over 4–8 half-diagonals: a wall's foot by a metres-wide sunlit floor cluster is lit
+             as the floor beside it lights it, not by the 1/d² of its far centre (issue 27).
 ``sg`` and ``asg-asg`` also use the 2024 diffuse term.
 
 The ASG/SG receivers multiply by ``f·cos/(D/D_peak)`` at the product lobe's dominant direction
@@ -47,7 +50,7 @@ import numpy as np
 from . import brdf, principled
 from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
-from .planar import box_frames, box_glossy
+from .planar import box_diffuse, box_frames, box_glossy, box_radiance, near_weight
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
 from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
@@ -296,6 +299,24 @@ def _box_lobe(ndf, x, n, v, al, box, eta):
     return coef * wb, w
 
 
+def _near_diffuse(diff, x, n, mu, box, eta):
+    """The planar model's diffuse weights (C, K): near a flat Lambertian cluster the box's exact
+    irradiance (core/planar.box_diffuse × its radiance 2I(η)/A) instead of Eq. 3's ball, by the
+    box weight × :func:`planar.near_weight` (a smooth fade over distance, so no pixel switches).
+    Only the pairs with a share are evaluated."""
+    normal, e1, e2, half, weight = box
+    rel = x[:, None, :] - mu[None, :, :]
+    share = weight[None, :] * near_weight(np.sqrt(dot(rel, rel)), half[None, :, :])
+    i, k = np.nonzero(share > 0)
+    if i.size == 0:
+        return diff
+    f = box_diffuse(rel[i, k], n[i], normal[k], e1[k], e2[k], half[k])
+    out = diff.copy()
+    w = share[i, k]
+    out[i, k] = (1.0 - w) * diff[i, k] + w * finite_or_zero(box_radiance(eta[k], half[k]) * f)
+    return out
+
+
 def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
                   rough_cutoff=None, coat_alpha=None, fresnel=None, box=None):
     """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
@@ -355,7 +376,10 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
         h = normalize(v[:, None, :] + w, fallback=(0.0, 0.0, 1.0))
         ratio = principled.fresnel_ratio(fres[:, None, :], dot(h, v[:, None, :]))
         return gl * (1.0 + t * (ratio - 1.0))
-    return (finite_or_zero(diff * inv_var).astype(dt, copy=False), lobe(alpha, fresnel),
+    diff = finite_or_zero(diff * inv_var)
+    if box is not None:
+        diff = _near_diffuse(diff, x, n, mu, box, eta)
+    return (diff.astype(dt, copy=False), lobe(alpha, fresnel),
             None if coat_alpha is None else lobe(coat_alpha))
 
 

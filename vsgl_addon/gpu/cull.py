@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import culling
-from ..core.planar import BOX_REACH
+from ..core.planar import BOX_REACH, NEAR_NONE
 from . import textures
 from .mask import Mask, mask_texture, mask_words, unpack_mask
 from .shade import MODEL_IDS, shade_textures
@@ -66,7 +66,7 @@ def _cull_shader(model):
         info.define("MODEL", str(MODEL_IDS[model]))
         fd, fg = culling.LOBE_FACTORS[model]
         for name, value in (("ANGLE_SLACK", culling.ANGLE_SLACK), ("FD", fd), ("FG", fg),
-                            ("BOX_REACH", BOX_REACH)):
+                            ("BOX_REACH", BOX_REACH), ("NEAR_NONE", NEAR_NONE)):
             info.define(name, repr(float(value)))
         info.define("BUCKET_SHIFT", str(culling.BUCKET_SHIFT))
         info.local_group_size(GROUP, 1)

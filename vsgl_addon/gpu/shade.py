@@ -12,7 +12,8 @@ import numpy as np
 
 from ..core.culling import TILE
 from ..core.numerics import finite_or_zero, normalize
-from ..core.planar import BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, PARALLEL_MIN, box_radiance
+from ..core.planar import (BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, NEAR_FULL, NEAR_NONE,
+                           PARALLEL_MIN, box_radiance)
 from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, variance_floor
 from . import textures
@@ -52,7 +53,7 @@ def _shader(model, view_from_eye=True, cull=False):
         info.define("MODEL", str(MODEL_IDS[model]))
         for name, value in (("EDGE_SOFTNESS", EDGE_SOFTNESS), ("PARALLEL_MIN", PARALLEL_MIN),
                             ("BANDWIDTH_MIN", BANDWIDTH_MIN), ("ERF_CLIP", ERF_CLIP), ("BOX_REACH", BOX_REACH),
-                            ("FRONT_MIN", FRONT_MIN)):
+                            ("FRONT_MIN", FRONT_MIN), ("NEAR_FULL", NEAR_FULL), ("NEAR_NONE", NEAR_NONE)):
             info.define(name, repr(float(value)))        # core/planar's constants
         info.define("CULL", "1" if cull else "0")
         info.define("TILE", str(TILE))

@@ -127,6 +127,11 @@ float pair_bound(int k)
     /* 4π × the box's radiance 2I(η)/A (table row 4.w, planar.box_radiance) */
     b_g = max(b_g, glossy_coefficient_bound(a_min, nv_min) * min(FOUR_PI_F * t4.w, FLT_MAX) * w_box);
   }
+  /* core/culling.box_diffuse_bound: the box's form factor near it, ≤ min(1, R²/d_min²) */
+  float r2_box = r_box * r_box;
+  if (w_box > 0.0 && !behind && dm2 < NEAR_NONE * NEAR_NONE * r2_box) {
+    b_d = max(b_d, t4.w * w_box * (dm2 > r2_box ? r2_box / dm2 : 1.0));
+  }
 #endif
   float b = jmax * (rho_d * b_d + rho_s * b_g);
   return (b >= 0.0 && b <= FLT_MAX) ? b : FLT_MAX;

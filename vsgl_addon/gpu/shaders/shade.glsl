@@ -3,7 +3,8 @@
  * 0 pg2015, 1 sg, 2 asg-asg, 3 sg2024, 4 planar = pg2015 with core/planar's boxes for glossy). One invocation per pixel loops over every VSGL, so no
  * pixel × VSGL temporary exists anywhere; with CULL = 1 it visits only the VSGLs its tile keeps.
  * VSGL table rows: 0 (μ, σ²), 1 (-ξ_e, η), 2 (J, code), 3 (ρ, ρI/π, η'), 4 (visibility map, σ²_vis: read
- * by vis_ratio.glsl; box weight, 2I(η)/A), 5 (e₁, a₁), 6 (n̄, a₂): the planar box (gpu/shade.vsgl_table). A coated pixel adds a second GGX lobe (core/principled.py: the coat). */
+ * by vis_ratio.glsl; box weight, 2I(η)/A), 5 (e₁, a₁), 6 (n̄, a₂): the planar box (gpu/shade.vsgl_table), which
+ * planar also takes for diffuse receivers near it (box_diffuse). A coated pixel adds a second GGX lobe (core/principled.py: the coat). */
 
 float ggx_g1(float z, float alpha)
 {
@@ -283,6 +284,70 @@ float box_glossy(Lobe L, vec3 mu, vec4 t5, vec4 t6, float radiance, out vec3 w_d
   w_dir = safe_normalize(clamp(u0, -a1, a1) * e1 + clamp(v0, -a2, a2) * e2 - rel, vec3(0.0, 0.0, 1.0));
   return brdf_cos_over_ndf(n, v, w_dir, L.alpha) * L.cap_ratio * w;
 }
+
+/* core/planar._edge_term: Lambert's term of the edge p -> q seen from the receiver */
+float edge_term(vec3 p, vec3 q)
+{
+  vec3 c = cross(p, q);
+  float s = length(c);
+  return s > 0.0 ? atan(s, dot(p, q)) * dot(n, c) / s : 0.0;
+}
+
+/* core/planar.box_diffuse: F/π, the projected solid angle over π that the receiver (x, n) sees of
+ * the box (t5 = (e1, a1), t6 = (n̄, a2)) about mu, clipped to its upper hemisphere: the edges cut
+ * at its tangent plane plus the horizon edge from where the outline leaves to where it returns */
+float box_diffuse(vec3 mu, vec4 t5, vec4 t6)
+{
+  vec3 rel = x - mu;
+  float front = clamp(dot(rel, t6.xyz) / (FRONT_MIN * max(max(t5.w, t6.w), FLT_MIN)), 0.0, 1.0);
+  if (front <= 0.0) {
+    return 0.0;     /* behind the plane (one-sided) */
+  }
+  vec3 u = t5.w * t5.xyz;
+  vec3 w = t6.w * cross(t6.xyz, t5.xyz);
+  vec3 p[4] = vec3[4](-u - w - rel, u - w - rel, u + w - rel, -u + w - rel);
+  float total = 0.0;
+  vec3 leave = vec3(0.0);
+  vec3 enter = vec3(0.0);
+  int up = 0;
+  for (int i = 0; i < 4; i++) {
+    vec3 a = p[i];
+    vec3 b = p[(i + 1) & 3];
+    float sa = dot(a, n);
+    float sb = dot(b, n);
+    up += sa > 0.0 ? 1 : 0;
+    if (sa > 0.0 && sb > 0.0) {
+      total += edge_term(a, b);
+    }
+    else if (sa > 0.0 || sb > 0.0) {
+      vec3 cut = a + (sa / (sa - sb)) * (b - a);
+      if (sa > 0.0) {
+        total += edge_term(a, cut);
+        leave = cut;
+      }
+      else {
+        total += edge_term(cut, b);
+        enter = cut;
+      }
+    }
+  }
+  if (up > 0 && up < 4) {
+    total += edge_term(leave, enter);
+  }
+  return min(0.5 * abs(total) / M_PI_F, 1.0) * front;
+}
+
+/* core/planar.near_weight: the box diffuse's share at distance d from the box's mean */
+float near_weight(float d, float a1, float a2)
+{
+  float r = sqrt(a1 * a1 + a2 * a2);
+  float num = NEAR_NONE * r - d;
+  if (num <= 0.0) {
+    return 0.0;
+  }
+  float t = min(num / ((NEAR_NONE - NEAR_FULL) * r), 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
 #endif
 
 /* Adds the diffuse and glossy weights × J of the VSGL at table position tp. */
@@ -298,6 +363,19 @@ void shade_pair(ivec2 tp)
   /* t2.w = component + 2 (hidden from diffuse receivers) + 4 (from glossy ones), gpu/shade.py */
   int code = int(t2.w + 0.5);
   float a = exp(log_a);
+#if MODEL == 4
+  /* a flat Lambertian cluster's box (rows 4–6: weight, radiance 2I(η)/A, frame), read once for
+   * the diffuse and the glossy receivers; glossy clusters have weight 0 */
+  vec4 t4 = vec4(0.0);
+  vec4 t5, t6;
+  if ((code & 1) == 0) {
+    t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
+    if (t4.z > 0.0) {
+      t5 = texelFetch(vsgl_tab, tp + ivec2(0, 5 * tab_h), 0);
+      t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
+    }
+  }
+#endif
   if ((code & 1) == 0) {
     /* a diffuse VSGL's clamped-cosine emission at the cap's axis (core/sg.lambert_emission_ratio;
      * row 3 holds its constants, gpu/shade.vsgl_table; bounded, so no logarithm per pair) */
@@ -322,6 +400,15 @@ void shade_pair(ivec2 tp)
   wd = a * sg_clamped_cosine_integral(dot(n, xi), kappa);
 #endif
   wd = (code & 2) == 0 ? finite_weight(wd * inv_var) : 0.0;
+#if MODEL == 4
+  /* near the box, its exact irradiance faded in over distance (core/shading._near_diffuse) */
+  if (t4.z > 0.0 && (code & 2) == 0) {
+    float share = t4.z * near_weight(length(x - t0.xyz), t5.w, t6.w);
+    if (share > 0.0) {
+      wd = (1.0 - share) * wd + share * finite_weight(t4.w * box_diffuse(t0.xyz, t5, t6));
+    }
+  }
+#endif
   float wg = 0.0;
   float wc = 0.0;
   if ((code & 4) == 0) {
@@ -332,20 +419,10 @@ void shade_pair(ivec2 tp)
     float box_base = 0.0;
     float box_coat = 0.0;
 #if MODEL == 4
-    vec4 t5, t6;
-    float radiance = 0.0;
-    bool smooth_base = front && base_lobe.alpha < rough_cutoff;
-    bool smooth_coat = front && has_coat && coat_lobe.alpha < rough_cutoff;
-    if (smooth_base || smooth_coat) {
-      vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
-      float w_box = t4.z;
-      radiance = t4.w;
-      if (w_box > 0.0) {
-        t5 = texelFetch(vsgl_tab, tp + ivec2(0, 5 * tab_h), 0);
-        t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
-        box_base = smooth_base ? w_box : 0.0;
-        box_coat = smooth_coat ? w_box : 0.0;
-      }
+    float radiance = t4.w;
+    if (t4.z > 0.0) {
+      box_base = front && base_lobe.alpha < rough_cutoff ? t4.z : 0.0;
+      box_coat = front && has_coat && coat_lobe.alpha < rough_cutoff ? t4.z : 0.0;
     }
 #endif
     if (box_base < 1.0) {
