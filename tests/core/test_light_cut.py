@@ -3,7 +3,7 @@
 sampling of each triangle, and the cut's continuity and its sum."""
 import numpy as np
 
-from vsgl_addon.core.lights import (CUT_PIECES, CUT_REACH, cut_offsets, cut_spread,
+from vsgl_addon.core.lights import (CUT_FRONT, CUT_PIECES, CUT_REACH, cut_distance, cut_offsets, cut_spread,
                                     point_triangle_distance)
 
 
@@ -36,3 +36,16 @@ def test_cut_grows_continuously_from_the_whole_light():
     off, radius = cut_offsets(r, 1.0, frame)
     assert np.allclose(off.sum(0), 0.0) and np.allclose(np.linalg.norm(off, axis=1), r / np.sqrt(2.0))
     assert radius == r
+
+
+def test_a_surface_counts_from_behind_and_continuously_across_its_plane():
+    """A big triangle facing +Z in the plane z = 0: behind it (z < 0) the light's cut distance is
+    its depth; in front, CUT_FRONT + 1 times its height; across the plane no jump, also beside
+    the triangle's edge (x = 2: the distance to the edge on both sides)."""
+    tri = np.array([[[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]]])
+    for z in (-0.3, -0.05):
+        assert np.isclose(cut_distance([0.0, 0.0, z], tri)[0], -z)
+    assert np.isclose(cut_distance([0.0, 0.0, 0.1], tri)[0], (CUT_FRONT + 1.0) * 0.1)
+    for x in (0.0, 2.0):
+        below, above = (cut_distance([x, 0.0, z], tri)[0] for z in (-1e-7, 1e-7))
+        assert abs(above - below) < 1e-5

@@ -430,6 +430,9 @@ def near_field_flux(omega, radiance, positions, normals, eye, emit_axis, polygon
 CUT_REACH = 1.5
 #: the pieces of a cut light: ± its three local axes
 CUT_PIECES = 6
+#: a triangle the light's centre is in front of counts as this many times its height farther
+#: (cut_distance)
+CUT_FRONT = 4.0
 
 
 def point_triangle_distance(p, tri):
@@ -454,6 +457,20 @@ def point_triangle_distance(p, tri):
         t = np.clip(np.einsum("ij,ij->i", p - u, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-30), 0.0, 1.0)
         best = np.minimum(best, np.linalg.norm(p - (u + t[:, None] * e), axis=1))
     return best
+
+
+def cut_distance(p, tri, front=CUT_FRONT):
+    """How near each triangle (T, 3, 3) comes to hiding a light at ``p``: its distance d
+    (:func:`point_triangle_distance`) where p is behind it (its face normal turned away: the
+    inside of a fixture, the back of a wall), ``d + front·h`` where p is at height h in front of it.
+    A surface the light faces hides nothing of it from the receivers it faces that its own shape
+    does not (a floor across its sphere: :func:`cap_irradiance` clips the sphere at each receiver's
+    horizon, exact uncut), so only a surface close to its plane on the light's side counts, and
+    the measure is continuous as the light crosses a surface's plane (h = 0 on both sides)."""
+    tri = np.asarray(tri, np.float64)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    h = np.einsum("ij,ij->i", np.asarray(p, np.float64) - tri[:, 0], n) / np.maximum(np.linalg.norm(n, axis=1), 1e-30)
+    return point_triangle_distance(p, tri) + front * np.maximum(h, 0.0)
 
 
 def cut_spread(nearest, radius, reach=CUT_REACH):

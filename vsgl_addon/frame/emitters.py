@@ -10,9 +10,9 @@ A/k², each its own hemicube at N/k texels a side (as many texels in all), its f
 light's VSGL count with the others' by image area (views.light_faces); k follows from where its far-field RSM lands its flux
 (core.lights.near_field_splits).
 
-A point or spot light whose centre sits within 1.5 r behind geometry (inside a fixture: the spots
-1 cm inside washitsu's bars, the point in its paper lantern) is cut into six lights along its axes
-(:func:`cut_light`), offset continuously from 0 as the geometry comes near, each with its own
+A point or spot light whose centre sits within 1.5 r behind geometry (core.lights.cut_distance;
+inside a fixture: the spots 1 cm inside washitsu's bars, the point in its paper lantern) is cut
+into six lights along its axes (:func:`cut_light`), offset continuously from 0 as the geometry comes near, each with its own
 views and a sixth of its power and VSGL count — Cycles lights the room from the part of its sphere
 outside; seen from its centre alone the fixture hides it all.
 
@@ -108,13 +108,9 @@ def prepare(snapshot, raster, geometry, origin, fit=True, pieces_per_side=None):
 
 
 def nearest_geometry(snapshot, centre, reach):
-    """Distance from ``centre`` to the nearest triangle of the scene that it is behind (its face
-    normal turned away from the centre: the inside of a fixture, the back of a wall), or ``inf``
-    beyond ``reach``: only instances whose world box comes within reach, and of those only the
-    triangles whose own box does, are measured exactly (core.lights.point_triangle_distance).
-    Geometry the light faces is left out: a floor crossing the light's sphere hides nothing the
-    light's own shape does not (core.lights.cap_irradiance clips the sphere at the receiver's
-    horizon), so the whole light is exact there and pieces would only lose the part below it."""
+    """How near the scene's geometry comes to hiding a light at ``centre`` (the least
+    core.lights.cut_distance over its triangles), or ``inf`` beyond ``reach``: only instances whose
+    world box comes within reach, and of those only the triangles whose own box does, are measured."""
     centre = np.asarray(centre, np.float64)
     best = np.inf
     for i, inst in enumerate(snapshot.instances):
@@ -123,11 +119,9 @@ def nearest_geometry(snapshot, centre, reach):
             continue
         tri = snapshot.instance_triangles(i)
         gap = np.maximum(np.maximum(tri.min(1) - centre, centre - tri.max(1)), 0.0)
-        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        behind = np.einsum("ij,ij->i", centre - tri[:, 0], normal) < 0.0
-        near = behind & (np.einsum("ij,ij->i", gap, gap) <= reach * reach)
+        near = np.einsum("ij,ij->i", gap, gap) <= reach * reach
         if near.any():
-            best = min(best, float(core_lights.point_triangle_distance(centre, tri[near]).min()))
+            best = min(best, float(core_lights.cut_distance(centre, tri[near]).min()))
     return best if best <= reach else np.inf
 
 
