@@ -257,7 +257,7 @@ def strip(results, images, path):
 
 
 def markdown(results, args, machine):
-    lines = [f"Against Cycles one bounce ({args.samples} spp), 192×108, the standard shots of "
+    lines = [f"Against Cycles one bounce (CPU, {args.samples} spp or more: the shot's row says), 192×108, the standard shots of "
              "`../shared/scenes/README.md`; brute force at 1/%d resolution (others box-filtered to it), "
              "RSM %d² unshadowed, %d² shadowed. Command: `.venv/bin/python bench/real_scenes.py`. Machine: %s."
              % (args.brute_scale, args.brute_rsm, args.brute_shadow_rsm, machine), "",
@@ -265,7 +265,7 @@ def markdown(results, args, machine):
     for r in results:
         for name, e in r["sources"].items():
             if name == "cycles":
-                lines.append(f"| {r['shot']} | Cycles | 1 | 1 | 0 | 0 | {e['seconds']:.1f} |")
+                lines.append(f"| {r['shot']} | Cycles, {r['cycles_samples']} spp | 1 | 1 | 0 | 0 | {e['seconds']:.1f} |")
                 continue
             lines.append(f"| {r['shot']} | {name} | {e['mean_ratio']:.3f} | {e['corr']:.3f} | "
                          f"{e['relmse']:.3f} | {e['flip']:.3f} | {e['seconds']:.2f} |")

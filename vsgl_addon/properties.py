@@ -52,6 +52,12 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
     ], default="AUTO")
     fit_rsm: BoolProperty(name="Fit RSM to Lit Geometry", default=True,
                           description="Fit each RSM face to the geometry it sees and skip faces that see none")
+    # off by default: in a sunlit closed room the finer clusters straddle the walls' corners and
+    # leak more (bench/light_views.py: 1.80 → 2.85 of the ray-cast bounce with shadows on)
+    fit_sun_to_camera: BoolProperty(name="Fit Sun to Camera", default=False,
+                                    description="Experimental: give a sun's reflective shadow map a second "
+                                                "view fitted to where its bounce reaches what the camera "
+                                                "sees (the whole scene stays behind it, nothing is cut)")
     world_bounce: BoolProperty(name="World Bounce", default=True,
                                description="The world (a constant colour or an equirectangular HDRI) "
                                            "lights the scene's bounce as a few suns sampled from it")
@@ -169,6 +175,7 @@ def frame_settings(scene, quality=None):
     return FrameSettings(rsm_resolution=rsm, clustering=clustering, level=s.level, budget=budget,
                          vsgl_count=count, model=s.model, precision=s.precision,
                          backend=s.backend, indirect=s.indirect.lower(), fit_rsm=s.fit_rsm,
+                         fit_camera=s.fit_sun_to_camera,
                          emitter_pieces=s.emitter_pieces or None,
                          rough_cutoff=None if s.rough_shortcut >= 1.0 else s.rough_shortcut ** 2,
                          cull_tolerance=s.cull_tolerance if s.tile_culling else None,

@@ -60,6 +60,9 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
             elif s.clustering == "tiles":
                 lay.prop(s, "level")
         lay.prop(s, "fit_rsm")
+        row = lay.row()
+        row.active = s.fit_rsm
+        row.prop(s, "fit_sun_to_camera")
         lay.prop(s, "emitter_pieces")
         lay.prop(s, "world_bounce")
         row = lay.row()

@@ -17,7 +17,7 @@ class FrameSettings:
     precision: str = "float32"
     backend: str = "numpy"
     fit_rsm: bool = True            # fit each RSM face's window to the geometry it sees; cull empty faces
-    fit_camera: bool = True         # with fit_rsm, a sun's view also to the camera's receivers (views.sun_views)
+    fit_camera: bool = False        # with fit_rsm, a sun's view also to the camera's receivers (views.sun_views)
     emitter_pieces: int | None = None  # pieces per side of every area emitter; None: the near-field rule
     rough_cutoff: float | None = 0.2025  # GGX α (roughness 0.45) from which receivers take the rough shortcut
     indirect: str = "vsgl"          # or "reference": brute-force VPL sum over the same RSMs
