@@ -143,11 +143,17 @@ def eevee_images(shot, frame, tmp, samples=16):
 
 
 #: VSGL's variants: scene.vsgl settings over the defaults, and the resolution divisor they render at
-def variants(args):
+#: the brute force's RSM sides where a shot has many light views: washitsu's lights cut on their
+#: extent give 62 views (12 uncut), and the brute force costs views × N² pairs per pixel
+BRUTE_RSM = {"washitsu": (32, 16)}
+
+
+def variants(args, shot):
+    rsm, shadow_rsm = BRUTE_RSM.get(shot, (args.brute_rsm, args.brute_shadow_rsm))
     return {"vsgl": ({}, 1), "vsgl_noshadow": ({"indirect_shadows": False}, 1),
-            "brute_noshadow": ({"indirect": "REFERENCE", "indirect_shadows": False,
-                                "rsm_resolution": args.brute_rsm}, args.brute_scale),
-            "brute": ({"indirect": "REFERENCE", "indirect_shadows": True, "rsm_resolution": args.brute_shadow_rsm},
+            "brute_noshadow": ({"indirect": "REFERENCE", "indirect_shadows": False, "rsm_resolution": rsm},
+                               args.brute_scale),
+            "brute": ({"indirect": "REFERENCE", "indirect_shadows": True, "rsm_resolution": shadow_rsm},
                       args.brute_scale)}
 
 
@@ -213,7 +219,7 @@ def run_shot(shot, args, tmp):
             per_frame.setdefault(name, []).append((img, secs, scale))
         if args.references_only:
             continue
-        for name, (settings, scale) in variants(args).items():
+        for name, (settings, scale) in variants(args, shot).items():
             if shot.endswith("_moving") and name.startswith("brute"):
                 continue
             img, secs = vsgl_image(shot, frame, settings, scale, tmp)
@@ -259,7 +265,7 @@ def strip(results, images, path):
 def markdown(results, args, machine):
     lines = [f"Against Cycles one bounce (CPU, {args.samples} spp or more: the shot's row says), 192×108, the standard shots of "
              "`../shared/scenes/README.md`; brute force at 1/%d resolution (others box-filtered to it), "
-             "RSM %d² unshadowed, %d² shadowed. Command: `.venv/bin/python bench/real_scenes.py`. Machine: %s."
+             "RSM %d² unshadowed, %d² shadowed (washitsu 32², 16²: its 62 light views). Command: `.venv/bin/python bench/real_scenes.py`. Machine: %s."
              % (args.brute_scale, args.brute_rsm, args.brute_shadow_rsm, machine), "",
              "| shot | source | mean / Cycles | corr | relMSE | FLIP | s |", "|---|---|---|---|---|---|---|"]
     for r in results:
