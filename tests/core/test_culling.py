@@ -46,7 +46,8 @@ def kernel_radiance(g, vs, model, rough_cutoff=None):
     wd, wg, _ = shading._chunk_kernel(model, "ggx", g.position, normalize(g.normal), normalize(g.view),
                                    np.clip(g.alpha, 2.0 ** -31, 1.0), vs.mean, vs.variance, floor,
                                    -vs.axis, vs.sharpness, vs.component == vsgl.DIFFUSE, rough_cutoff,
-                                   box=shading.planar_boxes(vs, np.float64) if model == "planar" else None)
+                                   box=shading.planar_boxes(vs, np.float64) if model == "planar" else None,
+                                   spread=shading.planar_spread(vs, np.float64) if model == "planar" else None)
     j = vs.intensity
     rad = g.albedo[:, None, :] * wd[..., None] * j[None] + g.specular[:, None, :] * wg[..., None] * j[None]
     return rad.max(axis=(0, 2))

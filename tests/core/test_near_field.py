@@ -156,3 +156,63 @@ def test_box_diffuse_is_zero_coplanar_and_behind():
     n = normalize(np.array([[0.5, 0.0, -0.8], [-1.0, 0, 0], [0, 0, 1.0], [0, 0, -1.0]]))
     f = planar.box_diffuse(rel, n, normal, e1, e2, half)
     assert np.allclose(f, [0.0, 0.0, 0.0, 1.0], atol=1e-6)
+
+
+# --- a cluster spread along its normal: two lit slabs at different heights (a stepped floor) ---
+STEP = [((-0.5, 0.0), 0.0), ((0.0, 0.5), 0.3)]        # (x range, height), y in [−0.5, 0.5], facing +z
+STEP_HY = 0.5
+# receivers 2–2.5 m away on walls and pillars, most below the cluster's mean height 0.15 m
+STEP_RECEIVERS = [
+    ((-2.5, 0.0, 0.02), (1.0, 0.0, 0.0)), ((-2.5, 0.0, 0.1), (1.0, 0.0, 0.0)),
+    ((-2.5, 0.5, 0.2), (1.0, 0.0, 0.0)), ((2.5, 0.0, 0.1), (-1.0, 0.0, 0.0)),
+    ((2.5, 0.0, 0.25), (-1.0, 0.0, 0.0)), ((0.0, 2.5, 0.05), (0.0, -1.0, 0.0)),
+    ((0.3, 2.5, 0.15), (0.0, -1.0, 0.0)), ((-1.5, -1.5, 0.1), (0.7, 0.7, 0.0)),
+    ((0.0, 0.0, 3.0), (0.0, 0.0, -1.0)), ((-2.0, 0.0, 1.0), (0.7, 0.0, -0.7)),
+]
+
+
+def step_rsm(n=48):
+    pos, area = [], []
+    for (x0, x1), z in STEP:
+        xs, ys = np.meshgrid(x0 + (np.arange(n) + 0.5) / n * (x1 - x0), (np.arange(n) + 0.5) / n * 2 * STEP_HY - STEP_HY)
+        pos.append(np.stack([xs.ravel(), ys.ravel(), np.full(n * n, z)], -1))
+        area.append(np.full(n * n, (x1 - x0) * 2 * STEP_HY / (n * n)))
+    pos, area = np.concatenate(pos), np.concatenate(area)
+    m = len(pos)
+    ones, up = np.ones((m, 3)), np.tile([0.0, 0.0, 1.0], (m, 1))
+    return vsgl.RSM(pos, up, ALBEDO * ones, 0 * ones, np.ones(m), IRRADIANCE * area[:, None] * ones, up, (m, 1))
+
+
+def step_quadrature(x, n, count=600):
+    """float64 E/π at x (normal n): the sum of the two slabs' midpoint-rule integrals."""
+    x, n = np.asarray(x, float), normalize(np.asarray(n, float))
+    total = 0.0
+    u = (np.arange(count) + 0.5) / count
+    for (x0, x1), z in STEP:
+        gx, gy = np.meshgrid(x0 + (x1 - x0) * u, STEP_HY * (2 * u - 1), indexing="ij")
+        ell = np.stack([gx - x[0], gy - x[1], np.full(gx.shape, z - x[2])], -1)
+        r2 = np.einsum("...i,...i", ell, ell)
+        cos_e, cos_r = np.maximum(x[2] - z, 0.0) / np.sqrt(r2), np.maximum(ell @ n, 0.0) / np.sqrt(r2)
+        total += np.sum(RADIANCE * cos_e * cos_r / r2) * (x1 - x0) * 2 * STEP_HY / count ** 2
+    return total / np.pi
+
+
+def test_a_cluster_spread_along_its_normal_lights_the_receivers_below_its_mean():
+    """One VSGL for a stepped floor (two 0.5 × 1 m slabs 0.3 m apart in height: a cluster that is
+    not flat, so no box): the clamped cosine at its mean lit every receiver below the mean's
+    height by 0 (5 of these 10); the emission cosine's expectation over the texels' spread along
+    the axis (core/sg.spread_cosine) is within a factor 2 of quadrature everywhere (measured
+    0.56–1.33: a Gaussian for two heights), float32 as float64."""
+    pts = np.array([p for p, _ in STEP_RECEIVERS])
+    nn = normalize(np.array([q for _, q in STEP_RECEIVERS], float))
+    m = len(pts)
+    g = GBuffer(pts, nn, nn, np.ones((m, 3)), np.zeros((m, 3)), np.ones(m))
+    vs = vsgl.generate(step_rsm(), "two")
+    assert len(vs) == 1 and planar.box_frames(vs.covariance, vs.normal, [True], vs.texels)[3][0] == 0.0
+    truth = np.array([step_quadrature(p, q) for p, q in STEP_RECEIVERS])
+    out = shading.shade(g, vs, "planar", dtype=np.float64).diffuse[:, 0]
+    f32 = shading.shade(g, vs, "planar", dtype=np.float32).diffuse[:, 0]
+    ratio = out / truth
+    print(np.c_[truth, ratio])
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+    assert np.allclose(f32, out, rtol=1e-4, atol=1e-6 * out.max())

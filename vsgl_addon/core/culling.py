@@ -36,6 +36,8 @@ Bounds (per unit J, before albedo; ``σ̂² = max(σ², floor)``, d ≥ d_min, `
 * Planar (pg2015 plus boxes): a flat diffuse cluster's box under a smooth receiver adds at most
   ``coef·8π I(η)/A`` at any distance (:func:`box_bound`), 0 where the tile is behind its plane,
   every mirror direction points away from it or the box lies outside every pixel's lobe cone.
+* Planar, diffuse: Eq. 3's emission cosine smoothed by the texels' spread s along the axis
+  (sg.spread_cosine) is at most ``min(1, cos⁺θ₀ + s/(√(2π)d_min))`` (sg.spread_cosine_bound).
 * Planar, diffuse: near a flat diffuse cluster the kernel blends in the box's form factor
   (core/planar.box_diffuse), at most ``(2I(η)/A)·min(1, R²/d_min²)`` (the projected solid angle
   of the box's bounding sphere of radius R over π), 0 where the tile is behind its plane or
@@ -55,9 +57,9 @@ import numpy as np
 
 from .numerics import FLT_MAX, FLT_MIN, SHARPNESS_MAX, dot, normalize
 from .principled import fresnel_ratio_bound
-from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral
+from .sg import lambert_cluster_emission, lambert_emission_ratio_bound, sg_integral, spread_cosine_bound
 from .planar import BOX_REACH, NEAR_NONE, box_radiance
-from .shading import PAPER_LOBES, planar_boxes
+from .shading import PAPER_LOBES, planar_boxes, planar_spread
 from .vsgl import DIFFUSE, VSGLSet
 
 #: tile side in pixels (the GLSL kernel looks tiles up by ``pixel // TILE``)
@@ -307,7 +309,14 @@ def pair_bounds(stats, vsgls: VSGLSet, floor, model="pg2015", tiles=None, rough_
         tail = np.minimum(1.0 / s2[None, :], 1.0 / (np.e * half2 * d_min * d_min))
     omega = np.minimum(t1, t1 * np.exp(-eta * half2) + i_eta * tail)
     if model in PAPER_LOBES:
-        eq3 = t1 * lambert_cluster_emission(np.cos(theta0), eta) * np.maximum(cos_r, 0.0) / np.pi
+        clamped = None
+        spread = planar_spread(vsgls, np.float64) if model == "planar" else None
+        if spread is not None:
+            # the planar model's smoothed emission cosine (sg.spread_cosine) at r ≤ s/d_min
+            with np.errstate(divide="ignore"):
+                r_max = np.where(d_min > 0.0, spread[None, :] / np.where(d_min > 0.0, d_min, 1.0), np.inf)
+            clamped = spread_cosine_bound(np.cos(theta0), r_max)
+        eq3 = t1 * lambert_cluster_emission(np.cos(theta0), eta, clamped) * np.maximum(cos_r, 0.0) / np.pi
         b_d = np.where(diffuse_vsgl[None, :], eq3, omega / np.pi)
     else:
         b_d = fd * omega / np.pi

@@ -141,6 +141,15 @@ def box_frames(covariance, normal, lambertian, texels, grid=None):
     return e1, e2, np.stack([a1, a2], -1), weight
 
 
+def axial_deviation(covariance, axis):
+    """Per VSGL the deviation ``s = √(aᵀΣa)`` of its texels' positions along its (unit) axis a
+    from the (K, 6) power-weighted covariance, float64: the spread of the emission cosine that
+    core/sg.spread_cosine smooths the clamp by (0 for a flat cluster; a cluster folded over an
+    edge or spanning two floors at different heights has its height's spread)."""
+    a = normalize(np.asarray(axis, np.float64))
+    return np.sqrt(np.maximum(np.einsum("ki,kij,kj->k", a, _symmetric(covariance), a), 0.0))
+
+
 def box_radiance(eta, half):
     """``2I(η)/A``: a Lambertian box's radiance Φ/(πA) in units of its VSGL's J = Φ/(2π I(η));
     0 for a box of no area (its weight is 0) or one whose radiance float32 cannot hold."""

@@ -237,7 +237,36 @@ def _lambert_sharpness(sharpness):
     return np.minimum(asf(sharpness), asf(LAMBERT_VMF_SHARPNESS, asf(sharpness).dtype))
 
 
-def lambert_cluster_emission(cos_e, sharpness):
+#: spreads r below which :func:`spread_cosine` is the clamp; |t/r| beyond which Φ, φ are exact
+SPREAD_MIN, SPREAD_U_MAX = 1e-20, 40.0
+
+
+def spread_cosine(cos_e, spread):
+    """``E[clamp(c + rZ, 0, 1)]`` for Z ~ N(0, 1): the emission cosine ``n·(x − y)/d`` of a
+    cluster's texels y spread with deviation s about its mean along its axis, at r = s/d
+    (issue 27). ``clamp(X, 0, 1) = X⁺ − (X − 1)⁺`` and ``E[(t + rZ)⁺] = tΦ(t/r) + rφ(t/r)``
+    (the Gaussian's partial expectation), so it is ``g(c) − g(c − 1)``; a smooth clamp that is
+    ``max(0, c)`` at r = 0, never above 1, rising with r where c < ½. A cluster folded over an
+    edge or spanning floors at two heights lights the receivers below its mean, as its lower
+    texels do, instead of the clamped cosine's 0 there."""
+    c = asf(cos_e)
+    r = asf(spread, c.dtype)
+    ok = r > SPREAD_MIN                     # below it the smoothing is under 1e-20: the clamp
+    rr = np.where(ok, r, 1.0)
+
+    def g(t):
+        u = np.clip(t / rr, -SPREAD_U_MAX, SPREAD_U_MAX)      # Φ is 0 or 1 and φ 0 beyond it
+        return 0.5 * t * erfc(-u * np.sqrt(0.5)) + rr * np.exp(-0.5 * u * u) / np.sqrt(2.0 * np.pi)
+    return np.where(ok, np.clip(g(c) - g(c - 1.0), 0.0, 1.0), np.clip(c, 0.0, 1.0)).astype(c.dtype, copy=False)
+
+
+def spread_cosine_bound(cos_max, spread_max):
+    """An upper bound of :func:`spread_cosine` over cosines ≤ ``cos_max`` and spreads ≤
+    ``spread_max`` (tile culling): ``min(1, c⁺ + r/√(2π))``, as ``(t + rZ)⁺ ≤ t⁺ + (rZ)⁺``."""
+    return np.minimum(np.maximum(cos_max, 0.0) + spread_max / np.sqrt(2.0 * np.pi), 1.0)
+
+
+def lambert_cluster_emission(cos_e, sharpness, clamped=None):
     """A diffuse VSGL's emission towards a direction at cosine ``cos_e`` from its axis, relative
     to its SG's normalisation (the stand-in for ``G(ω; −ξ_e, η)``):
     ``ρ·I(η)·max(0, cos θ)/π + (1 − ρ)·G(θ)`` with ρ :func:`lambert_coherence` — same power.
@@ -247,12 +276,14 @@ def lambert_cluster_emission(cos_e, sharpness):
     (measured: VSGL diffuse 0.90 of the brute force on a wall and floor at one VSGL per texel).
     A coherent cluster keeps the exact clamped cosine; as its normals spread it returns to the vMF
     of their mean. Eq. 3 takes it directly, the SG-light forms as the amplitude factor
-    :func:`lambert_emission_ratio` at the cap's axis.
+    :func:`lambert_emission_ratio` at the cap's axis. ``clamped`` replaces ``max(0, cos θ)``
+    (the planar model's :func:`spread_cosine`, or a bound of it).
     """
     eta = asf(sharpness)
     c = asf(cos_e)
     rho = lambert_coherence(eta)
-    return rho * sg_integral(_lambert_sharpness(eta)) * np.maximum(c, 0.0) / np.pi \
+    clamped = np.maximum(c, 0.0) if clamped is None else clamped
+    return rho * sg_integral(_lambert_sharpness(eta)) * clamped / np.pi \
         + (1.0 - rho) * np.exp(eta * (c - 1.0))
 
 

@@ -50,10 +50,10 @@ import numpy as np
 from . import brdf, principled
 from .asg import asg_asg_product_integral, asg_sg_product_integral
 from .lobes import dominant_visible_normal, reflection_asg, reflection_cap_ratio
-from .planar import box_diffuse, box_frames, box_glossy, box_radiance, near_weight
+from .planar import axial_deviation, box_diffuse, box_frames, box_glossy, box_radiance, near_weight
 from .numerics import (FLT_MAX, FLT_MIN, SHARPNESS_MAX, asf, dot, finite_or_zero, normalize,
                        onb_duff, reflect, to_local)
-from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
+from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio, spread_cosine,
                  sg_clamped_cosine_integral, sg_integral, sg_product, vmf_hemispherical_integral)
 from .vsgl import DIFFUSE, VSGLSet
 
@@ -318,11 +318,13 @@ def _near_diffuse(diff, x, n, mu, box, eta):
 
 
 def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_diffuse,
-                  rough_cutoff=None, coat_alpha=None, fresnel=None, box=None):
+                  rough_cutoff=None, coat_alpha=None, fresnel=None, box=None, spread=None):
     """Scalar pair weights (C, K) for the diffuse and glossy receivers, before × J and × albedo,
     and with ``coat_alpha`` (C,) those of the coat lobe too (else None). ``fresnel`` (C, 5):
     the base lobe's Fresnel per pair (:func:`principled.fresnel_ratio`; None: its lobe average).
-    ``box = (normal, e1, e2, half, weight)`` (K, ·) of the planar model (core/planar.box_frames).
+    ``box = (normal, e1, e2, half, weight)`` (K, ·) of the planar model (core/planar.box_frames),
+    ``spread`` (K,) its texels' deviations along their axes (:func:`planar_spread`): Eq. 3's
+    emission cosine smoothed by s/d (core/sg.spread_cosine).
 
     Receivers with GGX α ≥ ``rough_cutoff`` take :func:`_rough_glossy` (None: never)."""
     dt = x.dtype
@@ -339,9 +341,15 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
     nn = n[:, None, :]
     if model in PAPER_LOBES:
         cos_c = np.maximum(dot(nn, omega_c), 0.0)
+        cos_e = dot(omega_c, axis_s[None, :, :])
+        clamped = None
+        if spread is not None:
+            # the texels spread along the axis: the clamped cosine's expectation over them, at
+            # r = s/d (d within the σ² floor as ω_c takes it; r ≤ 1e6, where it is ½ already)
+            d = np.sqrt(np.maximum(dot(mu[None, :, :] - x[:, None, :], mu[None, :, :] - x[:, None, :]), floor))
+            clamped = spread_cosine(cos_e, np.minimum(spread[None, :] / d, 1e6))
         # Eq. 3 with the cluster's clamped-cosine emission (sg.lambert_cluster_emission)
-        dd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, axis_s[None, :, :]), eta[None, :]) \
-            * cos_c / np.pi
+        dd = sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None, :], clamped) * cos_c / np.pi
         dg = a * sg_integral(kappa) * np.maximum(dot(nn, xi_m), 0.0) / np.pi
         diff = np.where(comp_diffuse[None, :], dd, dg)
     else:
@@ -409,6 +417,14 @@ def planar_boxes(vsgls, dtype=np.float32):
     return tuple(asf(a, dtype) for a in (normal, e1, e2, half, weight))
 
 
+def planar_spread(vsgls, dtype=np.float32):
+    """The planar model's per-VSGL deviation of the texels along the emission axis
+    (core/planar.axial_deviation) in ``dtype``; None without a covariance."""
+    if vsgls.covariance is None:
+        return None
+    return asf(axial_deviation(vsgls.covariance, vsgls.axis), dtype)
+
+
 def variance_floor(vsgls, dtype=np.float32):
     """The σ² floor of shading in ``dtype``: the set's scale-aware floor, and never below
     ``tiny·1e8`` so that ``1/σ²`` stays finite (H6). The GLSL backend uses the float32 one."""
@@ -448,6 +464,7 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
     j = asf(vsgls.intensity, dtype)
     comp_diffuse = vsgls.component == DIFFUSE
     box = planar_boxes(vsgls, dtype) if model == "planar" else None
+    spread = planar_spread(vsgls, dtype) if model == "planar" else None
     rec = None if vsgls.receivers is None else asf(vsgls.receiver_factors, dtype)
     floor = dtype.type(variance_floor(vsgls, dtype))
     chunk = max(16, int(chunk_pairs) // k)
@@ -475,7 +492,8 @@ def shade(gbuffer: GBuffer, vsgls: VSGLSet, model=DEFAULT_MODEL, ndf="ggx", dtyp
         fres = None if gbuffer.fresnel is None else asf(gbuffer.fresnel[sel], dtype)
         wd, wg, wc = _chunk_kernel(model, ndf, x, n, v, al, mu[cols], var[cols], floor, axis_s[cols],
                                    eta[cols], comp_diffuse[cols], rough_cutoff, al_c, fres,
-                                   None if box is None else tuple(b[cols] for b in box))
+                                   None if box is None else tuple(b[cols] for b in box),
+                                   None if spread is None else spread[cols])
         jd = jg = j[cols]
         if rec is not None:                      # VSGLs of objects hidden from diffuse/glossy rays
             jd, jg = jd * rec[cols, 0:1], jg * rec[cols, 1:2]

@@ -15,7 +15,7 @@ from ..core.numerics import finite_or_zero, normalize
 from ..core.planar import (BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FRONT_MIN, NEAR_FULL, NEAR_NONE,
                            PARALLEL_MIN, box_radiance)
 from ..core.sg import lambert_emission_constants
-from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, variance_floor
+from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, planar_spread, variance_floor
 from . import textures
 from .mask import mask_texture
 
@@ -66,12 +66,13 @@ def _shader(model, view_from_eye=True, cull=False):
 
 
 def vsgl_table(vsgls, maps=None):
-    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η'), (map, σ²_vis,
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η', s), (map, σ²_vis,
     box weight, 2I(η)/A), (e₁, a₁), (n̄, a₂) in the :func:`textures.pack_table` layout: ``(texture, width,
     height)``; code = component + 2·(hidden from diffuse receivers) + 4·(hidden from glossy
     receivers) (``VSGLSet.receivers``); row 4 each VSGL's visibility map and filter variance
     (:class:`core.visibility.Maps`); rows 5–6 and the box weight its planar rectangle
-    (core/planar.box_frames; weight 0 without a covariance and for glossy clusters)."""
+    (core/planar.box_frames; weight 0 without a covariance and for glossy clusters); s the texels'
+    deviation along the axis (core/shading.planar_spread; 0 without a covariance)."""
     k = max(len(vsgls), 1)
     tab = np.zeros((7, k, 4), np.float32)
     boxes = planar_boxes(vsgls, np.float64)
@@ -81,6 +82,7 @@ def vsgl_table(vsgls, maps=None):
         tab[4, :, 3] = box_radiance(vsgls.sharpness, half)
         tab[5, :, :3], tab[5, :, 3] = e1, half[:, 0]
         tab[6, :, :3], tab[6, :, 3] = normal, half[:, 1]
+        tab[3, :, 3] = planar_spread(vsgls, np.float64)
     if maps is not None and len(vsgls):
         tab[4, :, 0] = maps.index
         tab[4, :, 1] = maps.variance

@@ -57,7 +57,14 @@ float pair_bound(int k)
   float b_d;
 #if MODEL == 0 || MODEL == 4
   if ((int(t2.w + 0.5) & 1) == 0) {   /* the component bit of the code (gpu/shade.py) */
+#if MODEL == 4
+    /* the smoothed emission cosine at r <= s/d_min (core/culling.pair_bounds) */
+    float spread = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0).w;
+    float clamped = spread_cosine_bound(cos(theta0), d_min > 0.0 ? spread / d_min : FLT_MAX);
+    b_d = t1b * lambert_emission_clamped(cos(theta0), clamped, eta) * max(cos_r, 0.0) / M_PI_F;
+#else
     b_d = t1b * lambert_cluster_emission(cos(theta0), eta) * max(cos_r, 0.0) / M_PI_F;
+#endif
   }
   else {
     b_d = omega / M_PI_F;

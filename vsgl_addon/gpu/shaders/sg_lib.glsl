@@ -10,6 +10,8 @@
 #define TWO_PI_F 6.28318530717959
 #define FOUR_PI_F 12.5663706143592
 #define SQRT_PI_F 1.77245385090552
+#define SPREAD_MIN 1e-20      /* core/sg.SPREAD_MIN, SPREAD_U_MAX */
+#define SPREAD_U_MAX 40.0
 
 /* Item i, row r of a per-item table (textures.pack_table): rows of w × h texels, wrapped at w. */
 #define TAB_AT(i, r, w, h) ivec2((i) % (w), (r) * (h) + (i) / (w))
@@ -251,12 +253,35 @@ void vsgl_incident(vec4 t0, vec4 t1, vec3 x, vec3 n, float floor_, out vec3 omeg
 }
 
 /* core/sg.lambert_cluster_emission: a diffuse VSGL's emission in Eq. 3, the clamped cosine of a
- * coherent cluster blended back to the vMF as its normals spread */
-float lambert_cluster_emission(float cos_e, float eta)
+ * coherent cluster blended back to the vMF as its normals spread; `clamped` in place of max(0, cos) */
+float lambert_emission_clamped(float cos_e, float clamped, float eta)
 {
   float rho = lambert_coherence(eta);
-  return rho * sg_integral(min(eta, LAMBERT_VMF_SHARPNESS)) * max(cos_e, 0.0) / M_PI_F
+  return rho * sg_integral(min(eta, LAMBERT_VMF_SHARPNESS)) * clamped / M_PI_F
          + (1.0 - rho) * exp(eta * (cos_e - 1.0));
+}
+
+float lambert_cluster_emission(float cos_e, float eta)
+{
+  return lambert_emission_clamped(cos_e, max(cos_e, 0.0), eta);
+}
+
+/* core/sg.spread_cosine: E[clamp(c + rZ, 0, 1)] = g(c) - g(c - 1), g(t) = t Phi(t/r) + r phi(t/r) */
+float spread_partial(float t, float r)
+{
+  float u = clamp(t / r, -SPREAD_U_MAX, SPREAD_U_MAX);
+  return 0.5 * t * erfc_f(-u * 0.7071067811865476) + r * exp(-0.5 * u * u) * 0.3989422804014327;
+}
+
+float spread_cosine(float c, float r)
+{
+  return r > SPREAD_MIN ? clamp(spread_partial(c, r) - spread_partial(c - 1.0, r), 0.0, 1.0) : clamp(c, 0.0, 1.0);
+}
+
+/* core/sg.spread_cosine_bound: min(1, c+ + r/sqrt(2 pi)) */
+float spread_cosine_bound(float cos_max, float r_max)
+{
+  return min(max(cos_max, 0.0) + r_max * 0.3989422804014327, 1.0);
 }
 
 /* core/sg.lambert_emission_ratio_bound: its maximum over directions at cosine <= cos_max */
