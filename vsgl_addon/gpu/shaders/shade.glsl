@@ -388,13 +388,12 @@ void shade_pair(ivec2 tp)
 #endif
   }
   float wd;
-#if MODEL == 0
+#if MODEL == 0 || MODEL == 4
   if ((code & 1) == 0) {
+#if MODEL == 0
     wd = sg_integral(eta_v) * lambert_cluster_emission(dot(omega_c, t1.xyz), t1.w) * max(dot(n, omega_c), 0.0)
          / M_PI_F;
-  }
-#elif MODEL == 4
-  if ((code & 1) == 0) {
+#else
     /* the emission cosine smoothed by the texels' spread along the axis (row 3's w) over d
      * (core/sg.spread_cosine; d within the sigma^2 floor as omega_c takes it) */
     float c_e = dot(omega_c, t1.xyz);
@@ -403,6 +402,7 @@ void shade_pair(ivec2 tp)
                     1e6);
     wd = sg_integral(eta_v) * lambert_emission_clamped(c_e, spread_cosine(c_e, r_s), t1.w) * max(dot(n, omega_c), 0.0)
          / M_PI_F;
+#endif
   }
   else {
     wd = a * sg_integral(kappa) * max(dot(n, xi), 0.0) / M_PI_F;
