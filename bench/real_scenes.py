@@ -291,6 +291,18 @@ def markdown(results, args, machine):
     return "\n".join(lines) + "\n"
 
 
+BEGIN, END = "<!-- scoreboard: bench/real_scenes.py writes from here -->", "<!-- end of scoreboard -->"
+
+
+def write_tables(path, tables):
+    """The tables between the markers of ``path``, the hand-written text around them kept."""
+    text = open(path).read() if os.path.exists(path) else f"# Real-scene scoreboard\n\n{BEGIN}\n{END}\n"
+    head, rest = text.split(BEGIN, 1) if BEGIN in text else (text + "\n", END)
+    tail = rest.split(END, 1)[1] if END in rest else ""
+    with open(path, "w") as fh:
+        fh.write(f"{head}{BEGIN}\n{tables}{END}{tail}")
+
+
 def install():
     import subprocess
 
@@ -334,8 +346,7 @@ def main():
     with open(args.out + ".json", "w") as fh:
         json.dump({"machine": machine, "samples": args.samples, "brute_scale": args.brute_scale,
                    "brute_rsm": args.brute_rsm, "results": results}, fh, indent=1)
-    with open(args.out + ".md", "w") as fh:
-        fh.write("# Real-scene scoreboard\n\n" + markdown(results, args, machine))
+    write_tables(args.out + ".md", markdown(results, args, machine))
     strip(results, images, args.out + ".png")
     print(f"wrote {args.out}.{{json,md,png}}")
 
