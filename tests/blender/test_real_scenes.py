@@ -1,0 +1,91 @@
+"""The third-party scenes (``../shared/scenes``, bench/real_shots.py) at a quarter of the standard
+shots' size (48×27) against Cycles: each guards a cause of the real-scene scoreboard's gaps
+(docs/real_scenes.md). They skip, naming the folder, where the scenes are absent (a user's clone)."""
+import os
+import sys
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+import real_shots  # noqa: E402
+from real_scenes import LUMA, read_pass, render  # noqa: E402
+from run import cycles_one_bounce  # noqa: E402
+
+pytestmark = pytest.mark.skipif(not real_shots.available(), reason=f"no scenes at {real_shots.SCENES}")
+
+
+def shot(name, percentage=25):
+    scene = real_shots.build(name)
+    scene.render.resolution_percentage = percentage
+    return scene
+
+
+def cycles(scene, tmp_path, samples):
+    """Cycles one bounce: (indirect, direct), each DiffX·DiffCol + GlossX·GlossCol."""
+    cycles_one_bounce(scene, samples)
+    scene.cycles.seed = 1
+    vl = scene.view_layers[0]
+    vl.use_pass_diffuse_direct = vl.use_pass_glossy_direct = True
+    exr = str(tmp_path / "cycles.exr")
+    render(scene, exr)
+    p = {n: read_pass(exr, n) for n in ("Diffuse Indirect", "Diffuse Color", "Glossy Indirect", "Glossy Color",
+                                       "Diffuse Direct", "Glossy Direct")}
+    return (p["Diffuse Indirect"] * p["Diffuse Color"] + p["Glossy Indirect"] * p["Glossy Color"],
+            p["Diffuse Direct"] * p["Diffuse Color"] + p["Glossy Direct"] * p["Glossy Color"])
+
+
+def vsgl(scene, tmp_path, name="VSGL Indirect", **settings):
+    scene.render.engine = "VSGL"
+    scene.vsgl.direct_source = "NONE"
+    for k, v in settings.items():
+        setattr(scene.vsgl, k, v)
+    exr = str(tmp_path / "vsgl.exr")
+    render(scene, exr)
+    return read_pass(exr, name)
+
+
+def compare(img, ref):
+    """(luminance-mean ratio, luminance correlation)."""
+    a, b = (img @ LUMA).ravel(), (ref @ LUMA).ravel()
+    return float(a.mean() / b.mean()), float(np.corrcoef(a, b)[0, 1])
+
+
+def test_washitsu_direct_light_matches_cycles(vsgl_module, tmp_path):
+    """washitsu's ten lights as Cycles has them — constant Emission node trees (spots ×5 with a
+    colour, the lantern's point ×2, the three points behind the shoji muted: black), soft-falloff
+    disks of their radius, and the lights whose radius reaches out of their fixture cut on their
+    extent: VSGL's own direct light against Cycles' (0.154 of its mean, correlation 0.78, before)."""
+    scene = shot("washitsu")
+    _, ref = cycles(scene, tmp_path, 64)
+    ours = vsgl(scene, tmp_path, "VSGL Direct", direct_source="VSGL")
+    ratio, corr = compare(ours, ref)
+    print(f"washitsu direct: VSGL / Cycles {ratio:.3f}, correlation {corr:.3f}")
+    assert 0.8 < ratio < 1.25 and corr > 0.8
+
+
+@pytest.mark.parametrize("name", ["cornell_emissive", "cornell_spot"])
+def test_cornell_bounce_matches_cycles(vsgl_module, tmp_path, name):
+    """McGuire's Cornell box lit by its emissive quad or a spot: the default VSGL bounce against
+    Cycles one bounce (the issue's ±10 % and correlation ≥ 0.9)."""
+    scene = shot(name)
+    ref, _ = cycles(scene, tmp_path, 512)
+    ratio, corr = compare(vsgl(scene, tmp_path), ref)
+    print(f"{name}: VSGL / Cycles {ratio:.3f}, correlation {corr:.3f}")
+    assert abs(ratio - 1.0) < 0.1 and corr > 0.9
+
+
+def test_sponza_court_bounce_near_its_clusters(vsgl_module, tmp_path):
+    """Sponza's sunlit court, indirect shadows off: its metres-wide clusters light the pillar feet
+    and walls beside them by their rectangle's form factor (flat ones) and by the clamped
+    cosine's expectation over their spread along the axis (stepped ones). Unshadowed, VSGL sits
+    below the engine's brute force (1.25× Cycles' shadowed mean at 192×108); the default 64
+    VSGLs gave 0.47 of Cycles before, 0.76 after (docs/real_scenes.md)."""
+    scene = shot("sponza_sun")
+    ref, _ = cycles(scene, tmp_path, 256)
+    ratio, corr = compare(vsgl(scene, tmp_path, indirect_shadows=False), ref)
+    print(f"sponza_sun, shadows off: VSGL / Cycles {ratio:.3f}, correlation {corr:.3f}")
+    assert ratio > 0.65
