@@ -95,6 +95,43 @@ def test_importance_partition_covers_every_texel_once():
     assert np.array_equal(vsgl.cluster_rectangles(shape, "importance", count=count, weight=wts.reshape(-1)), rects)
 
 
+def _flat_and_folded(shape=(8, 16)):
+    """Left half a floor (z = 0) of power 1.1 a texel, right half power 1 folded into a wall at
+    row 4: the first split cuts between them (the power median is at column 8)."""
+    h, w = shape
+    y, x = (v.astype(float) for v in np.divmod(np.arange(h * w), w))
+    wall = (x >= w // 2) & (y >= h // 2)
+    pos = np.stack([x, np.where(wall, h // 2, y), np.where(wall, y - h // 2, 0.0)], -1)
+    nor = np.where(wall[:, None], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0])
+    return np.where(x < w // 2, 1.1, 1.0), pos, nor
+
+
+def test_importance_splits_a_folded_cluster_before_a_more_powerful_flat_one():
+    """A cluster folded over an edge is split before a flat one of 10 % more power (its one centre
+    and plane are a poor near-field stand-in), at the fold; by power alone the flat one goes first."""
+    wts, pos, nor = _flat_and_folded()
+    assert vsgl.importance_rectangles((8, 16), wts, 3) == [(0, 4, 0, 8), (0, 8, 8, 16), (4, 8, 0, 8)]
+    rects = vsgl.importance_rectangles((8, 16), wts, 3, pos, nor)
+    assert rects == [(0, 8, 0, 8), (0, 4, 8, 16), (4, 8, 8, 16)]   # flat, floor | wall
+    assert np.array_equal(vsgl.importance_labels((8, 16), wts, 3, pos, nor),
+                          vsgl.rectangle_labels((8, 16), rects))
+
+
+def test_importance_on_a_flat_map_is_the_power_split():
+    """Flat texels (any tilt of the plane, a translation 1e4 away, float32 positions) split by power
+    alone: the tilt term vanishes, so the GLSL backend's float32 RSM keeps the power ties."""
+    shape = (24, 40)
+    rng = np.random.default_rng(3)
+    wts = rng.exponential(size=shape).reshape(-1) * (rng.uniform(size=shape[0] * shape[1]) > 0.2)
+    y, x = (v.astype(float) for v in np.divmod(np.arange(wts.size), shape[1]))
+    frame = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    pos = (np.stack([x, y, np.zeros_like(x)], -1) * 0.01) @ frame.T + 1e4
+    nor = np.broadcast_to(frame[:, 2], pos.shape)
+    want = vsgl.importance_rectangles(shape, wts, 50)
+    assert vsgl.importance_rectangles(shape, wts, 50, pos, nor) == want
+    assert vsgl.importance_rectangles(shape, wts, 50, pos.astype(np.float32), nor.astype(np.float32)) == want
+
+
 def test_two_vsgl_moments_against_direct_sums():
     rsm = plane_rsm(16, specular=0.2, alpha=0.05)
     out = vsgl.generate(rsm, "two", origin=np.zeros(3))

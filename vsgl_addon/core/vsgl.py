@@ -214,26 +214,90 @@ def _tie_key(power):
     return float(f"{power:.{TIE_DIGITS - 1}e}")
 
 
-def importance_rectangles(shape, weight, count):
+#: the (i, j) entries of :attr:`VSGLSet.covariance`, in its order
+COVARIANCE_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+#: β of the split priority ``P (1 + β max(t − t₀, 0))`` of a cluster of power P and tilt t
+COHERENCE_WEIGHT = 8.0
+#: t₀: tilts below it count as flat (a float32 RSM's rounding gives a flat floor t ≈ 1e-4, which
+#: must not break the power ties of a symmetric scene between the backends)
+FLAT_TILT = 0.02
+
+
+class _RectangleMoments:
+    """Power-weighted position and normal moments of any texel rectangle in O(1), from summed-area
+    tables of w, w·y, w·yyᵀ and w·n (y relative to the map's weighted mean, float64)."""
+
+    def __init__(self, grid, positions, normals):
+        h, w = grid.shape
+        on = (grid > 0).reshape(-1)
+        wt = grid.reshape(-1)
+        y = np.where(on[:, None], np.asarray(positions, np.float64), 0.0)
+        y = np.where(on[:, None], y - (wt[:, None] * y).sum(0) / max(wt.sum(), 1e-300), 0.0)
+        nr = np.where(on[:, None], np.asarray(normals, np.float64), 0.0)
+        i, j = np.array(COVARIANCE_PAIRS).T
+        cols = np.empty((h * w, 13))
+        cols[:, 0] = wt
+        cols[:, 1:4] = wt[:, None] * y
+        cols[:, 4:10] = wt[:, None] * y[:, i] * y[:, j]
+        cols[:, 10:13] = wt[:, None] * nr
+        self.table = np.zeros((h + 1, w + 1, 13))
+        np.cumsum(cols.reshape(h, w, 13), axis=0, out=self.table[1:, 1:])
+        np.cumsum(self.table[1:, 1:], axis=1, out=self.table[1:, 1:])
+
+    def tilt(self, rect):
+        """``t = s/√(tr Σ)`` with ``s = √(n̄ᵀΣn̄)`` the positions' deviation along the mean normal
+        n̄ (planar.axial_deviation): 0 for a flat cluster, → 1 for one spread only along n̄ (a fold
+        over an edge, floors at two heights); bounded and continuous in the texels' moments."""
+        y0, y1, x0, x1 = rect
+        t = self.table
+        m = t[y1, x1] - t[y0, x1] - t[y1, x0] + t[y0, x0]
+        if m[0] <= 0:
+            return 0.0
+        mu = m[1:4] / m[0]
+        cov = np.empty((3, 3))
+        for (i, j), v in zip(COVARIANCE_PAIRS, m[4:10] / m[0]):
+            cov[i, j] = cov[j, i] = v - mu[i] * mu[j]
+        n = m[10:13]
+        nl, tr = float(np.linalg.norm(n)), float(np.trace(cov))
+        if nl <= 0 or tr <= 0:
+            return 0.0
+        n = n / nl
+        return float(np.sqrt(min(max(n @ cov @ n, 0.0), tr) / tr))
+
+
+def importance_rectangles(shape, weight, count, positions=None, normals=None):
     """Power-balanced k-d partition of the RSM into at most ``count`` rectangles (MFIS criterion).
 
-    Greedy and deterministic: repeatedly split the cluster of largest power (ties: lowest id)
+    Greedy and deterministic: repeatedly split the cluster of largest priority (ties: lowest id)
     across its longer side at the texel row/column where its cumulative power reaches one half.
-    Zero-power clusters are never split. Returns (y0, y1, x0, x1) rectangles indexed by cluster id.
+    The priority is the cluster's power P, times ``1 + β max(t − t₀, 0)`` when the texels'
+    ``positions`` and ``normals`` are given (:data:`COHERENCE_WEIGHT`, :data:`FLAT_TILT`,
+    :meth:`_RectangleMoments.tilt`): a cluster that is not flat is a poor near-field stand-in for
+    its texels (one centre, one plane), so it is split first. Zero-power clusters are never split.
+    Returns (y0, y1, x0, x1) rectangles indexed by cluster id.
 
-    Ties are decided on powers rounded to :data:`TIE_DIGITS` significant digits and the half is
+    Ties are decided on priorities rounded to :data:`TIE_DIGITS` significant digits and the half is
     reached within a relative :data:`TIE_TOLERANCE`: a symmetric scene has exact ties, and without
     this, rounding noise — a translated scene (hard case: 1e4 from the origin) or float32 powers
     from the GLSL backend — would pick different cells.
     """
     h, w = shape
     grid = np.asarray(weight, dtype=np.float64).reshape(h, w)
+    moments = None if positions is None else _RectangleMoments(grid, positions, normals)
+
+    def priority(rect, power):
+        if moments is None or power <= 0:
+            return -_tie_key(power)
+        return -_tie_key(power * (1.0 + COHERENCE_WEIGHT * max(moments.tilt(rect) - FLAT_TILT, 0.0)))
+
     rects = {0: (0, h, 0, w)}
-    heap = [(-_tie_key(grid.sum()), 0)]
+    heap = [(priority(rects[0], grid.sum()), 0)]
     while heap and len(rects) < count:
-        neg_power, cid = heapq.heappop(heap)
+        neg_priority, cid = heapq.heappop(heap)
         y0, y1, x0, x1 = rects[cid]
-        if -neg_power <= 0 or (y1 - y0) * (x1 - x0) <= 1:
+        if -neg_priority <= 0 or (y1 - y0) * (x1 - x0) <= 1:
             continue  # closed: never split again
         block = grid[y0:y1, x0:x1]
         axis = 0 if (y1 - y0) >= (x1 - x0) else 1
@@ -251,8 +315,8 @@ def importance_rectangles(shape, weight, count):
         rects[cid], rects[new_id] = a, b
         pa = grid[a[0]:a[1], a[2]:a[3]].sum()
         pb = grid[b[0]:b[1], b[2]:b[3]].sum()
-        heapq.heappush(heap, (-_tie_key(pa), cid))
-        heapq.heappush(heap, (-_tie_key(pb), new_id))
+        heapq.heappush(heap, (priority(a, pa), cid))
+        heapq.heappush(heap, (priority(b, pb), new_id))
     return [rects[i] for i in range(len(rects))]
 
 
@@ -264,11 +328,12 @@ def rectangle_labels(shape, rects):
     return labels.reshape(-1)
 
 
-def cluster_rectangles(shape, clustering, level=None, count=None, weight=None):
+def cluster_rectangles(shape, clustering, level=None, count=None, weight=None, positions=None,
+                       normals=None):
     """The clusters of one component as an (n, 4) int array of (y0, y1, x0, x1) rectangles.
 
-    Every clustering is a partition into texel rectangles (``count`` and ``weight`` are used by
-    ``importance``); the GLSL backend reduces moments over exactly these rectangles.
+    Every clustering is a partition into texel rectangles (``count``, ``weight``, ``positions`` and
+    ``normals`` are used by ``importance``); the GLSL backend reduces moments over exactly these.
     """
     h, w = shape
     if clustering == "two":
@@ -283,7 +348,7 @@ def cluster_rectangles(shape, clustering, level=None, count=None, weight=None):
     elif clustering == "importance":
         if count is None:
             raise ValueError("clustering='importance' needs a count")
-        rects = importance_rectangles(shape, weight, count)
+        rects = importance_rectangles(shape, weight, count, positions, normals)
     else:
         raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
     return np.asarray(rects, dtype=np.int64).reshape(-1, 4)
@@ -294,13 +359,9 @@ def tile_labels(shape, level):
     return rectangle_labels(shape, tile_rectangles(shape, level))
 
 
-def importance_labels(shape, weight, count):
+def importance_labels(shape, weight, count, positions=None, normals=None):
     """Cluster id per texel of :func:`importance_rectangles`."""
-    return rectangle_labels(shape, importance_rectangles(shape, weight, count))
-
-
-#: the (i, j) entries of :attr:`VSGLSet.covariance`, in its order
-COVARIANCE_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+    return rectangle_labels(shape, importance_rectangles(shape, weight, count, positions, normals))
 
 
 def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters, columns):
@@ -382,7 +443,7 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
         else:
             if count is None:
                 raise ValueError("clustering='importance' needs a count")
-            labels = importance_labels(rsm.shape, weight, max(1, int(count) // len(present)))
+            labels = importance_labels(rsm.shape, weight, max(1, int(count) // len(present)), rel, rsm.normal)
         n = int(labels.max()) + 1
         keep, mean, var, res, pw, cnt, cov, grid = _cluster_moments(
             labels, power, weight, axis, mean_length, rel, n, np.arange(rsm.n_texels) % rsm.shape[1])

@@ -1,11 +1,11 @@
 """GLSL VSGL generation: per-texel VPLs and power-weighted cluster moments on the GPU.
 
 Two kernels (``shaders/vpl.glsl``, ``shaders/moments.glsl``) read the RSM textures the raster
-stage left on the GPU — the RSM itself is never read back. Clusters are texel rectangles
-(:func:`core.vsgl.cluster_rectangles`); for ``importance`` the k-d split needs the per-texel
-power, so only that (one float per texel and component) is read back, split on the CPU and the
-rectangles sent back up. The small VSGL table (K × 16 floats) is read back to drop zero-power
-clusters and to report statistics.
+stage left on the GPU. Clusters are texel rectangles (:func:`core.vsgl.cluster_rectangles`); for
+``importance`` the k-d split needs the per-texel power, position and normal (its priority weighs a
+cluster's tilt), so only those are read back, split on the CPU and the rectangles sent back up.
+The small VSGL table (K × 16 floats) is read back to drop zero-power clusters and to report
+statistics.
 """
 from __future__ import annotations
 
@@ -128,8 +128,10 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
         weights = {DIFFUSE: textures.download(vpl["vpl_d"])[:, 3].astype(np.float64),
                    GLOSSY: textures.download(vpl["vpl_s"])[:, 3].astype(np.float64)}
         comps = [c for c in comps if weights[c].sum() > 0]
+        pos = textures.download(rtex["pos"])[:, :3] if comps else None
+        nor = textures.download(rtex["nor"])[:, :3] if comps else None
         rect_sets = [cluster_rectangles(shape, clustering, count=max(1, int(count) // max(1, len(comps))),
-                                        weight=weights[c]) for c in comps]
+                                        weight=weights[c], positions=pos, normals=nor) for c in comps]
     else:
         rect_sets = [cluster_rectangles(shape, clustering, level=level) for _ in comps]
     if not comps:
