@@ -182,7 +182,8 @@ def test_convex_emitter_does_not_shadow_itself(pkg):
 
 
 def test_ratio_parity_numpy_glsl(pkg):
-    """The GLSL ratio and upsampling against the numpy reference on the same maps."""
+    """The GLSL ratio and upsampling against the numpy reference on the same maps, with the
+    paper's diffuse weights and the planar model's (box and spread)."""
     syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
     cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
     shading = importlib.import_module(f"{pkg.__name__}.core.shading")
@@ -192,12 +193,12 @@ def test_ratio_parity_numpy_glsl(pkg):
     rsm, gb, vs, geom = _synthetic(pkg, quads, light, cam)
     maps = _maps(pkg, vs, geom)
     w, h = 40, 24
-    for scale in (1, 2):
-        ref = shading.shade(gb, vs, "pg2015", dtype=np.float64)
-        r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale)
+    for scale, model in ((1, "pg2015"), (2, "pg2015"), (1, "planar"), (2, "planar")):
+        ref = shading.shade(gb, vs, model, dtype=np.float64)
+        r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale, model)
         assert r.min() < 0.5                  # the blocker casts a shadow
         ref_d, ref_g = ref.diffuse * r[:, :1], ref.glossy * r[:, 1:]
-        out = gpu_call(lambda: gshade.shade(gb, vs, model="pg2015", width=w, visibility=(maps, scale)))
+        out = gpu_call(lambda: gshade.shade(gb, vs, model=model, width=w, visibility=(maps, scale)))
         for a, b in ((out.diffuse, ref_d), (out.glossy, ref_g)):
             err = np.abs(np.asarray(a, np.float64) - b)
             # float32 tap directions may fall in the neighbouring texel: a few pixels differ by a tap

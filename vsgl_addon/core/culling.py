@@ -260,7 +260,7 @@ def box_bound(coef, stats, sel, vsgls, rough_cutoff, u, theta_t, d_min):
 
 def box_diffuse_bound(stats, sel, vsgls, d_min):
     """The planar model's diffuse weight of a flat Lambertian cluster's box (core/planar.box_diffuse
-    × 2I(η)/A × its weight, as core/shading._near_diffuse blends it in) at any pixel of the tiles
+    × 2I(η)/A × its weight, as core/shading.near_diffuse blends it in) at any pixel of the tiles
     ``sel``: F/π ≤ min(1, R²/d_min²) with R the box's half-diagonal; 0 where the tile's sphere is
     behind the box's plane or at least NEAR_NONE·R from its mean (no pixel takes the box there)."""
     normal, _, _, half, weight = planar_boxes(vsgls, np.float64)

@@ -299,7 +299,7 @@ def _box_lobe(ndf, x, n, v, al, box, eta):
     return coef * wb, w
 
 
-def _near_diffuse(diff, x, n, mu, box, eta):
+def near_diffuse(diff, x, n, mu, box, eta):
     """The planar model's diffuse weights (C, K): near a flat Lambertian cluster the box's exact
     irradiance (core/planar.box_diffuse × its radiance 2I(η)/A) instead of Eq. 3's ball, by the
     box weight × :func:`planar.near_weight` (a smooth fade over distance, so no pixel switches).
@@ -386,7 +386,7 @@ def _chunk_kernel(model, ndf, x, n, v, alpha, mu, var, floor, axis_s, eta, comp_
         return gl * (1.0 + t * (ratio - 1.0))
     diff = finite_or_zero(diff * inv_var)
     if box is not None:
-        diff = _near_diffuse(diff, x, n, mu, box, eta)
+        diff = near_diffuse(diff, x, n, mu, box, eta)
     return (diff.astype(dt, copy=False), lobe(alpha, fresnel),
             None if coat_alpha is None else lobe(coat_alpha))
 

@@ -36,10 +36,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lobes import reflection_asg
-from .numerics import dot, normalize, onb_duff
+from .numerics import dot, finite_or_zero, normalize, onb_duff
 from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
-                 sg_integral, sg_product)
-from .shading import incident_sg
+                 sg_integral, sg_product, spread_cosine)
+from .shading import DEFAULT_MODEL, incident_sg, near_diffuse, planar_boxes, planar_spread
 from .vsgl import DIFFUSE
 
 #: stored distance of a texel that sees no surface
@@ -287,29 +287,40 @@ def pairwise_visibility(maps, vsgl_idx, x, n):
 
 
 # --- the visibility ratio (Heitz et al. 2018; visibility.md §3.1 step 4–5) ------------------------
-def ratio_weights(x, n, v, alpha, vsgls, floor):
+def ratio_weights(x, n, v, alpha, vsgls, floor, box=None, spread=None):
     """Per pair (C, K) how much VSGL k lights receiver x, diffuse and glossy, up to per-pixel
-    factors (they cancel in the ratio): the diffuse term of Eq. 3 with the cluster's
-    clamped-cosine emission (as ``pg2015`` shades it) and, for the glossy term, the SG product of
-    the reflection lobe as an isotropic SG (sharpness ``2√(λ_xλ_y)`` about its axis) with the
-    SG light (supplement Eq. 1) — the ``sg`` receiver without its BRDF factor, cheap, and only
-    used to weight visibilities. Both × luminance of J (mean of RGB), × 1/σ²."""
+    factors (they cancel in the ratio): the diffuse term as the shading's (core/shading._chunk_kernel)
+    — Eq. 3 with the cluster's clamped-cosine emission (``pg2015``), and with the planar model's
+    ``box``, ``spread`` (core/shading.planar_boxes, planar_spread) its emission cosine smoothed by
+    the texels' spread and a flat cluster's rectangle form factor near it (shading.near_diffuse),
+    so that a cluster lighting a wall's foot weights its visibility there as it lights it — and,
+    for the glossy term, the SG product of the reflection lobe as an isotropic SG (sharpness
+    ``2√(λ_xλ_y)`` about its axis) with the SG light (supplement Eq. 1) — the ``sg`` receiver
+    without its BRDF factor, cheap, and only used to weight visibilities. Both × luminance of J
+    (mean of RGB), × 1/σ²."""
     axis_s = -vsgls.axis
     eta = vsgls.sharpness
     omega, var_t, eta_v, xi, kappa, log_a = incident_sg(x, n, vsgls.mean, vsgls.variance, floor, axis_s, eta)
     diffuse = (vsgls.component == DIFFUSE)[None]
     cos_e = dot(omega, axis_s[None])
     cos_n = np.maximum(dot(n[:, None], omega), 0.0)
-    wd = np.where(diffuse, sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None]) * cos_n,
+    clamped = None
+    if spread is not None:
+        ell = vsgls.mean[None] - x[:, None]
+        clamped = spread_cosine(cos_e, np.minimum(spread[None] / np.sqrt(np.maximum(dot(ell, ell), floor)), 1e6))
+    wd = np.where(diffuse, sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None], clamped) * cos_n,
                   np.exp(log_a) * sg_integral(kappa) * np.maximum(dot(n[:, None], xi), 0.0))
+    wd = finite_or_zero(wd / (np.pi * var_t))
+    if box is not None:
+        wd = near_diffuse(wd, x, n, vsgls.mean, box, eta)
     ratio = lambert_emission_ratio(cos_e, [c[None] for c in lambert_emission_constants(eta)])
     with np.errstate(divide="ignore"):
         log_a = log_a + np.where(diffuse, np.log(np.maximum(ratio, 1e-30)), 0.0)
     (_, _, rz), (lx, ly) = reflection_asg(n, v, alpha)
     _, k2, la2 = sg_product(rz[:, None], (2.0 * np.sqrt(lx * ly))[:, None], xi, kappa)
     wg = np.exp(log_a + la2) * sg_integral(k2) * (dot(n, v) > 0)[:, None]
-    lum = vsgls.intensity.mean(-1)[None] / var_t
-    return np.nan_to_num(wd * lum, nan=0.0, posinf=0.0), np.nan_to_num(wg * lum, nan=0.0, posinf=0.0)
+    lum = vsgls.intensity.mean(-1)[None]
+    return finite_or_zero(wd * lum), finite_or_zero(wg * lum / var_t)
 
 
 def block_representatives(valid, width, height, factor):
@@ -332,12 +343,16 @@ def block_representatives(valid, width, height, factor):
     return rep, bw, bh
 
 
-def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
-    """``R = Σ_k V_k w_k / Σ_k w_k`` per component (:func:`ratio_weights`) at G-buffer
-    ``pixels`` — (len(pixels), 2), 1 where nothing lights the pixel."""
+def visibility_ratio(gbuffer, vsgls, maps, floor, pixels, model=DEFAULT_MODEL):
+    """``R = Σ_k V_k w_k / Σ_k w_k`` per component (:func:`ratio_weights`, its diffuse term that
+    of receiver ``model``) at G-buffer ``pixels`` — (len(pixels), 2), 1 where nothing lights the
+    pixel."""
     out = np.ones((len(pixels), 2))
     if len(vsgls) == 0:
         return out
+    planar = model == "planar"
+    box = planar_boxes(vsgls, np.float64) if planar else None
+    spread = planar_spread(vsgls, np.float64) if planar else None
     chunk = max(1, 32768 // len(vsgls))
     for a in range(0, len(pixels), chunk):
         sel = pixels[a:a + chunk]
@@ -345,7 +360,7 @@ def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
         n = normalize(gbuffer.normal[sel])
         v = normalize(gbuffer.view[sel])
         al = np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0)
-        wd, wg = ratio_weights(x, n, v, al, vsgls, floor)
+        wd, wg = ratio_weights(x, n, v, al, vsgls, floor, box, spread)
         pi, ki = np.nonzero((wd > 0) | (wg > 0))       # only pairs that carry light
         vis = np.zeros(wd.shape)
         if pi.size:
@@ -401,14 +416,14 @@ def upsample_ratio(ratio, rep, bw, bh, factor, position, normal, valid, width, h
     return out
 
 
-def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor):
+def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor, model=DEFAULT_MODEL):
     """The full-resolution visibility ratio (w·h, 2) of a camera G-buffer: per block of
     ``factor²`` pixels at its representative (:func:`block_representatives`,
-    :func:`visibility_ratio`), then :func:`upsample_ratio`. The product's composition is
+    :func:`visibility_ratio` with receiver ``model``'s diffuse weights), then :func:`upsample_ratio`. The product's composition is
     ``L = R_d·L_diffuse + R_g·L_glossy`` over the unshadowed terms (Heitz et al. 2018)."""
     rep, bw, bh = block_representatives(gbuffer.valid, width, height, factor)
     ratio = np.ones((rep.size, 2))
-    ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0])
+    ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0], model)
     return upsample_ratio(ratio, rep, bw, bh, factor, gbuffer.position, gbuffer.normal, gbuffer.valid,
                           width, height)
 

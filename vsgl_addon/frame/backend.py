@@ -80,7 +80,7 @@ class NumPy:
         if vis is not None:
             t0 = time.perf_counter()
             full = cvis.frame_ratio(gbuf, vs, vis[0], shading.variance_floor(vs, np.float64), w, h,
-                                    s.visibility_scale)
+                                    s.visibility_scale, s.model)
             ind.diffuse = (ind.diffuse * full[:, 0:1]).astype(ind.diffuse.dtype)
             ind.glossy = (ind.glossy * full[:, 1:2]).astype(ind.glossy.dtype)
             timings["visibility"] = time.perf_counter() - t0
@@ -176,7 +176,8 @@ class GLSL:
             t1 = time.perf_counter()
             ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],
                                                    s.visibility_scale, eye, should_stop,
-                                                   state=None if state is None else state.setdefault("ratio bands", {}))
+                                                   state=None if state is None else state.setdefault("ratio bands", {}),
+                                                   model=s.model)
             gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, s.visibility_scale, out_d, out_g)
             if state is not None:
                 state["ratio"] = True

@@ -60,7 +60,8 @@ def _shader(model, view_from_eye=True, cull=False):
         info.define("LOCAL_SIZE", str(LOCAL))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
         info.local_group_size(LOCAL, LOCAL)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "fresnel.glsl", "receiver.glsl", "shade.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "fresnel.glsl", "receiver.glsl", "box_diffuse.glsl",
+                                                   "shade.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 
@@ -207,7 +208,7 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
         from . import visibility as gvis
         atlas = gvis.upload_atlas(maps.atlas)
         ratio, bw, bh = gvis.ratio_textures(gtex, w, h, table, k, variance_floor(vsgls), maps, atlas,
-                                            visibility[1], frame_origin=vsgls.origin)
+                                            visibility[1], frame_origin=vsgls.origin, model=model)
         gvis.apply_ratio(gtex, w, h, ratio, bw, bh, visibility[1], out_d, out_g)
     d = textures.download(out_d)[:n, :3]
     g = textures.download(out_g)[:n, :3]

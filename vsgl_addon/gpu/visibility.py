@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import visibility as cvis
-from ..core.shading import Cancelled
+from ..core.planar import FRONT_MIN, NEAR_FULL, NEAR_NONE
+from ..core.shading import DEFAULT_MODEL, Cancelled
 from . import textures
 
 _SHADERS = {}
@@ -112,8 +113,8 @@ def _vis_constants():
             + f"#define VIS_SEARCH_SIGMAS {cvis.SEARCH_SIGMAS!r}\n")
 
 
-def _ratio_shader(factor, view_from_eye):
-    key = ("ratio", int(factor), bool(view_from_eye))
+def _ratio_shader(factor, view_from_eye, planar):
+    key = ("ratio", int(factor), bool(view_from_eye), bool(planar))
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
@@ -131,26 +132,30 @@ def _ratio_shader(factor, view_from_eye):
             info.push_constant("VEC4", "eye_axis")
         info.define("FACTOR", str(int(factor)))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
+        info.define("PLANAR", "1" if planar else "0")
+        for name, value in (("FRONT_MIN", FRONT_MIN), ("NEAR_FULL", NEAR_FULL), ("NEAR_NONE", NEAR_NONE)):
+            info.define(name, repr(float(value)))        # core/planar's constants
         info.local_group_size(8, 8)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl") + "\n" + _vis_constants()
-                            + textures.shader_source("visibility.glsl", "vis_ratio.glsl"))
+        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "box_diffuse.glsl") + "\n"
+                            + _vis_constants() + textures.shader_source("visibility.glsl", "vis_ratio.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 
 
 def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, eye=None, should_stop=None,
-                   frame_origin=(0.0, 0.0, 0.0), state=None):
+                   frame_origin=(0.0, 0.0, 0.0), state=None, model=DEFAULT_MODEL):
     """The visibility ratio per block (``shaders/vis_ratio.glsl``) over a G-buffer on the GPU
     (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = its VSGL table built with
     ``maps``; positions about ``frame_origin``):
     the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh). ``state`` (a
     dict, optional) keeps the texture and the rows done across calls, as shade_textures does, in
-    bands of textures.SLICE_BAND_PAIRS pairs."""
+    bands of textures.SLICE_BAND_PAIRS pairs. ``model``: the receiver model whose diffuse term
+    weights the visibilities (core/visibility.ratio_weights)."""
     import gpu
     f = int(factor)
     bw, bh = -(-width // f), -(-height // f)
     from_eye = "view" not in gtex
-    shader = _ratio_shader(f, from_eye)
+    shader = _ratio_shader(f, from_eye, model == "planar")
     pairs = (1 << 23) if state is None else textures.SLICE_BAND_PAIRS
     state = {} if state is None else state
     if "out" not in state:
