@@ -92,7 +92,11 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                    description="Texels per side of each of a visibility map's six cube "
                                                "faces. All maps share one 16384² atlas: where Shadow Maps "
                                                "of this size do not fit, fewer maps are shared by more VSGLs")
-    shadow_maps: IntProperty(name="Shadow Maps", default=32, min=1, max=1024,
+    # 64 by measurement: at the default count each of a light's VSGLs has its own map; shared maps
+    # (k-means seeded by the most powerful VSGLs) regroup as a light turns — sponza_sun_moving's
+    # per-frame change 0.51 with 32 maps, 0.20 with 64, its mean 0.435 → 0.613 of Cycles
+    # (docs/real_scenes.md)
+    shadow_maps: IntProperty(name="Shadow Maps", default=64, min=1, max=1024,
                              description="Visibility maps at most; more VSGLs share them (nearest "
                                          "centres, power-weighted); each map costs six draws of the scene")
     shadow_scale: EnumProperty(name="Shadow Resolution", description="Image resolution the indirect "

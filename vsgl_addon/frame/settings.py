@@ -25,7 +25,7 @@ class FrameSettings:
     visibility: str = "maps"        # indirect shadows: "maps" (core/visibility.py) or "off"
     visibility_scale: int = 2       # the visibility ratio per block of scale × scale pixels
     visibility_resolution: int = 32  # cube-face side of each visibility map
-    visibility_maps: int = 32       # maps at most; more VSGLs share them (core.visibility.build_maps)
+    visibility_maps: int = 64       # maps at most (one per VSGL at the default count); more VSGLs share them
     chunk_pairs: int = 32768
     budget: tuple | None = None     # Time Budget quality: (ms, M pairs/s); vsgl_count from :func:`budget_vsgl_count`
     direct: bool = False            # the VSGL direct path: lights (RSM depths as shadows), world, emission
