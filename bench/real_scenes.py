@@ -278,8 +278,8 @@ def markdown(results, args, machine):
     lines += ["", "VSGL against the engine's brute force over the same light views (mean ratio):", "",
               "| shot | shadows off | shadows on |", "|---|---|---|"]
     for r in results:
-        lines.append(f"| {r['shot']} | {r.get('vsgl_noshadow_vs_brute_noshadow', float('nan')):.3f} | "
-                     f"{r.get('vsgl_vs_brute', float('nan')):.3f} |")
+        if "vsgl_vs_brute" in r:
+            lines.append(f"| {r['shot']} | {r['vsgl_noshadow_vs_brute_noshadow']:.3f} | {r['vsgl_vs_brute']:.3f} |")
     moving = [r for r in results if r["frames"] > 2]
     if moving:
         lines += ["", "Flicker (moving shot): mean per-frame |ΔV|/V and the jerk J:", "",
