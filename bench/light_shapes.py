@@ -33,8 +33,9 @@ os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_be
 import bpy  # noqa: E402
 
 import material_response as mr  # noqa: E402
+import real_shots  # noqa: E402
 
-ROOM = "/work/shared/scenes/blend_washitsu_room/Room.blend"
+ROOM = real_shots.path("blend_washitsu_room", "Room.blend")
 LUM = np.array([0.2126, 0.7152, 0.0722])
 
 
