@@ -10,7 +10,7 @@ fades into the ball farther out.
 import numpy as np
 import pytest
 
-from vsgl_addon.core import planar, shading, vsgl
+from vsgl_addon.core import planar, sg, shading, vsgl
 from vsgl_addon.core.numerics import normalize
 from vsgl_addon.core.shading import GBuffer
 
@@ -216,3 +216,14 @@ def test_a_cluster_spread_along_its_normal_lights_the_receivers_below_its_mean()
     print(np.c_[truth, ratio])
     assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
     assert np.allclose(f32, out, rtol=1e-4, atol=1e-6 * out.max())
+
+
+@pytest.mark.parametrize("r", [1e-3, 0.1, 0.5, 1.0, 3.0, 30.0])
+def test_the_spread_cosine_keeps_the_clusters_power(r):
+    """Over every direction the smoothed emission cosine carries what the clamped cosine does,
+    2∫₋₁¹ E[clamp(c + rZ, 0, 1)]/N(r) dc = 2∫₋₁¹ max(0, c) dc = 1 (float64 trapezoid quadrature):
+    unnormalised it carried N(r), up to 2 — a sky-lit exterior at 1.375 of Cycles, its brute
+    force at 1.156."""
+    c = np.linspace(-1.0, 1.0, 400001)
+    v = sg.spread_cosine(c, np.full_like(c, r))
+    assert abs(2.0 * np.trapz(v, c) - 1.0) < 1e-4        # G cancels its r² terms: 6e-6 at r = 30

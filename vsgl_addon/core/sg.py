@@ -248,7 +248,12 @@ def spread_cosine(cos_e, spread):
     (the Gaussian's partial expectation), so it is ``g(c) − g(c − 1)``; a smooth clamp that is
     ``max(0, c)`` at r = 0, never above 1, rising with r where c < ½. A cluster folded over an
     edge or spanning floors at two heights lights the receivers below its mean, as its lower
-    texels do, instead of the clamped cosine's 0 there."""
+    texels do, instead of the clamped cosine's 0 there.
+
+    Divided by :func:`spread_norm` so that the cluster emits its power whatever r: the smoothing
+    spreads emission into directions behind the axis, and unnormalised it emitted up to twice the
+    clamped cosine's power (measured: a sky-lit exterior at 1.375 of Cycles against its brute
+    force's 1.156, 1.235 normalised)."""
     c = asf(cos_e)
     r = asf(spread, c.dtype)
     ok = r > SPREAD_MIN                     # below it the smoothing is under 1e-20: the clamp
@@ -257,7 +262,22 @@ def spread_cosine(cos_e, spread):
     def g(t):
         u = np.clip(t / rr, -SPREAD_U_MAX, SPREAD_U_MAX)      # Φ is 0 or 1 and φ 0 beyond it
         return 0.5 * t * erfc(-u * np.sqrt(0.5)) + rr * np.exp(-0.5 * u * u) / np.sqrt(2.0 * np.pi)
-    return np.where(ok, np.clip(g(c) - g(c - 1.0), 0.0, 1.0), np.clip(c, 0.0, 1.0)).astype(c.dtype, copy=False)
+    soft = np.clip(g(c) - g(c - 1.0), 0.0, 1.0) / spread_norm(rr)
+    return np.where(ok, soft, np.clip(c, 0.0, 1.0)).astype(c.dtype, copy=False)
+
+
+def spread_norm(spread):
+    """``N(r) = 2∫₋₁¹ E[clamp(c + rZ, 0, 1)] dc``, the smoothed cosine's power relative to the
+    clamped cosine's (``∫₋₁¹ max(0, c) dc = ½``; dω = 2π dc): 1 at r = 0, → 2 as r → ∞. With
+    ``G(t) = ½(t² + r²)Φ(t/r) + ½ r t φ(t/r)``, the antiderivative of ``g`` of :func:`spread_cosine`,
+    ``N = 2[G(1) − G(−1) − G(0) + G(−2)]``."""
+    r = np.maximum(asf(spread), SPREAD_MIN)
+
+    def big_g(t):
+        u = np.clip(t / r, -SPREAD_U_MAX, SPREAD_U_MAX)
+        return 0.25 * (t * t + r * r) * erfc(-u * np.sqrt(0.5)) \
+            + 0.5 * r * t * np.exp(-0.5 * u * u) / np.sqrt(2.0 * np.pi)
+    return np.maximum(2.0 * (big_g(1.0) - big_g(-1.0) - big_g(0.0) + big_g(-2.0)), 1.0)
 
 
 def spread_cosine_bound(cos_max, spread_max):

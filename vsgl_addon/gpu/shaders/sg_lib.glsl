@@ -273,9 +273,24 @@ float spread_partial(float t, float r)
   return 0.5 * t * erfc_f(-u * 0.7071067811865476) + r * exp(-0.5 * u * u) * 0.3989422804014327;
 }
 
+/* core/sg.spread_norm: N = 2[G(1) - G(-1) - G(0) + G(-2)], G(t) = (t^2 + r^2)/2 Phi(t/r) + r t phi(t/r)/2 */
+float spread_antiderivative(float t, float r)
+{
+  float u = clamp(t / r, -SPREAD_U_MAX, SPREAD_U_MAX);
+  return 0.25 * (t * t + r * r) * erfc_f(-u * 0.7071067811865476) + 0.5 * r * t * exp(-0.5 * u * u) * 0.3989422804014327;
+}
+
+float spread_norm(float r)
+{
+  r = max(r, SPREAD_MIN);
+  return max(2.0 * (spread_antiderivative(1.0, r) - spread_antiderivative(-1.0, r) - spread_antiderivative(0.0, r)
+                    + spread_antiderivative(-2.0, r)), 1.0);
+}
+
 float spread_cosine(float c, float r)
 {
-  return r > SPREAD_MIN ? clamp(spread_partial(c, r) - spread_partial(c - 1.0, r), 0.0, 1.0) : clamp(c, 0.0, 1.0);
+  return r > SPREAD_MIN ? clamp(spread_partial(c, r) - spread_partial(c - 1.0, r), 0.0, 1.0) / spread_norm(r)
+                        : clamp(c, 0.0, 1.0);
 }
 
 /* core/sg.spread_cosine_bound: min(1, c+ + r/sqrt(2 pi)) */
