@@ -244,22 +244,30 @@ def run_shot(shot, args, tmp):
 
 
 def strip(results, images, path):
-    """Per shot a row Cycles | brute force (shadowed) | VSGL | EEVEE at one exposure (Cycles' mean)."""
-    from imaging import save_png, side_by_side, tonemap
-    rows = []
-    for r in results:
-        im = images[r["shot"]]
-        h, w = im["cycles"].shape[:2]
+    """Per shot a row Cycles | brute force (shadowed) | VSGL | EEVEE at one exposure (Cycles' mean),
+    labelled; the moving shot (no brute force) is left out."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from imaging import tonemap
+    shots = [r["shot"] for r in results if "brute" in images[r["shot"]]]
+    columns = (("cycles", "Cycles one bounce"), ("brute", "brute force, ray cast (¼ res.)"),
+               ("vsgl", "VSGL (defaults)"), ("eevee", "EEVEE ray-traced GI"))
+    fig, axes = plt.subplots(len(shots), 4, figsize=(12, 1.9 * len(shots) + 0.4), squeeze=False)
+    for row, shot in zip(axes, shots):
+        im = images[shot]
         exposure = -np.log2(max(float((im["cycles"] @ LUMA).mean()), 1e-12) / 0.18)
-        cells = []
-        for name in ("cycles", "brute", "vsgl", "eevee"):
-            x = im.get(name, np.zeros_like(im["cycles"]))
-            if x.shape[0] != h:
-                x = np.repeat(np.repeat(x, h // x.shape[0], 0), w // x.shape[1], 1)
-            cells.append(tonemap(x, exposure))
-        rows.append(side_by_side(cells))
-        rows.append(np.ones((4, rows[-1].shape[1], 3)))
-    save_png(path, np.concatenate(rows[:-1], 0))
+        for ax, (name, title) in zip(row, columns):
+            ax.imshow(tonemap(im[name], exposure), interpolation="nearest")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if ax is row[0]:
+                ax.set_ylabel(shot, fontsize=9)
+            if shot == shots[0]:
+                ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
 
 
 def markdown(results, args, machine):
