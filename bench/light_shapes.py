@@ -31,24 +31,20 @@ sys.path.insert(0, os.path.join(ROOT, "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="vsgl_bench_user_"))
 
 import bpy  # noqa: E402
+from mathutils import Vector  # noqa: E402
 
 import material_response as mr  # noqa: E402
 import real_shots  # noqa: E402
+from run import cycles_one_bounce  # noqa: E402
 
 ROOM = real_shots.path("blend_washitsu_room", "Room.blend")
 LUM = np.array([0.2126, 0.7152, 0.0722])
 
 
 def washitsu(width, height):
-    """The shot: the .blend as saved, a black world, ``width × height`` at 100 %."""
-    bpy.ops.wm.open_mainfile(filepath=ROOM)
-    scene = bpy.context.scene
-    world = bpy.data.worlds.new("black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
-    r = scene.render
-    r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, 100
-    r.use_border = False
+    """The shot (real_shots.washitsu: the .blend as saved, a black world) at ``width × height``."""
+    scene = real_shots.build("washitsu")
+    scene.render.resolution_x, scene.render.resolution_y = width, height
     for i, vl in enumerate(scene.view_layers):    # one layer, under the name the EXR reader expects
         vl.use = i == 0
     scene.view_layers[0].name = "ViewLayer"
@@ -64,17 +60,9 @@ def cycles_direct(scene, samples, tmp, only=None):
     cache = os.path.join(tempfile.gettempdir(), "vsgl_light_shapes", key + ".npy")
     if os.path.exists(cache):
         return np.load(cache)
-    scene.render.engine = "CYCLES"
-    c = scene.cycles
-    c.device, c.samples, c.seed, c.use_denoising, c.use_adaptive_sampling = "CPU", samples, 1, False, False
-    c.max_bounces = c.diffuse_bounces = c.glossy_bounces = 1
-    c.transmission_bounces = c.volume_bounces = c.transparent_max_bounces = 0
-    c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
-    c.blur_glossy = 0.0
-    c.light_sampling_threshold = 0.0
+    cycles_one_bounce(scene, samples).seed = 1
     vl = scene.view_layers[0]
-    for p in ("diffuse_direct", "diffuse_color", "glossy_direct", "glossy_color"):
-        setattr(vl, f"use_pass_{p}", True)
+    vl.use_pass_diffuse_direct = vl.use_pass_glossy_direct = True
     path = os.path.join(tmp, "cycles.exr")
     mr.render_exr(scene, path)
     img = (mr.layer(path, "Diffuse Direct") * mr.layer(path, "Diffuse Color")
@@ -131,7 +119,7 @@ def split(scene, name, pieces=6):
         piece.matrix_world = obj.matrix_world.copy()
         offset = [0.0, 0.0, 0.0]
         offset[k // 2] = (1 if k % 2 == 0 else -1) * r / 2 ** 0.5
-        piece.location = obj.matrix_world.translation + __import__("mathutils").Vector(offset)
+        piece.location = obj.matrix_world.translation + Vector(offset)
         scene.collection.objects.link(piece)
     obj.hide_render = True
     return scene

@@ -22,7 +22,6 @@ view fitted to the whole scene: ``fit_camera=False``) and after (the default):
 GLSL backend throughout (the product's); the brute force is NumPy's.
 """
 import argparse
-import math
 import os
 import sys
 
@@ -32,33 +31,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
-SPONZA = os.path.join(ROOT, "..", "shared", "scenes", "sponza_dabrovic", "sponza_textured.obj")
 
 
 def sponza_sun(width, height):
-    """The standard shot ``sponza_sun`` (../shared/scenes/README.md)."""
-    import bpy
-    from mathutils import Vector
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    bpy.ops.wm.obj_import(filepath=SPONZA)
-    world = bpy.data.worlds.new("Black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
-    cam = bpy.data.cameras.new("Camera")
-    cam.lens_unit = "FOV"
-    cam.angle = math.radians(77.36)
-    ob = bpy.data.objects.new("Camera", cam)
-    ob.location = (-9.0, 0.0, 2.0)
-    ob.rotation_euler = (Vector((6.0, 0.0, 3.0)) - ob.location).to_track_quat("-Z", "Y").to_euler()
-    scene.collection.objects.link(ob)
-    scene.camera = ob
-    sun = bpy.data.lights.new("Sun", "SUN")
-    sun.energy, sun.angle = 5.0, 0.0
-    so = bpy.data.objects.new("Sun", sun)
-    so.rotation_euler = Vector((0.35, 0.25, -1.0)).to_track_quat("-Z", "Y").to_euler()
-    scene.collection.objects.link(so)
+    """The standard shot ``sponza_sun`` (real_shots), rendered as a still at ``width × height``."""
+    import real_shots
     from vsgl_addon.demo import still_settings
+    scene = real_shots.build("sponza_sun")
     still_settings(scene, width, height)
     return scene
 
@@ -214,8 +193,9 @@ def main():
             w, h = 96, 54
             scene = window_room.build(w, h)
         elif name == "sponza_sun":
-            if not os.path.exists(SPONZA):
-                print(f"\n{name}: skipped, {os.path.dirname(SPONZA)} is absent")
+            import real_shots
+            if not real_shots.available():
+                print(f"\n{name}: skipped, {real_shots.SCENES} is absent")
                 continue
             w, h = 192, 108
             scene = sponza_sun(w, h)

@@ -8,12 +8,11 @@ light views (``indirect = "reference"``, the oracle of the approximation): per V
 image mean over the brute force's, the same ratio over the brute force's brightest 10 % of pixels
 (luminance; pillar feet and walls beside the sunlit floor), relMSE against the brute force
 (core.metrics.relmse) and the shading stage's time (median of ``--frames`` frames after a
-warm-up; ``VSGL_SHARED`` names the shared folder if it is not ../shared). ``--bench`` adds bench/scenes.py's spot-lit scenes at 160 × 90 (relMSE against the
+warm-up; the scene from real_shots, ../shared/scenes). ``--bench`` adds bench/scenes.py's spot-lit scenes at 160 × 90 (relMSE against the
 same brute force, shadows off), the no-regression check. Prints a table; run it on two
 revisions (a ``git worktree`` of each; ``--cache`` shares their brute force) to compare them.
 """
 import argparse
-import math
 import os
 import sys
 
@@ -24,40 +23,21 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
 import bpy  # noqa: E402
-from mathutils import Vector  # noqa: E402
+
+import real_shots  # noqa: E402
 
 from run import frame_runner  # noqa: E402
 from vsgl_addon.core.metrics import relmse  # noqa: E402
 from vsgl_addon.frame import FrameSettings  # noqa: E402
 from vsgl_addon.scene.export import export_scene  # noqa: E402
 
-SPONZA = os.path.join(os.environ.get("VSGL_SHARED", os.path.join(ROOT, "..", "shared")), "scenes",
-                      "sponza_dabrovic", "sponza_textured.obj")
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def sponza_sun(width=192, height=108):
-    """The ``sponza_sun`` shot in a fresh empty file; returns its scene."""
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    bpy.ops.wm.obj_import(filepath=os.path.abspath(SPONZA))
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    cam.data.lens_unit = "FOV"
-    cam.data.angle = math.radians(77.36)
-    cam.location = (-9.0, 0.0, 2.0)
-    cam.rotation_euler = (Vector((6.0, 0.0, 3.0)) - cam.location).to_track_quat("-Z", "Y").to_euler()
-    scene.collection.objects.link(cam)
-    scene.camera = cam
-    sun = bpy.data.lights.new("Sun", "SUN")
-    sun.energy, sun.angle = 5.0, 0.0
-    ob = bpy.data.objects.new("Sun", sun)
-    ob.rotation_euler = Vector((0.35, 0.25, -1.0)).to_track_quat("-Z", "Y").to_euler()
-    scene.collection.objects.link(ob)
-    world = bpy.data.worlds.new("Black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
+    """The ``sponza_sun`` shot (real_shots) at ``width × height``; returns its scene."""
+    scene = real_shots.build("sponza_sun")
     scene.render.resolution_x, scene.render.resolution_y = width, height
-    scene.render.resolution_percentage = 100
     return scene
 
 
@@ -102,10 +82,10 @@ def main():
                     "VSGL code: two revisions can share them)")
     args = ap.parse_args([a for a in sys.argv[sys.argv.index("--") + 1:]] if "--" in sys.argv else sys.argv[1:])
     cases = []
-    if os.path.exists(SPONZA):
+    if real_shots.available():
         cases.append(("sponza_sun", sponza_sun, args.counts))
     else:
-        print(f"skipping sponza_sun: {os.path.dirname(SPONZA)} not found")
+        print(f"skipping sponza_sun: {real_shots.SCENES} not found")
     if args.bench:
         import scenes
 

@@ -99,25 +99,29 @@ def cached(key, make):
     return out
 
 
-def cycles_images(shot, samples, frame, tmp):
-    """Cycles one bounce: indirect, direct (both from the colour × light passes), seconds."""
-    import real_shots
+def cycles_render(scene, samples, exr):
+    """(indirect, direct, seconds) of ``scene`` in Cycles one bounce (run.cycles_one_bounce, seed 1),
+    each ``DiffX·DiffCol + GlossX·GlossCol`` of its passes, rendered to ``exr``."""
     from run import cycles_one_bounce
+    cycles_one_bounce(scene, samples).seed = 1
+    vl = scene.view_layers[0]
+    vl.use_pass_diffuse_direct = vl.use_pass_glossy_direct = True
+    secs = render(scene, exr)
+    p = {n: read_pass(exr, n) for n in ("Diffuse Indirect", "Diffuse Color", "Glossy Indirect",
+                                       "Glossy Color", "Diffuse Direct", "Glossy Direct")}
+    return (p["Diffuse Indirect"] * p["Diffuse Color"] + p["Glossy Indirect"] * p["Glossy Color"],
+            p["Diffuse Direct"] * p["Diffuse Color"] + p["Glossy Direct"] * p["Glossy Color"], secs)
+
+
+def cycles_images(shot, samples, frame, tmp):
+    """Cycles one bounce (:func:`cycles_render`) of a shot's frame: indirect, direct, seconds."""
+    import real_shots
 
     def make():
         scene = real_shots.build(shot)
         scene.frame_set(frame)
-        cycles_one_bounce(scene, samples)
-        vl = scene.view_layers[0]
-        vl.use_pass_diffuse_direct = vl.use_pass_glossy_direct = True
-        scene.cycles.seed = 1
-        exr = os.path.join(tmp, "cycles.exr")
-        secs = render(scene, exr)
-        p = {n: read_pass(exr, n) for n in ("Diffuse Indirect", "Diffuse Color", "Glossy Indirect",
-                                           "Glossy Color", "Diffuse Direct", "Glossy Direct")}
-        return {"indirect": p["Diffuse Indirect"] * p["Diffuse Color"] + p["Glossy Indirect"] * p["Glossy Color"],
-                "direct": p["Diffuse Direct"] * p["Diffuse Color"] + p["Glossy Direct"] * p["Glossy Color"],
-                "seconds": np.float64(secs), "samples": np.int64(samples)}
+        indirect, direct, secs = cycles_render(scene, samples, os.path.join(tmp, "cycles.exr"))
+        return {"indirect": indirect, "direct": direct, "seconds": np.float64(secs), "samples": np.int64(samples)}
     return cached(cache_key(shot, "cycles", frame, samples), make)
 
 

@@ -86,15 +86,20 @@ def _glossy(name, base, roughness, metallic=0.0, level=1.0):
     return m
 
 
+def black_world(scene):
+    """A world of strength 0: only the scene's lights light it."""
+    world = bpy.data.worlds.new("Black")
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.world = world
+
+
 def build(name, width, height, wall=0.1):
     """Create scene ``name`` at ``width × height`` and return it (the benchmark drives the
     pipeline directly, so the extension need not be installed); ``wall``: the middle wall's
     thickness of ``two_rooms`` and ``doorway``."""
     scene = bpy.data.scenes.new(f"bench {name}")
     col = scene.collection
-    world = bpy.data.worlds.new("Black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
+    black_world(scene)
     if name in ("open_room", "occluded"):
         _plane("Floor", 6.0, (0, 0, 0), (0, 0, 0), _glossy("Floor", (0.3, 0.3, 0.32), 0.15), col)
         _plane("Red Wall", 6.0, (3.0, 0, 3.0), (0, -math.pi / 2, 0), _material("Red", (0.8, 0.12, 0.08), roughness=0.9), col)

@@ -9,7 +9,7 @@ import math
 
 import bpy
 
-from scenes import _aim, _camera, _slab
+from scenes import _aim, _camera, _slab, black_world
 from vsgl_addon.demo import _material, _plane, still_settings
 
 HALF, HEIGHT, WALL = 2.0, 3.0, 0.1
@@ -39,9 +39,7 @@ def build(width, height):
     """The scene at ``width × height`` (returned; the benchmark and tests drive the pipeline)."""
     scene = bpy.data.scenes.new("bench window room")
     col = scene.collection
-    world = bpy.data.worlds.new("Black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
+    black_world(scene)
     white = _material("White", (0.8, 0.8, 0.8), roughness=0.9)
     _plane("Ground", 60.0, (0, 0, 0), (0, 0, 0), _material("Ground", (0.45, 0.4, 0.3), roughness=1.0), col)
     h, t = HALF, WALL

@@ -9,7 +9,7 @@ bpy = pytest.importorskip("bpy")
 
 from test_direct_light import cycles_direct, vsgl_direct  # noqa: E402
 from test_engine import rgb  # noqa: E402
-from test_light_units import add_camera, plane, principled  # noqa: E402
+from test_light_units import add_camera, black_scene, plane, principled  # noqa: E402
 
 W, H = 48, 32
 
@@ -29,13 +29,7 @@ def light_over_floor(kind="POINT", height=1.0, radius=0.0, soft=False, energy=20
     down, 120°), an orthographic camera looking straight down at it from 5 m, a black world;
     ``wall`` = x of a wall (a plane facing −X, 4 m; ``wall_faces`` +X: towards the room beyond it)
     beside the light. Returns (scene, light data)."""
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.data.scenes.new("shapes")
-    scene.render.resolution_x, scene.render.resolution_y = W, H
-    scene.render.resolution_percentage = 100
-    world = bpy.data.worlds.new("black")
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.world = world
+    scene = black_scene("shapes", W, H)
     plane("Floor", 4.0, (0, 0, 0), (0, 0, 0), principled("white", (0.8, 0.8, 0.8)), scene)
     if wall is not None:
         plane("Wall", 4.0, (wall, 0, 2.0), (0, math.radians(90 * wall_faces), 0),

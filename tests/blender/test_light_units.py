@@ -43,14 +43,20 @@ def plane(name, size, location, rotation, mat, scene):
     scene.collection.objects.link(obj)
 
 
-def unoccluded_scene():
+def black_scene(name, width=W, height=H):
+    """A new empty scene ``width × height`` under a black world, in a fresh empty file."""
     bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.data.scenes.new("units")
-    scene.render.resolution_x, scene.render.resolution_y = W, H
+    scene = bpy.data.scenes.new(name)
+    scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     world = bpy.data.worlds.new("black")
     world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
     scene.world = world
+    return scene
+
+
+def unoccluded_scene():
+    scene = black_scene("units")
     plane("Floor", 4.0, (0, 0, 0), (0, 0, 0), principled("white", (0.8, 0.8, 0.8)), scene)
     plane("Wall", 4.0, (2.0, 0, 2.0), (0, math.radians(-90), 0), principled("red", (0.8, 0.2, 0.1)), scene)
     light = bpy.data.lights.new("Spot", "SPOT")

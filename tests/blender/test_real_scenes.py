@@ -12,8 +12,7 @@ bpy = pytest.importorskip("bpy")
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 import real_shots  # noqa: E402
-from real_scenes import LUMA, read_pass, render  # noqa: E402
-from run import cycles_one_bounce  # noqa: E402
+from real_scenes import LUMA, cycles_render, read_pass, render  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not real_shots.available(), reason=f"no scenes at {real_shots.SCENES}")
 
@@ -26,16 +25,7 @@ def shot(name, percentage=25):
 
 def cycles(scene, tmp_path, samples):
     """Cycles one bounce: (indirect, direct), each DiffX·DiffCol + GlossX·GlossCol."""
-    cycles_one_bounce(scene, samples)
-    scene.cycles.seed = 1
-    vl = scene.view_layers[0]
-    vl.use_pass_diffuse_direct = vl.use_pass_glossy_direct = True
-    exr = str(tmp_path / "cycles.exr")
-    render(scene, exr)
-    p = {n: read_pass(exr, n) for n in ("Diffuse Indirect", "Diffuse Color", "Glossy Indirect", "Glossy Color",
-                                       "Diffuse Direct", "Glossy Direct")}
-    return (p["Diffuse Indirect"] * p["Diffuse Color"] + p["Glossy Indirect"] * p["Glossy Color"],
-            p["Diffuse Direct"] * p["Diffuse Color"] + p["Glossy Direct"] * p["Glossy Color"])
+    return cycles_render(scene, samples, str(tmp_path / "cycles.exr"))[:2]
 
 
 def vsgl(scene, tmp_path, name="VSGL Indirect", **settings):
