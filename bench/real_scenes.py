@@ -72,15 +72,26 @@ def render(scene, path):
     return time.perf_counter() - t
 
 
+def file_digest(path, _seen={}):
+    """SHA-1 of a scene file's bytes (once per run): a copy of ../shared/scenes with new
+    modification times keeps its references, an edited file does not."""
+    if path not in _seen:
+        h = hashlib.sha1()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        _seen[path] = h.hexdigest()
+    return _seen[path]
+
+
 def cache_key(shot, what, frame, samples):
-    """The cache file of a reference: the shot, its scene file (size, time), Blender's version and
-    the settings are hashed; frame and samples stay readable so that :func:`cached` can serve a
-    request from a reference of at least as many samples."""
+    """The cache file of a reference: the shot, its scene file (name and content), Blender's
+    version and the settings are hashed; frame and samples stay readable so that :func:`cached`
+    can serve a request from a reference of at least as many samples."""
     import bpy
     import real_shots
     f = real_shots.path(*real_shots.SHOTS[shot][0])
-    st = os.stat(f)
-    blob = json.dumps({"shot": shot, "what": what, "file": [os.path.basename(f), st.st_size, int(st.st_mtime)],
+    blob = json.dumps({"shot": shot, "what": what, "file": [os.path.basename(f), file_digest(f)],
                        "blender": bpy.app.version_string, "version": CACHE_VERSION}, sort_keys=True)
     return os.path.join(CACHE, f"{shot}_{what}_{hashlib.sha1(blob.encode()).hexdigest()[:12]}_f{frame}_s{samples}.npz")
 
