@@ -367,3 +367,28 @@ def test_gpu_culling_with_more_vsgls_than_a_table_row(vsgl_pkg):
     assert tc.kept_fraction < 0.95 and tc.error_bound.max() <= 0.05 * tc.reference * 1.001
     err = np.abs(cut - full).max(-1)
     assert 0 < err.max() and np.all(err <= tc.error_bound[want.tile_of_pixel()] * 1.001 + 1e-6 * np.abs(full).max())
+
+
+def test_generation_parity_with_clusters_cut_along_their_normal(vsgl_pkg):
+    """A court and its roof 15 m above it in one sun RSM, 1e4 from the origin: the importance
+    clusters over the court's edge are cut along their normal (core/vsgl.importance_partition), so
+    clusters share rectangles and the GLSL reduction counts the texels of its label only — the
+    same VSGLs as numpy's, none centred between the layers."""
+    core = core_of(vsgl_pkg)
+    from bl_ext.user_default.vsgl.vsgl_addon.gpu import generate as ggen
+    h = w = 32
+    y, x = (v.astype(float) for v in np.divmod(np.arange(h * w), w))
+    inside = (np.abs(x - 15.5) < 7) & (np.abs(y - 15.5) < 7)
+    pos = np.stack([0.5 * x + 1e4, 0.5 * y, np.where(inside, -7.0, 8.0) - 1e4], -1)
+    up = np.broadcast_to([0.0, 0.0, 1.0], pos.shape)
+    flux = np.ones((h * w, 3)) * (1.0 + 0.5 * np.sin(x))[:, None]
+    rsm = core.vsgl.RSM(pos, up, np.full((h * w, 3), 0.5), np.zeros((h * w, 3)), 0.5, flux, up, (h, w))
+    ref = core.vsgl.generate(rsm, "importance", count=24)
+    g = in_gpu(vsgl_pkg, lambda: ggen.generate(rsm, "importance", count=24))
+    assert len(g) == len(ref) == 24
+    z = ref.origin[2] + ref.mean[:, 2] + 1e4
+    assert np.all(np.isclose(z, -7.0, atol=1e-6) | np.isclose(z, 8.0, atol=1e-6)), z
+    assert np.abs((g.origin + g.mean) - (ref.origin + ref.mean)).max() <= 1e-6 * 1e4
+    assert rel_errors(g.power, ref.power)[1] <= 1e-5
+    assert (g.texels == ref.texels).all()
+    assert np.abs(g.covariance - ref.covariance).max() <= 1e-5 * 16 ** 2

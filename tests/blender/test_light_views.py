@@ -77,7 +77,7 @@ def test_sun_texels_land_on_the_window_patch_and_keep_the_beam(room):
     assert abs(out[True][1]) < 0.01 and abs(out[False][1]) < 0.01
 
 
-@pytest.mark.xfail(strict=True, reason="with the tilt-first clustering (core/vsgl.importance_rectangles) the "
+@pytest.mark.xfail(strict=True, reason="with the tilt-first clustering (core/vsgl.importance_partition) the "
                    "fitted view's finer clusters overshoot: 1.94 of the brute force (0.93 before it); "
                    "why Fit Sun to Camera is off by default")
 def test_unshadowed_vsgl_mean_nears_the_whole_scene_brute_force(room):

@@ -71,11 +71,13 @@ def test_cornell_bounce_matches_cycles(vsgl_module, tmp_path, name):
 def test_sponza_court_bounce_near_its_clusters(vsgl_module, tmp_path):
     """Sponza's sunlit court, indirect shadows off: its metres-wide clusters light the pillar feet
     and walls beside them by their rectangle's form factor (flat ones) and by the clamped
-    cosine's expectation over their spread along the axis (stepped ones). Unshadowed, VSGL sits
-    below the engine's brute force (1.25× Cycles' shadowed mean at 192×108); the default 64
-    VSGLs gave 0.47 of Cycles before, 0.76 after (docs/real_scenes.md)."""
+    cosine's expectation over their spread along the axis (stepped ones), and no cluster straddles
+    the roof and the court floor 15 m below it (core/vsgl.importance_partition's layer cut).
+    Unshadowed, VSGL sits at or below the engine's brute force (1.25× Cycles' shadowed mean at
+    192×108). Measured at 48×27: 0.47 before the near-field terms, 0.79 (correlation 0.39) before
+    the layer cut, 1.09 (0.75) after (docs/real_scenes.md)."""
     scene = shot("sponza_sun")
     ref, _ = cycles(scene, tmp_path, 256)
     ratio, corr = compare(vsgl(scene, tmp_path, indirect_shadows=False), ref)
     print(f"sponza_sun, shadows off: VSGL / Cycles {ratio:.3f}, correlation {corr:.3f}")
-    assert ratio > 0.65
+    assert 0.95 < ratio < 1.3 and corr > 0.65

@@ -92,7 +92,8 @@ def test_importance_partition_covers_every_texel_once():
     want = [next(i for i, (y0, y1, x0, x1) in enumerate(rects) if y0 <= yy < y1 and x0 <= xx < x1)
             for yy, xx in zip(y, x)]
     assert np.array_equal(labels, want)
-    assert np.array_equal(vsgl.cluster_rectangles(shape, "importance", count=count, weight=wts.reshape(-1)), rects)
+    rects_p, labels_p = vsgl.cluster_partition(shape, "importance", count=count, weight=wts.reshape(-1))
+    assert np.array_equal(rects_p, rects) and np.array_equal(labels_p, labels)
 
 
 def _flat_and_folded(shape=(8, 16)):
@@ -108,13 +109,40 @@ def _flat_and_folded(shape=(8, 16)):
 
 def test_importance_splits_a_folded_cluster_before_a_more_powerful_flat_one():
     """A cluster folded over an edge is split before a flat one of 10 % more power (its one centre
-    and plane are a poor near-field stand-in), at the fold; by power alone the flat one goes first."""
+    and plane are a poor near-field stand-in), at the fold; by power alone the flat one goes first.
+    The fold is continuous in depth, so it is cut at its power median, not between layers."""
     wts, pos, nor = _flat_and_folded()
     assert vsgl.importance_rectangles((8, 16), wts, 3) == [(0, 4, 0, 8), (0, 8, 8, 16), (4, 8, 0, 8)]
-    rects = vsgl.importance_rectangles((8, 16), wts, 3, pos, nor)
+    rects, labels = vsgl.importance_partition((8, 16), wts, 3, pos, nor)
     assert rects == [(0, 8, 0, 8), (0, 4, 8, 16), (4, 8, 8, 16)]   # flat, floor | wall
-    assert np.array_equal(vsgl.importance_labels((8, 16), wts, 3, pos, nor),
-                          vsgl.rectangle_labels((8, 16), rects))
+    assert np.array_equal(labels, vsgl.rectangle_labels((8, 16), rects))
+
+
+def _court(shape=(16, 16)):
+    """A court seen from a sun overhead: the floor (z = −7) in a window of rows and columns 5–10,
+    the roof around it at z = 8, normals up, every texel of power 1; the two layers are 15 m
+    apart, so any rectangle over the window's edge straddles them."""
+    h, w = shape
+    y, x = (v.astype(float) for v in np.divmod(np.arange(h * w), w))
+    inside = (y >= 5) & (y < 11) & (x >= 5) & (x < 11)
+    pos = np.stack([0.5 * x, 0.5 * y, np.where(inside, -7.0, 8.0)], -1)
+    return np.ones(h * w), pos, np.broadcast_to([0.0, 0.0, 1.0], pos.shape), inside
+
+
+def test_importance_cuts_a_cluster_straddling_a_depth_jump_along_its_normal():
+    """The one cluster over a court and its roof is tilted (spread 15 m along its normal): its
+    first cut is along the normal, so the floor and the roof become two clusters sharing the
+    map's rectangle — the halves by power alone would each hold both layers and centre in the air."""
+    wts, pos, nor, inside = _court()
+    rects, labels = vsgl.importance_partition((16, 16), wts, 2, pos, nor)
+    assert rects == [(0, 16, 0, 16), (0, 16, 0, 16)]
+    assert np.array_equal(labels == labels[inside][0], inside)
+    by_power = vsgl.importance_labels((16, 16), wts, 2)
+    assert all(len(set(inside[by_power == c])) == 2 for c in (0, 1))      # both halves straddle
+    vs = vsgl.generate(vsgl.RSM(pos, nor, np.full((256, 3), 0.5), np.zeros((256, 3)), 0.5, np.ones((256, 3)),
+                                np.broadcast_to([0.0, 0.0, 1.0], (256, 3)), (16, 16)),
+                       "importance", count=2)
+    assert sorted(np.round(vs.origin[2] + vs.mean[:, 2], 6)) == [-7.0, 8.0]
 
 
 def test_importance_on_a_flat_map_is_the_power_split():
@@ -128,8 +156,8 @@ def test_importance_on_a_flat_map_is_the_power_split():
     pos = (np.stack([x, y, np.zeros_like(x)], -1) * 0.01) @ frame.T + 1e4
     nor = np.broadcast_to(frame[:, 2], pos.shape)
     want = vsgl.importance_rectangles(shape, wts, 50)
-    assert vsgl.importance_rectangles(shape, wts, 50, pos, nor) == want
-    assert vsgl.importance_rectangles(shape, wts, 50, pos.astype(np.float32), nor.astype(np.float32)) == want
+    assert vsgl.importance_partition(shape, wts, 50, pos, nor)[0] == want
+    assert vsgl.importance_partition(shape, wts, 50, pos.astype(np.float32), nor.astype(np.float32))[0] == want
 
 
 def test_two_vsgl_moments_against_direct_sums():

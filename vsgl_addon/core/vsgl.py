@@ -9,18 +9,22 @@ by ``P^s = ρ_s Φ_in``. A VSGL summarises one cluster of one component by power
 
 The variance uses a second pass about μ (exact, no ``E|y|² − |μ|²`` cancellation, H7/H8).
 
-Clusterings (all exact partitions of the texels, so power is conserved):
+Clusterings (all exact partitions of the texels, so power is conserved; each cluster is a texel
+rectangle, or for ``importance`` the texels of a rectangle carrying its label):
 ``two``         one diffuse + one glossy VSGL over the whole RSM (the author's two-VSGL variant);
 ``tiles``       uniform 2^L × 2^L tiles = mip level L: 2·(N/2^L)² VSGLs;
 ``texels``      one VSGL per texel and component (level 0; the VPL limit);
 ``importance``  power-balanced k-d clusters — each split cuts the most powerful cluster across
                 its longer side at its power median, so every cluster carries ≈ the same share
                 of the PDF, the MFIS criterion (Tokuyoshi 2016) without FIS's overlaps and gaps;
-                deterministic (no random numbers, no flicker on a static frame).
+                tilted clusters first, and one straddling a jump in depth between its layers
+                (:func:`importance_partition`); deterministic (no random numbers, no flicker on a
+                static frame).
 """
 from __future__ import annotations
 
 import heapq
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -225,58 +229,127 @@ COHERENCE_WEIGHT = 8.0
 FLAT_TILT = 0.02
 
 
-class _RectangleMoments:
-    """Power-weighted position and normal moments of any texel rectangle in O(1), from summed-area
-    tables of w, w·y, w·yyᵀ and w·n (y relative to the map's weighted mean, float64)."""
-
-    def __init__(self, grid, positions, normals):
-        h, w = grid.shape
-        on = (grid > 0).reshape(-1)
-        wt = grid.reshape(-1)
-        y = np.where(on[:, None], np.asarray(positions, np.float64), 0.0)
-        y = np.where(on[:, None], y - (wt[:, None] * y).sum(0) / max(wt.sum(), 1e-300), 0.0)
-        nr = np.where(on[:, None], np.asarray(normals, np.float64), 0.0)
-        i, j = np.array(COVARIANCE_PAIRS).T
-        cols = np.empty((h * w, 13))
-        cols[:, 0] = wt
-        cols[:, 1:4] = wt[:, None] * y
-        cols[:, 4:10] = wt[:, None] * y[:, i] * y[:, j]
-        cols[:, 10:13] = wt[:, None] * nr
-        self.table = np.zeros((h + 1, w + 1, 13))
-        np.cumsum(cols.reshape(h, w, 13), axis=0, out=self.table[1:, 1:])
-        np.cumsum(self.table[1:, 1:], axis=1, out=self.table[1:, 1:])
-
-    def tilt(self, rect):
-        """``t = s/√(tr Σ)`` with ``s = √(n̄ᵀΣn̄)`` the positions' deviation along the mean normal
-        n̄ (planar.axial_deviation): 0 for a flat cluster, → 1 for one spread only along n̄ (a fold
-        over an edge, floors at two heights); bounded and continuous in the texels' moments."""
-        y0, y1, x0, x1 = rect
-        t = self.table
-        m = t[y1, x1] - t[y0, x1] - t[y1, x0] + t[y0, x0]
-        if m[0] <= 0:
-            return 0.0
-        mu = m[1:4] / m[0]
-        cov = np.empty((3, 3))
-        for (i, j), v in zip(COVARIANCE_PAIRS, m[4:10] / m[0]):
-            cov[i, j] = cov[j, i] = v - mu[i] * mu[j]
-        n = m[10:13]
-        nl, tr = float(np.linalg.norm(n)), float(np.trace(cov))
-        if nl <= 0 or tr <= 0:
-            return 0.0
-        n = n / nl
-        return float(np.sqrt(min(max(n @ cov @ n, 0.0), tr) / tr))
+def _moment_columns(weight, positions, normals):
+    """Per-texel power-weighted moments ``(w, w·y, w·yyᵀ, w·n)`` as (T, 13) float64 columns, y
+    relative to the map's weighted mean (H8): any texel set's moments are a sum of rows."""
+    on = weight > 0
+    y = np.where(on[:, None], np.asarray(positions, np.float64), 0.0)
+    y = np.where(on[:, None], y - (weight[:, None] * y).sum(0) / max(weight.sum(), 1e-300), 0.0)
+    nr = np.where(on[:, None], np.asarray(normals, np.float64), 0.0)
+    i, j = np.array(COVARIANCE_PAIRS).T
+    cols = np.empty((weight.size, 13))
+    cols[:, 0] = weight
+    cols[:, 1:4] = weight[:, None] * y
+    cols[:, 4:10] = weight[:, None] * y[:, i] * y[:, j]
+    cols[:, 10:13] = weight[:, None] * nr
+    return cols, y
 
 
-def importance_rectangles(shape, weight, count, positions=None, normals=None):
-    """Power-balanced k-d partition of the RSM into at most ``count`` rectangles (MFIS criterion).
+def _frame_of(m):
+    """``(Σ as 3×3 nested lists, n̄)`` of one texel set's moments ``m`` (13,), in plain floats: the
+    k-d split evaluates it per cluster, where numpy's per-call cost on 13 numbers dominates."""
+    w, y1, y2, y3, c11, c22, c33, c12, c13, c23, n1, n2, n3 = (float(v) for v in m)
+    if w <= 0:
+        return None, (0.0, 0.0, 0.0)
+    mu = (y1 / w, y2 / w, y3 / w)
+    s = ((c11 / w - mu[0] * mu[0], c12 / w - mu[0] * mu[1], c13 / w - mu[0] * mu[2]),
+         (0.0, c22 / w - mu[1] * mu[1], c23 / w - mu[1] * mu[2]),
+         (0.0, 0.0, c33 / w - mu[2] * mu[2]))
+    cov = ((s[0][0], s[0][1], s[0][2]), (s[0][1], s[1][1], s[1][2]), (s[0][2], s[1][2], s[2][2]))
+    nl = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
+    n = (n1 / nl, n2 / nl, n3 / nl) if nl > 0 else (0.0, 0.0, 0.0)
+    return cov, n
 
-    Greedy and deterministic: repeatedly split the cluster of largest priority (ties: lowest id)
-    across its longer side at the texel row/column where its cumulative power reaches one half.
-    The priority is the cluster's power P, times ``1 + β max(t − t₀, 0)`` when the texels'
-    ``positions`` and ``normals`` are given (:data:`COHERENCE_WEIGHT`, :data:`FLAT_TILT`,
-    :meth:`_RectangleMoments.tilt`): a cluster that is not flat is a poor near-field stand-in for
-    its texels (one centre, one plane), so it is split first. Zero-power clusters are never split.
-    Returns (y0, y1, x0, x1) rectangles indexed by cluster id.
+
+def cluster_tilt(m):
+    """``t = s/√(tr Σ)`` of a texel set's moments ``m`` (13,), with ``s = √(n̄ᵀΣn̄)`` the positions'
+    deviation along the mean normal n̄ (planar.axial_deviation): 0 for a flat cluster, → 1 for one
+    spread only along n̄ (a fold over an edge, floors at two heights); bounded and continuous."""
+    cov, n = _frame_of(m)
+    if cov is None or n == (0.0, 0.0, 0.0):
+        return 0.0
+    tr = cov[0][0] + cov[1][1] + cov[2][2]
+    if tr <= 0:
+        return 0.0
+    q = sum(n[i] * cov[i][j] * n[j] for i in range(3) for j in range(3))
+    return math.sqrt(min(max(q, 0.0), tr) / tr)
+
+
+def texel_footprints(positions, weight, shape):
+    """Per texel the distance to its nearest powered neighbour along the RSM's rows and columns
+    (inf where none): the sampling step of the surface it lies on, against which a jump in depth
+    is told from a steep but continuous surface."""
+    h, w = shape
+    y = np.asarray(positions, np.float64).reshape(h, w, 3)
+    on = (np.asarray(weight) > 0).reshape(h, w)
+    out = np.full((h, w), np.inf)
+    for axis in (0, 1):
+        d = np.linalg.norm(np.diff(y, axis=axis), axis=-1)
+        both = np.logical_and(np.delete(on, -1, axis), np.delete(on, 0, axis))
+        d = np.where(both, d, np.inf)
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        out[tuple(lo)] = np.minimum(out[tuple(lo)], d)
+        out[tuple(hi)] = np.minimum(out[tuple(hi)], d)
+    return out.reshape(-1)
+
+
+def _layer_cut(depth, weight, footprint):
+    """Where a tilted cluster straddles a jump in depth, the cut between its two layers: the
+    midpoint of the widest gap between its texels' depths along its mean normal, where that gap is
+    at least :data:`LAYER_GAP` of their whole range and :data:`JUMP_STEPS` of its texels' median
+    sampling step ``footprint`` (:func:`texel_footprints`; a continuous surface, however steep,
+    changes depth by at most a step between neighbours) and leaves each side at least
+    :data:`MIN_SPLIT_FRACTION` of the power; else None. A roof and the court floor 15 m below it
+    fall in one RSM rectangle along the court's edge, and their one centre floats between them,
+    lighting neither the court's walls nor its floor (vsgl-math.md §2.6: one Gaussian per
+    cluster). A gap is a property of the geometry, not of the cluster's power split, so a small
+    move of the light keeps it and the cut moves with the texels. Gaps are compared rounded
+    (:data:`TIE_DIGITS`), the lowest first, so near-ties break alike on both backends."""
+    order = np.argsort(depth, kind="stable")
+    ds = depth[order]
+    if ds.size < 2:
+        return None
+    span = float(ds[-1] - ds[0])
+    step = float(np.median(footprint))
+    if span <= 0 or not np.isfinite(step):
+        return None
+    gaps = np.round(np.diff(ds) / span, TIE_DIGITS - 1)
+    i = int(np.argmax(gaps))
+    if gaps[i] < LAYER_GAP or ds[i + 1] - ds[i] < JUMP_STEPS * step:
+        return None
+    f = float(weight[order][:i + 1].sum() / max(weight.sum(), 1e-300))
+    if not MIN_SPLIT_FRACTION <= f <= 1.0 - MIN_SPLIT_FRACTION:
+        return None
+    return 0.5 * float(ds[i] + ds[i + 1])
+
+
+#: least gap between two depth layers of a tilted cluster, as a fraction of its depth range,
+#: that :func:`_layer_cut` separates (0.1, 0.25, 0.5 measured on sponza_sun: 0.25 best)
+LAYER_GAP = 0.25
+#: least gap, in sampling steps of the cluster's surfaces, that is a jump in depth
+JUMP_STEPS = 4.0
+#: least power share of either side of a layer cut (:func:`_layer_cut`)
+MIN_SPLIT_FRACTION = 0.05
+
+
+def importance_partition(shape, weight, count, positions=None, normals=None):
+    """Power-balanced k-d partition of the RSM's texels into at most ``count`` clusters (MFIS).
+
+    Greedy and deterministic: repeatedly split the cluster of largest priority (ties: lowest id).
+    A flat cluster is cut across its rectangle's longer side at the texel row/column where its
+    cumulative power reaches one half. The priority is the cluster's power P, times
+    ``1 + β max(t − t₀, 0)`` when the texels' ``positions`` and ``normals`` are given
+    (:data:`COHERENCE_WEIGHT`, :data:`FLAT_TILT`, :func:`cluster_tilt`): a cluster that is not
+    flat is a poor near-field stand-in for its texels (one centre, one plane), so it is split
+    first — and where it is tilted by a jump in depth, it is cut between its two layers along
+    its normal (:func:`_layer_cut`): its two halves then share its rectangle, each holding the
+    texels on its side of the cut. Zero-power clusters are never split.
+
+    Returns ``(rects, labels)``: per cluster id a (y0, y1, x0, x1) rectangle holding all its
+    texels, and the cluster id of every texel (row-major). Without ``positions`` the clusters are
+    exactly the rectangles.
 
     Ties are decided on priorities rounded to :data:`TIE_DIGITS` significant digits and the half is
     reached within a relative :data:`TIE_TOLERANCE`: a symmetric scene has exact ties, and without
@@ -284,40 +357,72 @@ def importance_rectangles(shape, weight, count, positions=None, normals=None):
     from the GLSL backend — would pick different cells.
     """
     h, w = shape
-    grid = np.asarray(weight, dtype=np.float64).reshape(h, w)
-    moments = None if positions is None else _RectangleMoments(grid, positions, normals)
+    wt = np.asarray(weight, dtype=np.float64).reshape(-1)
+    rows, cbs = np.divmod(np.arange(h * w), w)
+    members = {0: np.flatnonzero(wt > 0)}      # the powered texels (the rest carry no moment)
+    moments = {}
+    if positions is not None:
+        cols, y = _moment_columns(wt, positions, normals)
+        steps = texel_footprints(positions, wt, shape)
+        moments[0] = cols.sum(0)
 
-    def priority(rect, power):
-        if moments is None or power <= 0:
+    def priority(cid, power):
+        if positions is None or power <= 0:
             return -_tie_key(power)
-        return -_tie_key(power * (1.0 + COHERENCE_WEIGHT * max(moments.tilt(rect) - FLAT_TILT, 0.0)))
+        return -_tie_key(power * (1.0 + COHERENCE_WEIGHT * max(cluster_tilt(moments[cid]) - FLAT_TILT, 0.0)))
 
     rects = {0: (0, h, 0, w)}
-    heap = [(priority(rects[0], grid.sum()), 0)]
+    heap = [(priority(0, wt.sum()), 0)]
     while heap and len(rects) < count:
         neg_priority, cid = heapq.heappop(heap)
         y0, y1, x0, x1 = rects[cid]
-        if -neg_priority <= 0 or (y1 - y0) * (x1 - x0) <= 1:
+        idx = members[cid]
+        if -neg_priority <= 0 or idx.size <= 1 or (y1 - y0) * (x1 - x0) <= 1:
             continue  # closed: never split again
-        block = grid[y0:y1, x0:x1]
-        axis = 0 if (y1 - y0) >= (x1 - x0) else 1
-        if block.shape[axis] == 1:
-            axis = 1 - axis
-        marginal = block.sum(axis=1 - axis)
-        cum = np.cumsum(marginal)
-        cut = int(np.searchsorted(cum, 0.5 * cum[-1] * (1.0 - TIE_TOLERANCE))) + 1
-        cut = min(max(cut, 1), marginal.size - 1)
-        if axis == 0:
-            a, b = (y0, y0 + cut, x0, x1), (y0 + cut, y1, x0, x1)
+        cut = None
+        if positions is not None and cluster_tilt(moments[cid]) > FLAT_TILT:
+            nbar = np.array(_frame_of(moments[cid])[1])
+            at = _layer_cut(y[idx] @ nbar, wt[idx], steps[idx])
+            cut = None if at is None else ("depth", at)
+        if cut is None:
+            axis = 0 if (y1 - y0) >= (x1 - x0) else 1
+            if (y1 - y0, x1 - x0)[axis] == 1:
+                axis = 1 - axis
+            lo = (y0, x0)[axis]
+            key = (rows, cbs)[axis][idx] - lo
+            marginal = np.bincount(key, weights=wt[idx], minlength=(y1 - y0, x1 - x0)[axis])
+            cum = np.cumsum(marginal)
+            k = int(np.searchsorted(cum, 0.5 * cum[-1] * (1.0 - TIE_TOLERANCE))) + 1
+            k = min(max(k, 1), marginal.size - 1)
+            cut = ("row" if axis == 0 else "col", lo + k)
+        kind, at = cut
+        if kind == "row":
+            a, b = (y0, at, x0, x1), (at, y1, x0, x1)
+            low = rows[idx] < at
+        elif kind == "col":
+            a, b = (y0, y1, x0, at), (y0, y1, at, x1)
+            low = cbs[idx] < at
         else:
-            a, b = (y0, y1, x0, x0 + cut), (y0, y1, x0 + cut, x1)
+            a = b = rects[cid]
+            low = (y[idx] @ nbar) < at
         new_id = len(rects)
         rects[cid], rects[new_id] = a, b
-        pa = grid[a[0]:a[1], a[2]:a[3]].sum()
-        pb = grid[b[0]:b[1], b[2]:b[3]].sum()
-        heapq.heappush(heap, (priority(a, pa), cid))
-        heapq.heappush(heap, (priority(b, pb), new_id))
-    return [rects[i] for i in range(len(rects))]
+        members[cid], members[new_id] = idx[low], idx[~low]
+        if positions is not None:
+            moments[cid] = cols[members[cid]].sum(0)
+            moments[new_id] = cols[members[new_id]].sum(0)
+        heapq.heappush(heap, (priority(cid, wt[members[cid]].sum()), cid))
+        heapq.heappush(heap, (priority(new_id, wt[members[new_id]].sum()), new_id))
+    rects = [rects[i] for i in range(len(rects))]
+    labels = rectangle_labels(shape, rects)      # unpowered texels: the last rectangle holding them
+    for cid, idx in members.items():
+        labels[idx] = cid
+    return rects, labels
+
+
+def importance_rectangles(shape, weight, count):
+    """The rectangles of :func:`importance_partition` by power alone (no positions): a partition."""
+    return importance_partition(shape, weight, count)[0]
 
 
 def rectangle_labels(shape, rects):
@@ -328,19 +433,23 @@ def rectangle_labels(shape, rects):
     return labels.reshape(-1)
 
 
-def cluster_rectangles(shape, clustering, level=None, count=None, weight=None, positions=None,
-                       normals=None):
-    """The clusters of one component as an (n, 4) int array of (y0, y1, x0, x1) rectangles.
+def cluster_partition(shape, clustering, level=None, count=None, weight=None, positions=None,
+                      normals=None):
+    """The clusters of one component: ``(rects, labels)``, an (n, 4) int array of (y0, y1, x0, x1)
+    texel rectangles, each holding all of its cluster's texels, and the cluster id of every texel
+    (row-major); ``labels`` is None where the clusters are exactly the rectangles.
 
-    Every clustering is a partition into texel rectangles (``count``, ``weight``, ``positions`` and
-    ``normals`` are used by ``importance``); the GLSL backend reduces moments over exactly these.
+    ``count``, ``weight``, ``positions`` and ``normals`` are used by ``importance``, whose tilted
+    clusters may be cut along their normal (:func:`importance_partition`); the GLSL backend
+    reduces moments over the rectangles, counting a texel where its label is the cluster's.
     """
     h, w = shape
+    labels = None
     if clustering == "two":
         rects = [(0, h, 0, w)]
     elif clustering == "texels":
         y, x = np.divmod(np.arange(h * w), w)
-        return np.stack([y, y + 1, x, x + 1], -1)
+        return np.stack([y, y + 1, x, x + 1], -1), None
     elif clustering == "tiles":
         if level is None:
             raise ValueError("clustering='tiles' needs a level")
@@ -348,10 +457,10 @@ def cluster_rectangles(shape, clustering, level=None, count=None, weight=None, p
     elif clustering == "importance":
         if count is None:
             raise ValueError("clustering='importance' needs a count")
-        rects = importance_rectangles(shape, weight, count, positions, normals)
+        rects, labels = importance_partition(shape, weight, count, positions, normals)
     else:
         raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
-    return np.asarray(rects, dtype=np.int64).reshape(-1, 4)
+    return np.asarray(rects, dtype=np.int64).reshape(-1, 4), labels
 
 
 def tile_labels(shape, level):
@@ -360,8 +469,8 @@ def tile_labels(shape, level):
 
 
 def importance_labels(shape, weight, count, positions=None, normals=None):
-    """Cluster id per texel of :func:`importance_rectangles`."""
-    return rectangle_labels(shape, importance_rectangles(shape, weight, count, positions, normals))
+    """Cluster id per texel of :func:`importance_partition`."""
+    return importance_partition(shape, weight, count, positions, normals)[1]
 
 
 def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters, columns):

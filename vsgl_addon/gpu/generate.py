@@ -1,9 +1,11 @@
 """GLSL VSGL generation: per-texel VPLs and power-weighted cluster moments on the GPU.
 
 Two kernels (``shaders/vpl.glsl``, ``shaders/moments.glsl``) read the RSM textures the raster
-stage left on the GPU. Clusters are texel rectangles (:func:`core.vsgl.cluster_rectangles`); for
+stage left on the GPU. Clusters are texel rectangles (:func:`core.vsgl.cluster_partition`); for
 ``importance`` the k-d split needs the per-texel power, position and normal (its priority weighs a
-cluster's tilt), so only those are read back, split on the CPU and the rectangles sent back up.
+cluster's tilt, and a cluster straddling a jump in depth is cut between its layers), so only those
+are read back, split on the CPU and the rectangles sent back up with a texture of the texels'
+cluster labels: two clusters cut along a normal share a rectangle, and each counts its own texels.
 The small VSGL table (K × 16 floats) is read back to drop zero-power clusters and to report
 statistics.
 """
@@ -12,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.numerics import normalize
-from ..core.vsgl import (DIFFUSE, GLOSSY, VSGLSet, cluster_rectangles, empty_set, local_frame,
+from ..core.vsgl import (DIFFUSE, GLOSSY, VSGLSet, cluster_partition, empty_set, local_frame,
                          variance_floor)
 from . import textures
 
@@ -53,7 +55,7 @@ def _moments_shader():
     if "moments" not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
-        for slot, name in enumerate(("r_pos", "r_nor", "vpl_d", "vpl_s", "vpl_lobe", "clusters")):
+        for slot, name in enumerate(("r_pos", "r_nor", "vpl_d", "vpl_s", "vpl_lobe", "clusters", "labels")):
             info.sampler(slot, "FLOAT_2D", name)
         info.image(0, "RGBA32F", "FLOAT_2D", "vsgl_out", qualifiers={"WRITE"})
         info.push_constant("INT", "cluster0")
@@ -138,24 +140,38 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
         comps = [c for c in comps if weights[c].sum() > 0]
         pos = textures.download(rtex["pos"])[:, :3] if comps else None
         nor = textures.download(rtex["nor"])[:, :3] if comps else None
-        rect_sets = [cluster_rectangles(shape, clustering, count=max(1, int(count) // max(1, len(comps))),
-                                        weight=weights[c], positions=pos, normals=nor) for c in comps]
+        parts = [cluster_partition(shape, clustering, count=max(1, int(count) // max(1, len(comps))),
+                                   weight=weights[c], positions=pos, normals=nor) for c in comps]
     else:
-        rect_sets = [cluster_rectangles(shape, clustering, level=level) for _ in comps]
+        parts = [cluster_partition(shape, clustering, level=level) for _ in comps]
     if not comps:
         return empty_set()
+    rect_sets = [r for r, _ in parts]
     rects = np.concatenate(rect_sets).astype(np.float32)
     comp = np.concatenate([np.full(len(r), c, np.float32) for r, c in zip(rect_sets, comps)])
     n = rects.shape[0]
     comp_row = np.zeros((n, 4), np.float32)
     comp_row[:, 0] = comp
+    # a cluster whose texels are not its whole rectangle counts those labelled with its id (its
+    # index within its component; −1: every texel of the rectangle)
+    label_rgba = np.full((h * w, 4), -1.0, np.float32)
+    first = 0
+    for (r, lab), c in zip(parts, comps):
+        ids = np.arange(len(r), dtype=np.float32)
+        if lab is not None:
+            comp_row[first:first + len(r), 1] = ids
+            label_rgba[:, c] = lab
+        else:
+            comp_row[first:first + len(r), 1] = -1.0
+        first += len(r)
+    label_tex = textures.upload(label_rgba, w, h)
     clusters, tab_w, tab_h = textures.pack_table([rects, comp_row])
     out = textures.empty(tab_w, MOMENT_ROWS * tab_h)
     shader = _moments_shader()
     for c0 in range(0, n, MAX_GROUPS):
         shader.bind()
         for name, tex in (("r_pos", rtex["pos"]), ("r_nor", rtex["nor"]), ("vpl_d", vpl["vpl_d"]),
-                          ("vpl_s", vpl["vpl_s"]), ("vpl_lobe", vpl["vpl_lobe"]), ("clusters", clusters)):
+                          ("vpl_s", vpl["vpl_s"]), ("vpl_lobe", vpl["vpl_lobe"]), ("clusters", clusters), ("labels", label_tex)):
             shader.uniform_sampler(name, tex)
         shader.image("vsgl_out", out)
         shader.uniform_int("cluster0", int(c0))

@@ -9,8 +9,10 @@
  * their centre (core/vsgl.VSGLSet.lift, .normal), 5 (Σxx, Σyy, Σzz, 0) and 6 (Σxy, Σxz, Σyz, 0):
  * the power-weighted covariance about μ (VSGLSet.covariance; σ² = tr Σ/2), 7 (Σω(y − μ)(c − c̄)/W, 0)
  * with c the texel's column (VSGLSet.grid: the direction the cluster's rows run along), and in w the
- * texels that carry power (VSGLSet.texels). */
+ * texels that carry power (VSGLSet.texels). A cluster cut along its normal counts only the texels
+ * of its rectangle that carry its label. */
 #define GROUP 256
+#define IN_CLUSTER(px) (label < 0.0 || abs(texelFetch(labels, px, 0)[comp] - label) < 0.5)
 #define LAMBERT_MEAN_LENGTH 0.5749255543539332
 shared float s_w[GROUP];
 shared vec3 s_y[GROUP];
@@ -41,7 +43,11 @@ void main()
   int cid = int(gl_WorkGroupID.x) + cluster0;
   uint lid = gl_LocalInvocationID.x;
   vec4 rect = texelFetch(clusters, TAB_AT(cid, 0, tab_w, tab_h), 0);
-  int comp = int(texelFetch(clusters, TAB_AT(cid, 1, tab_w, tab_h), 0).x + 0.5);
+  vec4 row1 = texelFetch(clusters, TAB_AT(cid, 1, tab_w, tab_h), 0);
+  int comp = int(row1.x + 0.5);
+  /* a cluster cut along its normal shares its rectangle with its sibling: it counts the texels
+   * labelled with its id (core/vsgl.importance_partition); label < 0: the whole rectangle */
+  float label = row1.y;
   int y0 = int(rect.x + 0.5), y1 = int(rect.y + 0.5), x0 = int(rect.z + 0.5), x1 = int(rect.w + 0.5);
   int wdt = max(x1 - x0, 1);
   int count = max(y1 - y0, 0) * max(x1 - x0, 0);
@@ -53,7 +59,7 @@ void main()
   for (int i = int(lid); i < count; i += GROUP) {
     ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
     vec4 pw = comp == 0 ? texelFetch(vpl_d, px, 0) : texelFetch(vpl_s, px, 0);
-    if (pw.w > 0.0) {
+    if (pw.w > 0.0 && IN_CLUSTER(px)) {
       vec3 pos = texelFetch(r_pos, px, 0).xyz;
       vec3 nrm = safe_normalize(texelFetch(r_nor, px, 0).xyz, vec3(0.0, 0.0, 1.0));
       n_acc += pw.w * nrm;
@@ -102,7 +108,7 @@ void main()
   for (int i = int(lid); i < count; i += GROUP) {
     ivec2 px = ivec2(x0 + i % wdt, y0 + i / wdt);
     float w = comp == 0 ? texelFetch(vpl_d, px, 0).w : texelFetch(vpl_s, px, 0).w;
-    if (w > 0.0) {
+    if (w > 0.0 && IN_CLUSTER(px)) {
       vec3 d = texelFetch(r_pos, px, 0).xyz - mu;
       diag_acc += w * d * d;
       off_acc += w * vec3(d.x * d.y, d.x * d.z, d.y * d.z);
