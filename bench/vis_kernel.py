@@ -1,0 +1,79 @@
+"""Which part of the visibility maps leaks at real scale: the PCSS kernel or the map's viewpoint.
+
+    python bench/vis_kernel.py [--shots veach_ajar veach_point sponza_sun washitsu cornell_emissive cornell_spot]
+
+Per standard shot (bench/real_shots.py, ../shared/scenes) at 48 × 27 on the numpy backend, VSGL's
+shadowed over unshadowed mean (luminance) with the visibility maps' lookups as they are
+(core/visibility.pairwise_visibility: a blocker search and PCF taps up to SEARCH_MAX = 0.45 rad
+around the direction to the receiver, each compared with the receiver's tangent plane) and as
+point lookups (SEARCH_SIGMAS = 0, SEARCH_MAX → 0: only the direction from the map's centre to the
+receiver), against the ray-cast brute force's ratio from the scoreboard (docs/real_scenes.json, the
+same ¼ of 192 × 108). Prints a table.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+
+import bpy  # noqa: E402
+
+import real_shots  # noqa: E402
+import vsgl_addon.core.visibility as cvis  # noqa: E402
+from vsgl_addon.frame import FrameSettings, run_frame  # noqa: E402
+from vsgl_addon.gpu.context import call_with_gpu_context  # noqa: E402
+from vsgl_addon.gpu.raster import rasterize  # noqa: E402
+from vsgl_addon.scene.export import export_scene  # noqa: E402
+
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+W, H = 48, 27
+
+
+def mean(snap, **kw):
+    fr = call_with_gpu_context(lambda: run_frame(snap, rasterize, FrameSettings(backend="numpy", **kw)))
+    return float((fr.passes["VSGL Indirect"][:, :3] @ LUMA).mean())
+
+
+def oracle_ratios():
+    path = os.path.join(ROOT, "docs", "real_scenes.json")
+    if not os.path.exists(path):
+        return {}
+    out = {}
+    for r in json.load(open(path))["results"]:
+        s = r["sources"]
+        if "brute" in s and "brute_noshadow" in s:
+            out[r["shot"]] = s["brute"]["mean_ratio"] / max(s["brute_noshadow"]["mean_ratio"], 1e-30)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--shots", nargs="+", default=["veach_ajar", "veach_point", "sponza_sun", "washitsu",
+                                                   "cornell_emissive", "cornell_spot"])
+    args = ap.parse_args()
+    if not real_shots.available():
+        sys.exit("../shared/scenes is missing")
+    oracle = oracle_ratios()
+    kernel = (cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX)
+    print("shot | shadowed/unshadowed: PCSS taps | point lookups | ray-cast brute force")
+    for shot in args.shots:
+        scene = real_shots.build(shot)
+        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+            snap = export_scene(bpy.context.evaluated_depsgraph_get(), W, H)
+        un = max(mean(snap, visibility="off"), 1e-30)
+        cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel
+        soft = mean(snap) / un
+        cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = 0.0, 1e-6
+        hard = mean(snap) / un
+        cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel
+        ref = oracle.get(shot)
+        print(f"{shot} | {soft:.3f} | {hard:.3f} | {'–' if ref is None else f'{ref:.3f}'}")
+
+
+if __name__ == "__main__":
+    main()
