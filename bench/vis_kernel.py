@@ -1,13 +1,14 @@
 """Which part of the visibility maps leaks at real scale: the PCSS kernel or the map's viewpoint.
 
-    python bench/vis_kernel.py [--shots veach_ajar veach_point sponza_sun washitsu cornell_emissive cornell_spot]
+    python bench/vis_kernel.py [--shots veach_ajar …] [--cap 0.05]
 
 Per standard shot (bench/real_shots.py, ../shared/scenes) at 48 × 27 on the numpy backend, VSGL's
 shadowed over unshadowed mean (luminance) with the visibility maps' lookups as they are
 (core/visibility.pairwise_visibility: a blocker search and PCF taps up to SEARCH_MAX = 0.45 rad
 around the direction to the receiver, each compared with the receiver's tangent plane) and as
 point lookups (SEARCH_SIGMAS = 0, SEARCH_MAX → 0: only the direction from the map's centre to the
-receiver), against the ray-cast brute force's ratio from the scoreboard (docs/real_scenes.json, the
+receiver), and with ``--cap`` the kernel's ceiling SEARCH_MAX lowered to that many radians, against
+the ray-cast brute force's ratio from the scoreboard (docs/real_scenes.json, the
 same ¼ of 192 × 108). Prints a table.
 """
 import argparse
@@ -55,12 +56,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--shots", nargs="+", default=["veach_ajar", "veach_point", "sponza_sun", "washitsu",
                                                    "cornell_emissive", "cornell_spot"])
+    ap.add_argument("--cap", type=float, help="also with the kernel capped at this many radians")
     args = ap.parse_args()
     if not real_shots.available():
         sys.exit("../shared/scenes is missing")
     oracle = oracle_ratios()
     kernel = (cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX)
-    print("shot | shadowed/unshadowed: PCSS taps | point lookups | ray-cast brute force")
+    capped = "" if args.cap is None else f" | capped at {args.cap} rad"
+    print(f"shot | shadowed/unshadowed: PCSS taps | point lookups{capped} | ray-cast brute force")
     for shot in args.shots:
         scene = real_shots.build(shot)
         with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
@@ -70,9 +73,13 @@ def main():
         soft = mean(snap) / un
         cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = 0.0, 1e-6
         hard = mean(snap) / un
+        cap = ""
+        if args.cap is not None:
+            cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel[0], args.cap
+            cap = f" | {mean(snap) / un:.3f}"
         cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel
         ref = oracle.get(shot)
-        print(f"{shot} | {soft:.3f} | {hard:.3f} | {'–' if ref is None else f'{ref:.3f}'}")
+        print(f"{shot} | {soft:.3f} | {hard:.3f}{cap} | {'–' if ref is None else f'{ref:.3f}'}")
 
 
 if __name__ == "__main__":
