@@ -1,15 +1,16 @@
 """Which part of the visibility maps leaks at real scale: the PCSS kernel or the map's viewpoint.
 
-    python bench/vis_kernel.py [--shots veach_ajar …] [--cap 0.05]
+    python bench/vis_kernel.py [--shots veach_ajar …] [--cap 0.05] [--counts 64 256 1024]
 
 Per standard shot (bench/real_shots.py, ../shared/scenes) at 48 × 27 on the numpy backend, VSGL's
 shadowed over unshadowed mean (luminance) with the visibility maps' lookups as they are
 (core/visibility.pairwise_visibility: a blocker search and PCF taps up to SEARCH_MAX = 0.45 rad
 around the direction to the receiver, each compared with the receiver's tangent plane) and as
 point lookups (SEARCH_SIGMAS = 0, SEARCH_MAX → 0: only the direction from the map's centre to the
-receiver), and with ``--cap`` the kernel's ceiling SEARCH_MAX lowered to that many radians, against
-the ray-cast brute force's ratio from the scoreboard (docs/real_scenes.json, the
-same ¼ of 192 × 108). Prints a table.
+receiver), with ``--cap`` the kernel's ceiling SEARCH_MAX lowered to that many radians, and with
+``--counts`` at those VSGL counts with one map per VSGL (GLSL, the default kernel: visibility from
+finer clusters), against the ray-cast brute force's ratio from the scoreboard
+(docs/real_scenes.json, the same ¼ of 192 × 108). Prints a table.
 """
 import argparse
 import json
@@ -36,7 +37,8 @@ W, H = 48, 27
 
 
 def mean(snap, **kw):
-    fr = call_with_gpu_context(lambda: run_frame(snap, rasterize, FrameSettings(backend="numpy", **kw)))
+    kw.setdefault("backend", "numpy")
+    fr = call_with_gpu_context(lambda: run_frame(snap, rasterize, FrameSettings(**kw)))
     return float((fr.passes["VSGL Indirect"][:, :3] @ LUMA).mean())
 
 
@@ -57,12 +59,14 @@ def main():
     ap.add_argument("--shots", nargs="+", default=["veach_ajar", "veach_point", "sponza_sun", "washitsu",
                                                    "cornell_emissive", "cornell_spot"])
     ap.add_argument("--cap", type=float, help="also with the kernel capped at this many radians")
+    ap.add_argument("--counts", type=int, nargs="*", default=[], help="also at these VSGL counts, a map each")
     args = ap.parse_args()
     if not real_shots.available():
         sys.exit("../shared/scenes is missing")
     oracle = oracle_ratios()
     kernel = (cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX)
     capped = "" if args.cap is None else f" | capped at {args.cap} rad"
+    capped += "".join(f" | {k} VSGLs (GLSL)" for k in args.counts)
     print(f"shot | shadowed/unshadowed: PCSS taps | point lookups{capped} | ray-cast brute force")
     for shot in args.shots:
         scene = real_shots.build(shot)
@@ -78,6 +82,9 @@ def main():
             cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel[0], args.cap
             cap = f" | {mean(snap) / un:.3f}"
         cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel
+        for k in args.counts:
+            glsl = {"backend": "glsl", "vsgl_count": k}
+            cap += f" | {mean(snap, visibility_maps=k, **glsl) / max(mean(snap, visibility='off', **glsl), 1e-30):.3f}"
         ref = oracle.get(shot)
         print(f"{shot} | {soft:.3f} | {hard:.3f}{cap} | {'–' if ref is None else f'{ref:.3f}'}")
 
