@@ -145,6 +145,26 @@ def test_importance_cuts_a_cluster_straddling_a_depth_jump_along_its_normal():
     assert sorted(np.round(vs.origin[2] + vs.mean[:, 2], 6)) == [-7.0, 8.0]
 
 
+def test_a_steep_continuous_surface_is_not_cut_between_layers():
+    """A staircase seen from above (16 steps of 1 m over 8 m, texels 0.5 m apart) has the same
+    15 m depth range as the court under its roof and tilted clusters, but no gap in its depths
+    reaches a quarter of their range (LAYER_GAP): every cluster stays a rectangle, while the
+    court is cut. Its texels' footprint (core/vsgl.texel_footprints) is the 0.5 m between
+    neighbours along a step (the fold test's coarse grid is where JUMP_STEPS decides)."""
+    h = w = 16
+    y, x = (v.astype(float) for v in np.divmod(np.arange(h * w), w))
+    pos = np.stack([0.5 * x, 0.5 * y, 1.0 * x], -1)
+    nor = np.broadcast_to([0.0, 0.0, 1.0], pos.shape)
+    steps = vsgl.texel_footprints(pos, np.ones(h * w), (h, w))
+    assert np.allclose(steps, 0.5)
+    rects, labels = vsgl.importance_partition((h, w), np.ones(h * w), 8, pos, nor)
+    assert len(set(rects)) == len(rects) == 8                  # no two clusters share a rectangle
+    assert np.array_equal(labels, vsgl.rectangle_labels((h, w), rects))
+    wts, court, up, _ = _court()
+    rects, labels = vsgl.importance_partition((16, 16), wts, 8, court, up)
+    assert not np.array_equal(labels, vsgl.rectangle_labels((16, 16), rects))     # the court is cut
+
+
 def test_importance_on_a_flat_map_is_the_power_split():
     """Flat texels (any tilt of the plane, a translation 1e4 away, float32 positions) split by power
     alone: the tilt term vanishes, so the GLSL backend's float32 RSM keeps the power ties."""
