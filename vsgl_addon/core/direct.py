@@ -126,11 +126,8 @@ def irradiance(s: Samples, i, x, n):
     if kind == POINT:
         radius, soft = float(s.shape[i, 0]), bool(s.shape[i, 1] > 0.5)
         fall = np.ones_like(r2)
-        if s.cone[i, 1] > 0.0:    # the cone mask over the light's cap (core.lights.spot_cap_mask)
-            s2 = core_lights.cap_half_angle_sin2(r2, radius, soft)
-            fall = core_lights.spot_cap_mask(l, n, s2, normalize(s.axis[i]), *s.cone[i])
-            if not soft:          # inside the sphere Cycles applies no cone (spot.h)
-                fall = np.where(r2 <= radius * radius, 1.0, fall)
+        if s.cone[i, 1] > 0.0:    # the cone mask over the light's cap (core.lights.spot_shape_mask)
+            fall = core_lights.spot_shape_mask(l, n, r2, radius, soft, normalize(s.axis[i]), *s.cone[i])
         falloff, cap = core_lights.local_light_irradiance(np.maximum(r2, 1e-12), dot(n, l), radius, soft)
         return l, s.power[i] * (fall * falloff * cap)[:, None]
     cos_e = dot(-l, normalize(s.axis[i]))

@@ -91,10 +91,10 @@ def local_light_irradiance(dist2, cos_theta, radius=0.0, soft=False):
     inside the sphere)."""
     d2 = np.maximum(asf(dist2), 1e-24)
     r2 = float(radius) ** 2
+    cap = cap_irradiance(cos_theta, cap_half_angle_sin2(d2, radius, soft))
     if soft:
-        return 1.0 / (d2 + r2), cap_irradiance(cos_theta, r2 / (d2 + r2))
+        return 1.0 / (d2 + r2), cap
     inside = d2 <= r2
-    cap = cap_irradiance(cos_theta, np.where(inside, 0.0, r2 / d2))
     return np.where(inside, 1.0 / max(r2, 1e-24), 1.0 / d2), np.where(inside, 1.0, cap)
 
 
@@ -161,6 +161,14 @@ def spot_cap_mask(to_light, normals, sin2_sigma, spot_axis, cos_half, width, nod
     return out
 
 
+def spot_shape_mask(to_light, normals, dist2, radius, soft, spot_axis, cos_half, width):
+    """A spot light of radius r's cone mask at receivers at squared distance d² with ``normals``:
+    :func:`spot_cap_mask` over the cap the light fills (:func:`cap_half_angle_sin2`), and 1 inside
+    its sphere (soft falloff off), where Cycles applies no cone (``kernel/light/spot.h``)."""
+    mask = spot_cap_mask(to_light, normals, cap_half_angle_sin2(dist2, radius, soft), spot_axis, cos_half, width)
+    return mask if soft else np.where(asf(dist2) <= float(radius) ** 2, 1.0, mask)
+
+
 def local_light_texel_flux(positions, light_position, face_axis, fov, resolution, intensity_rgb,
                            spot=None, window=1.0, normals=None, radius=0.0, soft=False):
     """Incident flux (RGB) of the texels of one perspective RSM face of a point or spot light.
@@ -187,10 +195,7 @@ def local_light_texel_flux(positions, light_position, face_axis, fov, resolution
         facing = np.where(dot(nrm, to_light)[..., None] < 0.0, -nrm, nrm)
         cos_x = dot(facing, to_light)
         if spot is not None:
-            mask = spot_cap_mask(to_light, facing, cap_half_angle_sin2(d2, radius, soft), face_axis,
-                                 *spot_cone(*spot))
-            if not soft:                      # inside the sphere Cycles applies no cone (spot.h)
-                mask = np.where(d2 <= radius * radius, 1.0, mask)
+            mask = spot_shape_mask(to_light, facing, d2, radius, soft, face_axis, *spot_cone(*spot))
         falloff, cap = local_light_irradiance(d2, cos_x, radius, soft)
         # cap/cos θ_x is 1 where the whole light is above the texel's horizon (cap = cos θ_x)
         grazing = np.maximum(cos_x, np.minimum(np.sqrt(omega), cap))

@@ -64,10 +64,7 @@ vec3 sample_irradiance(int i, vec3 x, vec3 nn, out vec3 l)
     bool soft = r4.w > 0.5;
     float fall = 1.0;
     if (r3.y > 0.0) {   /* the cone mask over the light's cap */
-      fall = spot_cap_mask(l, nn, cap_half_angle_sin2(r2d, r4.z, soft), axis, r3.x, r3.y);
-      if (!soft && r2d <= r4.z * r4.z) {
-        fall = 1.0; /* inside the sphere Cycles applies no cone (spot.h) */
-      }
+      fall = spot_shape_mask(l, nn, r2d, r4.z, soft, axis, r3.x, r3.y);
     }
     vec2 fc = local_light_irradiance(max(r2d, 1e-12), dot(nn, l), r4.z, soft);
     return r2.rgb * (fall * fc.x * fc.y);

@@ -539,17 +539,16 @@ float cap_irradiance(float c, float s2)
 
 /* (falloff, cap) of a point or spot light of radius r at squared distance d2, normal at cos θ to
  * it: Cycles' sphere, or with soft falloff its facing disk (core/lights.local_light_irradiance) */
+float cap_half_angle_sin2(float d2, float radius, bool soft);
+
 vec2 local_light_irradiance(float d2, float c, float radius, bool soft)
 {
   float r2 = radius * radius;
   d2 = max(d2, 1e-24);
-  if (soft) {
-    return vec2(1.0 / (d2 + r2), cap_irradiance(c, r2 / (d2 + r2)));
-  }
-  if (d2 <= r2) {
+  if (!soft && d2 <= r2) {
     return vec2(1.0 / max(r2, 1e-24), 1.0);
   }
-  return vec2(1.0 / d2, cap_irradiance(c, r2 / d2));
+  return vec2(1.0 / (soft ? d2 + r2 : d2), cap_irradiance(c, cap_half_angle_sin2(d2, radius, soft)));
 }
 
 /* a spot's cone mask averaged over its light's cap (half angle σ about l, weighted by n·ω): the
@@ -600,4 +599,14 @@ float cap_half_angle_sin2(float d2, float radius, bool soft)
   float r2 = radius * radius;
   d2 = max(d2, 1e-24);
   return soft ? r2 / (d2 + r2) : min(r2 / d2, 1.0);
+}
+
+/* a spot light of radius r's cone mask: spot_cap_mask over the cap it fills, 1 inside its sphere
+ * (soft falloff off), where Cycles applies no cone (spot.h; core/lights.spot_shape_mask) */
+float spot_shape_mask(vec3 l, vec3 n, float d2, float radius, bool soft, vec3 axis, float cos_half, float width)
+{
+  if (!soft && d2 <= radius * radius) {
+    return 1.0;
+  }
+  return spot_cap_mask(l, n, cap_half_angle_sin2(d2, radius, soft), axis, cos_half, width);
 }

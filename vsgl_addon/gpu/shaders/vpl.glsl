@@ -114,11 +114,7 @@ void main()
         float cos_x = dot(facing, -ray);
         vec2 fc = local_light_irradiance(d2, cos_x, radius, soft);
         if (light_params.w > 0.5) {
-          mask = spot_cap_mask(-ray, facing, cap_half_angle_sin2(d2, radius, soft), face_axis,
-                               light_params.y, light_params.z);
-        }
-        if (!soft && d2 <= radius * radius) {
-          mask = 1.0; /* inside the sphere Cycles applies no cone (spot.h) */
+          mask = spot_shape_mask(-ray, facing, d2, radius, soft, face_axis, light_params.y, light_params.z);
         }
         float grazing = max(cos_x, min(sqrt(omega), fc.y));
         omega *= fc.y > 0.0 ? fc.x * d2 * fc.y / max(grazing, 1e-30) : 0.0;
