@@ -153,18 +153,22 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
     comp_row = np.zeros((n, 4), np.float32)
     comp_row[:, 0] = comp
     # a cluster whose texels are not its whole rectangle counts those labelled with its id (its
-    # index within its component; −1: every texel of the rectangle)
-    label_rgba = np.full((h * w, 4), -1.0, np.float32)
+    # index within its component; −1: every texel of the rectangle). Only a component whose
+    # rectangles overlap (a cut along a normal leaves both halves its rectangle, and their later
+    # cuts keep the overlap: their areas sum to more than the map's) needs its labels, and a face
+    # none of whose components does uploads a 1×1 stand-in instead of a label per texel
+    comp_row[:, 1] = -1.0
+    label_rgba = None
     first = 0
     for (r, lab), c in zip(parts, comps):
-        ids = np.arange(len(r), dtype=np.float32)
-        if lab is not None:
-            comp_row[first:first + len(r), 1] = ids
+        if lab is not None and int(((r[:, 1] - r[:, 0]) * (r[:, 3] - r[:, 2])).sum()) > h * w:
+            comp_row[first:first + len(r), 1] = np.arange(len(r), dtype=np.float32)
+            if label_rgba is None:
+                label_rgba = np.full((h * w, 4), -1.0, np.float32)
             label_rgba[:, c] = lab
-        else:
-            comp_row[first:first + len(r), 1] = -1.0
         first += len(r)
-    label_tex = textures.upload(label_rgba, w, h)
+    label_tex = (textures.upload(np.full((1, 4), -1.0, np.float32), 1, 1) if label_rgba is None
+                 else textures.upload(label_rgba, w, h))
     clusters, tab_w, tab_h = textures.pack_table([rects, comp_row])
     out = textures.empty(tab_w, MOMENT_ROWS * tab_h)
     shader = _moments_shader()
