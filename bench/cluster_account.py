@@ -30,7 +30,6 @@ from vsgl_addon.core.shading import shade  # noqa: E402
 from vsgl_addon.frame import FrameSettings, run_frame  # noqa: E402
 from vsgl_addon.gpu.context import call_with_gpu_context  # noqa: E402
 from vsgl_addon.gpu.raster import rasterize  # noqa: E402
-from vsgl_addon.scene.export import export_scene  # noqa: E402
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
@@ -54,8 +53,7 @@ def main():
     if not real_shots.available():
         sys.exit("../shared/scenes is missing")
     scene = real_shots.build(args.shot)
-    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-        snap = export_scene(bpy.context.evaluated_depsgraph_get(), args.width, args.height)
+    snap = real_shots.snapshot(scene, args.width, args.height)
     fr = call_with_gpu_context(lambda: run_frame(
         snap, rasterize, FrameSettings(vsgl_count=args.count, visibility="off", backend="numpy"),
         keep_intermediates=True))

@@ -32,21 +32,15 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
 
+import real_shots  # noqa: E402
+
 
 def sponza_sun(width, height):
     """The standard shot ``sponza_sun`` (real_shots), rendered as a still at ``width × height``."""
-    import real_shots
     from vsgl_addon.demo import still_settings
     scene = real_shots.build("sponza_sun")
     still_settings(scene, width, height)
     return scene
-
-
-def export(scene, width, height):
-    import bpy
-    from vsgl_addon.scene.export import export_scene
-    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-        return export_scene(bpy.context.evaluated_depsgraph_get(), width, height)
 
 
 def normalised_relmse(img, truth):
@@ -143,7 +137,7 @@ def moved_camera(scene, snapshot_of, settings, steps=4, step=0.01):
 def measure(name, scene, width, height, args):
     import window_room
     from vsgl_addon.frame import FrameSettings
-    snap = export(scene, width, height)
+    snap = real_shots.snapshot(scene, width, height)
     truth = run(snap, FrameSettings(indirect="reference", visibility="off", fit_rsm=False,
                                     rsm_resolution=args.truth_res))[0]
     patch = window_room.floor_patch() if name == "window_room" else None
@@ -156,7 +150,7 @@ def measure(name, scene, width, height, args):
         s = FrameSettings(backend="glsl", visibility="off", fit_camera=fit_camera)
         img, t, res = run(snap, s, args.frames)
         lit, seen, on_patch = texel_counts(snap, FrameSettings(visibility="off", fit_camera=fit_camera), patch)
-        change = moved_camera(scene, lambda: export(scene, width, height), s)
+        change = moved_camera(scene, lambda: real_shots.snapshot(scene, width, height), s)
         rows[label] = img
         print(f"| {label} ({res.stats['rsm_faces']} views) | {img.mean() / truth.mean():.3f} | "
               f"{normalised_relmse(img, truth):.3f} | {lit:.0f} | {seen:.0f} ({100 * seen / max(lit, 1e-9):.1f} %) | "
@@ -193,7 +187,6 @@ def main():
             w, h = 96, 54
             scene = window_room.build(w, h)
         elif name == "sponza_sun":
-            import real_shots
             if not real_shots.available():
                 print(f"\n{name}: skipped, {real_shots.SCENES} is absent")
                 continue

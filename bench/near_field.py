@@ -29,7 +29,6 @@ import real_shots  # noqa: E402
 from run import frame_runner  # noqa: E402
 from vsgl_addon.core.metrics import relmse  # noqa: E402
 from vsgl_addon.frame import FrameSettings  # noqa: E402
-from vsgl_addon.scene.export import export_scene  # noqa: E402
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
@@ -39,12 +38,6 @@ def sponza_sun(width=192, height=108):
     scene = real_shots.build("sponza_sun")
     scene.render.resolution_x, scene.render.resolution_y = width, height
     return scene
-
-
-def snapshot_of(scene):
-    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-        return export_scene(bpy.context.evaluated_depsgraph_get(), scene.render.resolution_x,
-                            scene.render.resolution_y)
 
 
 def compare(name, snapshot, counts, frames, backend, cache=None):
@@ -99,7 +92,7 @@ def main():
     print(f"{'scene':>14} | {'K':>5} | {'mean/brute':>10} | {'top 10 %':>8} | {'relMSE':>7} | {'shade ms':>8}")
     for name, build, counts in cases:
         scene = build()
-        for k, mean, top, err, ms in compare(name, snapshot_of(scene), counts, args.frames, args.backend, args.cache):
+        for k, mean, top, err, ms in compare(name, real_shots.snapshot(scene), counts, args.frames, args.backend, args.cache):
             print(f"{name:>14} | {k:5d} | {mean:10.3f} | {top:8.3f} | {err:7.4f} | {ms:8.1f}", flush=True)
 
 

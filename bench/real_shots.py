@@ -24,6 +24,17 @@ def path(*parts):
     return os.path.join(SCENES, *parts)
 
 
+def snapshot(scene, width=None, height=None):
+    """The engine's export of ``scene`` (scene/export.export_scene) at ``width × height``, by
+    default its render resolution: the frame the benches run the pipeline on."""
+    import bpy
+    from vsgl_addon.scene.export import export_scene
+    width = scene.render.resolution_x if width is None else width
+    height = scene.render.resolution_y if height is None else height
+    with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        return export_scene(bpy.context.evaluated_depsgraph_get(), width, height)
+
+
 def _black_world(scene):
     import bpy
     world = bpy.data.worlds.new("Black")

@@ -30,7 +30,6 @@ import vsgl_addon.core.visibility as cvis  # noqa: E402
 from vsgl_addon.frame import FrameSettings, run_frame  # noqa: E402
 from vsgl_addon.gpu.context import call_with_gpu_context  # noqa: E402
 from vsgl_addon.gpu.raster import rasterize  # noqa: E402
-from vsgl_addon.scene.export import export_scene  # noqa: E402
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 W, H = 48, 27
@@ -70,8 +69,7 @@ def main():
     print(f"shot | shadowed/unshadowed: PCSS taps | point lookups{capped} | ray-cast brute force")
     for shot in args.shots:
         scene = real_shots.build(shot)
-        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
-            snap = export_scene(bpy.context.evaluated_depsgraph_get(), W, H)
+        snap = real_shots.snapshot(scene, W, H)
         un = max(mean(snap, visibility="off"), 1e-30)
         cvis.SEARCH_SIGMAS, cvis.SEARCH_MAX = kernel
         soft = mean(snap) / un
