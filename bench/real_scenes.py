@@ -157,13 +157,14 @@ def eevee_images(shot, frame, tmp, samples=16):
     return cached(cache_key(shot, "eevee", frame, samples), make)
 
 
-#: VSGL's variants: scene.vsgl settings over the defaults, and the resolution divisor they render at
 #: the brute force's RSM sides where a shot has many light views: washitsu's lights cut on their
 #: extent give 62 views (12 uncut), and the brute force costs views × N² pairs per pixel
 BRUTE_RSM = {"washitsu": (32, 16)}
 
 
 def variants(args, shot):
+    """VSGL's variants: scene.vsgl settings over the defaults, and the resolution divisor they
+    render at."""
     rsm, shadow_rsm = BRUTE_RSM.get(shot, (args.brute_rsm, args.brute_shadow_rsm))
     return {"vsgl": ({}, 1), "vsgl_noshadow": ({"indirect_shadows": False}, 1),
             "brute_noshadow": ({"indirect": "REFERENCE", "indirect_shadows": False, "rsm_resolution": rsm},
