@@ -145,6 +145,34 @@ def test_importance_cuts_a_cluster_straddling_a_depth_jump_along_its_normal():
     assert sorted(np.round(vs.origin[2] + vs.mean[:, 2], 6)) == [-7.0, 8.0]
 
 
+def test_nested_partitions_refine_the_coarser_ones():
+    """The visibility clusters (core/vsgl.generate_levels): partitions at ascending counts from one
+    run of the splits. Each level is what :func:`importance_partition` gives at its count alone,
+    and every cluster of a finer level lies inside one cluster of each coarser level — also on
+    the court, whose first cut is along the normal (clusters sharing a rectangle)."""
+    shape = (24, 20)
+    rng = np.random.default_rng(11)
+    wts = (rng.exponential(size=shape) * (rng.uniform(size=shape) > 0.2)).reshape(-1)
+    y, x = np.divmod(np.arange(wts.size), shape[1])
+    pos = np.stack([0.1 * x, 0.1 * y, np.where(x > 12, 3.0, 0.0)], -1)   # a step: layer cuts happen
+    nor = np.broadcast_to([0.0, 0.0, 1.0], pos.shape)
+    for args in ((wts, None, None), (wts, pos, nor), _court()[:3]):
+        sh = (16, 16) if args[0].size == 256 else shape
+        levels = vsgl.importance_partitions(sh, args[0], (2, 8, 32), args[1], args[2])
+        for count, (rects, labels) in zip((2, 8, 32), levels):
+            alone = vsgl.importance_partition(sh, args[0], count, args[1], args[2])
+            assert rects == alone[0] and np.array_equal(labels, alone[1])
+        on = args[0] > 0
+        for (_, coarse), (_, fine) in zip(levels, levels[1:]):
+            parents = [set(coarse[on][fine[on] == f]) for f in np.unique(fine[on])]
+            assert all(len(p) == 1 for p in parents)
+    a, b = vsgl.generate_levels(plane_rsm(32), "importance", counts=(8, 32))
+    assert len(a) == 8 and len(b) == 32
+    np.testing.assert_allclose(a.power.sum(0), b.power.sum(0), rtol=1e-12)
+    with pytest.raises(ValueError):
+        vsgl.importance_partitions(shape, wts, (8, 2))
+
+
 def test_a_steep_continuous_surface_is_not_cut_between_layers():
     """A staircase seen from above (16 steps of 1 m over 8 m, texels 0.5 m apart) has the same
     15 m depth range as the court under its roof and tilted clusters, but no gap in its depths

@@ -335,7 +335,16 @@ MIN_SPLIT_FRACTION = 0.05
 
 
 def importance_partition(shape, weight, count, positions=None, normals=None):
-    """Power-balanced k-d partition of the RSM's texels into at most ``count`` clusters (MFIS).
+    """Power-balanced k-d partition of the RSM's texels into at most ``count`` clusters (MFIS):
+    :func:`importance_partitions` at that one count."""
+    return importance_partitions(shape, weight, (count,), positions, normals)[0]
+
+
+def importance_partitions(shape, weight, counts, positions=None, normals=None):
+    """Power-balanced k-d partitions of the RSM's texels into at most ``counts[i]`` clusters
+    (MFIS), ascending counts, from one run of the greedy splits: each is the one before it
+    split further, so every cluster of a finer partition lies inside one cluster of a coarser
+    (the visibility clusters inside the shading ones, core/visibility.py).
 
     Greedy and deterministic: repeatedly split the cluster of largest priority (ties: lowest id).
     A flat cluster is cut across its rectangle's longer side at the texel row/column where its
@@ -347,9 +356,9 @@ def importance_partition(shape, weight, count, positions=None, normals=None):
     its normal (:func:`_layer_cut`): its two halves then share its rectangle, each holding the
     texels on its side of the cut. Zero-power clusters are never split.
 
-    Returns ``(rects, labels)``: per cluster id a (y0, y1, x0, x1) rectangle holding all its
-    texels, and the cluster id of every texel (row-major). Without ``positions`` the clusters are
-    exactly the rectangles.
+    Returns per count ``(rects, labels)``: per cluster id a (y0, y1, x0, x1) rectangle holding all
+    its texels, and the cluster id of every texel (row-major). Without ``positions`` the clusters
+    are exactly the rectangles.
 
     Ties are decided on priorities rounded to :data:`TIE_DIGITS` significant digits and the half is
     reached within a relative :data:`TIE_TOLERANCE`: a symmetric scene has exact ties, and without
@@ -373,7 +382,21 @@ def importance_partition(shape, weight, count, positions=None, normals=None):
 
     rects = {0: (0, h, 0, w)}
     heap = [(priority(0, wt.sum()), 0)]
-    while heap and len(rects) < count:
+    targets = [int(c) for c in counts]
+    if targets != sorted(targets):
+        raise ValueError(f"counts must ascend: {counts}")
+    levels = []
+
+    def record(final=False):
+        """The partition as it stands, for every count it has reached (all of them at the end)."""
+        while len(levels) < len(targets) and (final or len(rects) >= targets[len(levels)]):
+            rl = [rects[i] for i in range(len(rects))]
+            labels = rectangle_labels(shape, rl)      # unpowered texels: the last rectangle holding them
+            for cid, idx in members.items():
+                labels[idx] = cid
+            levels.append((rl, labels))
+    record()
+    while heap and len(rects) < targets[-1]:
         neg_priority, cid = heapq.heappop(heap)
         y0, y1, x0, x1 = rects[cid]
         idx = members[cid]
@@ -413,11 +436,9 @@ def importance_partition(shape, weight, count, positions=None, normals=None):
             moments[new_id] = cols[members[new_id]].sum(0)
         heapq.heappush(heap, (priority(cid, wt[members[cid]].sum()), cid))
         heapq.heappush(heap, (priority(new_id, wt[members[new_id]].sum()), new_id))
-    rects = [rects[i] for i in range(len(rects))]
-    labels = rectangle_labels(shape, rects)      # unpowered texels: the last rectangle holding them
-    for cid, idx in members.items():
-        labels[idx] = cid
-    return rects, labels
+        record()
+    record(final=True)
+    return levels
 
 
 def importance_rectangles(shape, weight, count):
@@ -443,34 +464,40 @@ def cluster_partition(shape, clustering, level=None, count=None, weight=None, po
     clusters may be cut along their normal (:func:`importance_partition`); the GLSL backend
     reduces moments over the rectangles, counting a texel where its label is the cluster's.
     """
+    return cluster_partitions(shape, clustering, level, (count,), weight, positions, normals)[0]
+
+
+def cluster_partitions(shape, clustering, level=None, counts=(None,), weight=None, positions=None,
+                       normals=None):
+    """:func:`cluster_partition` at each of ``counts`` (ascending): for ``importance`` nested
+    partitions from one run of its splits (:func:`importance_partitions`), for the fixed
+    clusterings the same partition at every count."""
     h, w = shape
     labels = None
     if clustering == "two":
         rects = [(0, h, 0, w)]
     elif clustering == "texels":
         y, x = np.divmod(np.arange(h * w), w)
-        return np.stack([y, y + 1, x, x + 1], -1), None
+        rects = np.stack([y, y + 1, x, x + 1], -1)
     elif clustering == "tiles":
         if level is None:
             raise ValueError("clustering='tiles' needs a level")
         rects = tile_rectangles(shape, level)
     elif clustering == "importance":
-        if count is None:
+        if any(c is None for c in counts):
             raise ValueError("clustering='importance' needs a count")
-        rects, labels = importance_partition(shape, weight, count, positions, normals)
+        return [(np.asarray(r, dtype=np.int64).reshape(-1, 4), lab)
+                for r, lab in importance_partitions(shape, weight, counts, positions, normals)]
     else:
         raise ValueError(f"unknown clustering {clustering!r}; expected one of {CLUSTERINGS}")
-    return np.asarray(rects, dtype=np.int64).reshape(-1, 4), labels
-
-
-def tile_labels(shape, level):
-    """Cluster id per texel for uniform 2^L tiles (mip level L of the RSM)."""
-    return rectangle_labels(shape, tile_rectangles(shape, level))
+    return [(np.asarray(rects, dtype=np.int64).reshape(-1, 4), labels)] * len(counts)
 
 
 def importance_labels(shape, weight, count, positions=None, normals=None):
     """Cluster id per texel of :func:`importance_partition`."""
     return importance_partition(shape, weight, count, positions, normals)[1]
+
+
 
 
 def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters, columns):
@@ -519,9 +546,16 @@ def local_frame(rsm: RSM, origin=None, extent=None):
 
 def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
              mean_length_map="banerjee", extent=None) -> VSGLSet:
-    """Build the VSGLs of one RSM (vsgl-math.md §2.6–§2.9).
+    """Build the VSGLs of one RSM (vsgl-math.md §2.6–§2.9): :func:`generate_levels` at ``count``."""
+    return generate_levels(rsm, clustering, level, (count,), origin, mean_length_map, extent)[0]
 
-    ``level`` selects the tile size for ``tiles``; ``count`` is the *total* VSGL budget for
+
+def generate_levels(rsm: RSM, clustering="two", level=None, counts=(None,), origin=None,
+                    mean_length_map="banerjee", extent=None):
+    """The VSGLs of one RSM at each of ``counts`` (ascending): a list of :class:`VSGLSet`, the
+    clusters of each inside those of the one before (:func:`cluster_partitions`).
+
+    ``level`` selects the tile size for ``tiles``; a count is the *total* VSGL budget for
     ``importance`` (split evenly between the components present). ``origin`` defaults to the mean
     of the valid texel positions; all moments are taken relative to it in float64.
     ``mean_length_map`` is ``banerjee`` (the author's current code) or ``toksvig`` (PG2015 era).
@@ -535,45 +569,50 @@ def generate(rsm: RSM, clustering="two", level=None, count=None, origin=None,
     origin, rel, extent = local_frame(rsm, origin, extent)
     comps = vpl_components(rsm)
     present = [c for c in (DIFFUSE, GLOSSY) if comps[c][1].sum() > 0]
-    parts = []
+    parts = [[] for _ in counts]
     for comp in present:
         power, weight, axis, lobe = comps[comp]
         mean_length = lobe if comp == DIFFUSE else to_len(lobe)
         if comp == DIFFUSE and mean_length_map != "banerjee":
             mean_length = np.full_like(mean_length, float(to_len(np.float64(2.292504))))
-        if clustering == "two":
-            labels = np.zeros(rsm.n_texels, np.int64)
-        elif clustering == "texels":
-            labels = np.arange(rsm.n_texels)
-        elif clustering == "tiles":
-            if level is None:
-                raise ValueError("clustering='tiles' needs a level")
-            labels = tile_labels(rsm.shape, level)
+        if clustering == "texels":
+            levels = [np.arange(rsm.n_texels)] * len(counts)
+        elif clustering == "importance" and any(c is None for c in counts):
+            raise ValueError("clustering='importance' needs a count")
         else:
-            if count is None:
-                raise ValueError("clustering='importance' needs a count")
-            labels = importance_labels(rsm.shape, weight, max(1, int(count) // len(present)), rel, rsm.normal)
-        n = int(labels.max()) + 1
-        keep, mean, var, res, pw, cnt, cov, grid = _cluster_moments(
-            labels, power, weight, axis, mean_length, rel, n, np.arange(rsm.n_texels) % rsm.shape[1])
-        r = np.linalg.norm(res, axis=-1)
-        ax = np.where((r > 0)[:, None], res / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
-        eta = np.minimum(to_eta(np.clip(r, 0.0, 1.0)), SHARPNESS_MAX)
-        on = weight > 0
-        nrm = np.stack([np.bincount(labels[on], weights=weight[on] * rsm.normal[on, i], minlength=n)
-                        for i in range(3)], -1)
-        nl = np.linalg.norm(nrm, axis=-1)
-        nrm = np.where((nl > 0)[:, None], nrm / np.where(nl > 0, nl, 1.0)[:, None], ax)
-        lift = np.zeros(n)
-        np.maximum.at(lift, labels[on], np.einsum("ij,ij->i", rel[on] - mean[labels[on]], nrm[labels[on]]))
-        parts.append((mean[keep], var[keep], ax[keep], eta[keep], pw[keep],
-                      np.full(int(keep.sum()), comp, np.int8), cnt[keep], lift[keep], nrm[keep], cov[keep],
-                      grid[keep]))
-    if not parts:
-        out = empty_set(origin)
-    else:
-        cols = [np.concatenate(c) for c in zip(*parts)]
-        out = VSGLSet(origin, *cols[:7], lift=cols[7], normal=cols[8], covariance=cols[9], grid=cols[10])
-    out.variance_floor = variance_floor(extent)
-    out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
-    return out
+            per = [None if c is None else max(1, int(c) // len(present)) for c in counts]
+            levels = [np.zeros(rsm.n_texels, np.int64) if lab is None and clustering == "two"
+                      else (rectangle_labels(rsm.shape, r) if lab is None else lab)
+                      for r, lab in cluster_partitions(rsm.shape, clustering, level, per, weight, rel, rsm.normal)]
+        for out, labels in zip(parts, levels):
+            out.append(_component_part(labels, comp, power, weight, axis, mean_length, rel, rsm, to_eta))
+    sets = []
+    for part in parts:
+        if not part:
+            out = empty_set(origin)
+        else:
+            cols = [np.concatenate(c) for c in zip(*part)]
+            out = VSGLSet(origin, *cols[:7], lift=cols[7], normal=cols[8], covariance=cols[9], grid=cols[10])
+        out.variance_floor = variance_floor(extent)
+        out.stats = {"clustering": clustering, "texels": int(valid.sum()), "vsgls": len(out)}
+        sets.append(out)
+    return sets
+
+
+def _component_part(labels, comp, power, weight, axis, mean_length, rel, rsm, to_eta):
+    """One component's VSGL columns for the texel ``labels`` (dropping zero-power clusters)."""
+    n = int(labels.max()) + 1
+    keep, mean, var, res, pw, cnt, cov, grid = _cluster_moments(
+        labels, power, weight, axis, mean_length, rel, n, np.arange(rsm.n_texels) % rsm.shape[1])
+    r = np.linalg.norm(res, axis=-1)
+    ax = np.where((r > 0)[:, None], res / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
+    eta = np.minimum(to_eta(np.clip(r, 0.0, 1.0)), SHARPNESS_MAX)
+    on = weight > 0
+    nrm = np.stack([np.bincount(labels[on], weights=weight[on] * rsm.normal[on, i], minlength=n)
+                    for i in range(3)], -1)
+    nl = np.linalg.norm(nrm, axis=-1)
+    nrm = np.where((nl > 0)[:, None], nrm / np.where(nl > 0, nl, 1.0)[:, None], ax)
+    lift = np.zeros(n)
+    np.maximum.at(lift, labels[on], np.einsum("ij,ij->i", rel[on] - mean[labels[on]], nrm[labels[on]]))
+    return (mean[keep], var[keep], ax[keep], eta[keep], pw[keep], np.full(int(keep.sum()), comp, np.int8),
+            cnt[keep], lift[keep], nrm[keep], cov[keep], grid[keep])

@@ -1,7 +1,7 @@
 """GLSL VSGL generation: per-texel VPLs and power-weighted cluster moments on the GPU.
 
 Two kernels (``shaders/vpl.glsl``, ``shaders/moments.glsl``) read the RSM textures the raster
-stage left on the GPU. Clusters are texel rectangles (:func:`core.vsgl.cluster_partition`); for
+stage left on the GPU. Clusters are texel rectangles (:func:`core.vsgl.cluster_partitions`); for
 ``importance`` the k-d split needs the per-texel power, position and normal (its priority weighs a
 cluster's tilt, and a cluster straddling a jump in depth is cut between its layers), so only those
 are read back, split on the CPU and the rectangles sent back up with a texture of the texels'
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.numerics import normalize
-from ..core.vsgl import (DIFFUSE, GLOSSY, VSGLSet, cluster_partition, empty_set, local_frame,
+from ..core.vsgl import (DIFFUSE, GLOSSY, VSGLSet, cluster_partitions, empty_set, local_frame,
                          variance_floor)
 from . import textures
 
@@ -130,8 +130,13 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
     """VSGLs of one RSM face whose textures (``pos`` xyz + valid, ``nor``, ``albedo``, ``spec``
     rgb + GGX α, optionally ``flux``/``to_light``) are on the GPU. Means are in the textures' frame
     (origin 0)."""
-    import gpu
-    h, w = shape
+    return generate_levels(rtex, shape, uniforms, clustering, level, (count,), extent)[0]
+
+
+def generate_levels(rtex, shape, uniforms, clustering, level=None, counts=(None,), extent=0.0):
+    """:func:`generate_textures` at each of ``counts`` (ascending), the clusters of each inside
+    those of the one before (core.vsgl.generate_levels): one VPL pass and one k-d split, a moments
+    pass per count."""
     vpl = _vpl(rtex, shape, uniforms)
     comps = [DIFFUSE, GLOSSY]
     if clustering == "importance":
@@ -140,12 +145,20 @@ def generate_textures(rtex, shape, uniforms, clustering, level=None, count=None,
         comps = [c for c in comps if weights[c].sum() > 0]
         pos = textures.download(rtex["pos"])[:, :3] if comps else None
         nor = textures.download(rtex["nor"])[:, :3] if comps else None
-        parts = [cluster_partition(shape, clustering, count=max(1, int(count) // max(1, len(comps))),
-                                   weight=weights[c], positions=pos, normals=nor) for c in comps]
+        per = [max(1, int(c) // max(1, len(comps))) for c in counts]
+        by_comp = [cluster_partitions(shape, clustering, counts=per, weight=weights[c], positions=pos, normals=nor)
+                   for c in comps]
     else:
-        parts = [cluster_partition(shape, clustering, level=level) for _ in comps]
+        by_comp = [cluster_partitions(shape, clustering, level=level, counts=counts) for _ in comps]
     if not comps:
-        return empty_set()
+        return [empty_set() for _ in counts]
+    return [_moments(rtex, vpl, shape, [p[i] for p in by_comp], comps, extent) for i in range(len(counts))]
+
+
+def _moments(rtex, vpl, shape, parts, comps, extent):
+    """The VSGL set of one partition: ``parts`` per component ``(rects, labels)``."""
+    import gpu
+    h, w = shape
     rect_sets = [r for r, _ in parts]
     rects = np.concatenate(rect_sets).astype(np.float32)
     comp = np.concatenate([np.full(len(r), c, np.float32) for r, c in zip(rect_sets, comps)])
