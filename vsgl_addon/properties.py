@@ -83,8 +83,8 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                   description="Largest error tile culling may add at any pixel, as a "
                                               "fraction of the frame's mean indirect radiance")
     indirect_shadows: BoolProperty(name="Indirect Shadows", default=True,
-                                   description="Bounce light stops at walls and casts soft shadows: "
-                                               "a cube distance map per VSGL, filtered by its spread")
+                                   description="Bounce light stops at walls and casts shadows: cube "
+                                               "distance maps seen from points of each VSGL's cluster")
     # the identifiers are older than the labels: shadow_resolution is the maps' size
     # (visibility_resolution), shadow_scale the image resolution of the shadows (visibility_scale);
     # kept, as saved files store them
@@ -92,12 +92,18 @@ class VSGLSceneSettings(bpy.types.PropertyGroup):
                                    description="Texels per side of each of a visibility map's six cube "
                                                "faces. All maps share one 16384² atlas: where Shadow Maps "
                                                "of this size do not fit, fewer maps are shared by more VSGLs")
-    # 64 by measurement: at the default count each of a light's VSGLs has its own map; shared maps
-    # (k-means seeded by the most powerful VSGLs) regroup as a light turns — sponza_sun_moving's
-    # per-frame change 0.51 with 32 maps, 0.20 with 64, its mean 0.435 → 0.613 of Cycles
-    # (docs/real_scenes.md)
-    shadow_maps: IntProperty(name="Shadow Maps", default=64, min=1, max=1024,
-                             description="Visibility maps at most; more VSGLs share them (nearest "
+    # 4 by measurement (docs/visibility.md, bench/vis_kernel.py): a VSGL's shadows seen from one
+    # point leak through a door or over-shadow an open court; from 4 points of its cluster the
+    # shadowed/unshadowed energy of every standard shot but washitsu is within 5 % of the ray-cast
+    # brute force's (2 points: Veach Ajar 9 % short)
+    shadow_points: IntProperty(name="Shadow Points", default=4, min=1, max=16,
+                               description="Points of each VSGL's cluster its indirect shadows are seen "
+                                           "from (its cluster split this many times, a visibility map each)")
+    # 256: at the default count each visibility cluster of a light has its own map; shared maps
+    # (k-means seeded by the most powerful) regroup as a light turns — sponza_sun_moving's
+    # per-frame change 0.51 with 32 maps, 0.20 with 64 (one per VSGL, docs/real_scenes.md)
+    shadow_maps: IntProperty(name="Shadow Maps", default=256, min=1, max=4096,
+                             description="Visibility maps at most; more shadow points share them (nearest "
                                          "centres, power-weighted); each map costs six draws of the scene")
     shadow_scale: EnumProperty(name="Shadow Resolution", description="Image resolution the indirect "
                                "shadows are evaluated at (the maps' own is Shadow Map Size)", items=[
@@ -185,5 +191,6 @@ def frame_settings(scene, quality=None):
                          cull_tolerance=s.cull_tolerance if s.tile_culling else None,
                          visibility="maps" if s.indirect_shadows else "off",
                          visibility_resolution=s.shadow_resolution, visibility_maps=s.shadow_maps,
+                         visibility_points=s.shadow_points,
                          visibility_scale=int(s.shadow_scale), direct=s.direct_source == "VSGL",
                          area_samples=s.area_samples, transparent=scene.render.film_transparent)

@@ -76,6 +76,7 @@ class RENDER_PT_vsgl(VSGLPanel, bpy.types.Panel):
         if s.indirect_shadows:
             lay.prop(s, "shadow_scale")
             lay.prop(s, "shadow_resolution")
+            lay.prop(s, "shadow_points")
             lay.prop(s, "shadow_maps")
         lay.prop(s, "model")
         lay.prop(s, "precision")

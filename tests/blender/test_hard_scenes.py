@@ -88,12 +88,14 @@ def test_far_tiny_and_huge_scenes_give_the_canonical_image(demo_scene, tmp_path,
     """1e4 units from the origin, mm and km scale: the canonical image to 1e-3 (relative L2).
     (Without :func:`snap_locations` the far scene differs by 8.6e-3 — from Blender's float32
     object transforms, not from VSGL: error ∝ offset, 3e-5 at 1e2, 5e-4 at 1e3.)
-    With indirect shadows the visibility maps' nearest-texel taps are step functions of the
+    With indirect shadows the visibility maps' nearest-texel lookups are step functions of the
     direction, and Blender's float32 transforms move every surface by ~1e-7 of the scene: of
-    ~10⁶ taps a few land in the neighbouring texel, so a few pixels change by a tap's share, and
-    at the default Half resolution the upsampling spreads it to its neighbours (measured at mm
-    scale: 2.4e-3 relative L2, 5 % of the pixels moving by over 1e-3 of the image's peak; 4 of
-    576 pixels at Full); shadows on are held to 5e-3 and at most 10 % of the pixels."""
+    ~10⁵ lookups a few land in the neighbouring texel, so a few pixels change by that cluster's
+    share, and at the default Half resolution the upsampling spreads it to its neighbours
+    (measured at mm scale with tiles, 2048 clusters sharing 256 maps, one lookup each: 7.0e-3
+    relative L2, 5.6 % of the pixels moving by over 1e-3 of the image's peak; 2.4e-3 while a
+    12-tap kernel averaged each flip); shadows on are held to 1e-2 and at most 10 % of the
+    pixels."""
     snap_locations(demo_scene)
     images = {}
     for shadows in (False, True):
@@ -107,7 +109,7 @@ def test_far_tiny_and_huge_scenes_give_the_canonical_image(demo_scene, tmp_path,
     assert ref.max() > 0 and rel_l2(got, ref) < 1e-3, rel_l2(got, ref)
     ref, got = images[True]
     moved = np.abs(got - ref).reshape(-1, 3).sum(1) > 1e-3 * ref.max()
-    assert rel_l2(got, ref) < 5e-3 and moved.mean() <= 0.1, (rel_l2(got, ref), moved.mean())
+    assert rel_l2(got, ref) < 1e-2 and moved.mean() <= 0.1, (rel_l2(got, ref), moved.mean())
 
 
 @pytest.mark.parametrize("roughness,near", [(0.0, (0.005, 0.02)), (1.0, (0.99, 0.95))])

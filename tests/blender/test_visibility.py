@@ -1,6 +1,6 @@
 """Indirect visibility (core/visibility.py, gpu/visibility.py) against what must hold: no light
-through a closed wall of any thickness, the brute force's ray-cast shadows on a real scene, an
-edge's penumbra against float64 quadrature, no self-shadowing on open geometry, and the GLSL
+through a closed wall of any thickness, the brute force's ray-cast shadows on a real scene, a
+wide cluster's penumbra seen from its shadow points against the ray cast, no self-shadowing on open geometry, and the GLSL
 kernels in parity with the numpy reference."""
 import importlib
 import math
@@ -18,7 +18,6 @@ sys.path.insert(0, os.path.join(ROOT, "bench"))
 sys.path.insert(0, os.path.join(ROOT, "tests", "core"))
 import scenes  # noqa: E402
 import visibility as bench_vis  # noqa: E402
-from test_visibility_oracle import penumbra_quadrature  # noqa: E402
 
 W, H = 64, 36
 
@@ -81,34 +80,6 @@ def test_shadows_follow_the_ray_cast_brute_force(pkg):
     assert abs(on.mean() / ref.mean() - 1.0) < 0.1
 
 
-def _penumbra_setup(core, sigma, t_b):
-    vs = core.vsgl.VSGLSet(np.zeros(3), np.zeros((1, 3)), np.array([sigma ** 2]), np.array([[0.0, 0.0, 1.0]]),
-                           np.array([2.29]), np.ones((1, 3)), np.zeros(1, np.int8), np.ones(1, np.int64))
-    maps = core.visibility.build_maps(vs, resolution=64)
-    quad = np.array([[-20, -20, t_b], [0, -20, t_b], [0, 20, t_b], [-20, -20, t_b], [0, 20, t_b], [-20, 20, t_b]],
-                    np.float32)
-    return vs, maps, {"pos": quad, "nor": np.tile(np.float32([0, 0, 1]), (6, 1))}
-
-
-def test_edge_penumbra_matches_quadrature(pkg):
-    """A Gaussian emitter (σ = 0.2) half behind a straight edge 0.6 from it; receivers 2.0 away
-    across the shadow line: V within 0.13 of float64 quadrature, mean |error| ≤ 0.04 — the PCF's
-    12 equal-weight taps resolve V in steps of 1/12, and where a tail holds under two taps'
-    worth it can read 0 (measured: max 0.116, mean 0.034)."""
-    core = type("C", (), {n: importlib.import_module(f"{pkg.__name__}.core.{n}") for n in ("vsgl", "visibility")})
-    gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
-    sigma, d, t_b = 0.2, 2.0, 0.6
-    vs, maps, geom = _penumbra_setup(core, sigma, t_b)
-    maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, maps, far=100.0)))
-    a = np.linspace(-1.0, 1.0, 41)
-    x = np.stack([a, np.zeros_like(a), np.full_like(a, d)], -1)
-    n = np.tile([0.0, 0.0, -1.0], (a.size, 1))
-    v = core.visibility.pair_visibility(maps, np.array([0]), x, n)[:, 0]
-    expect = penumbra_quadrature(a, sigma, d, t_b)
-    err = np.abs(v - expect)
-    assert err.max() <= 0.13 and err.mean() <= 0.04, (v, expect)
-
-
 def _synthetic(pkg, quads, light, cam, w=40, h=24):
     syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
     vsgl = importlib.import_module(f"{pkg.__name__}.core.vsgl")
@@ -127,6 +98,44 @@ def _maps(pkg, vs, geom):
     maps = cvis.build_maps(vs, resolution=32)
     maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, maps, far=100.0)))
     return maps
+
+
+def test_a_wide_clusters_shadow_is_seen_from_its_points(pkg):
+    """A spot-lit floor 4 m wide, a 0.8 m wall across it, a receiver wall 2.7 m behind that: how
+    much of the floor a receiver sees over the low wall grows with its height — a penumbra from
+    0.12 to 0.51 of the light. Against the ray-cast brute force over the same RSM, the ratio of 8
+    clusters each seen from its own centre is wrong by a step per cluster; seen from 4 points of
+    each (the visibility clusters, core/vsgl.generate_levels) it follows the penumbra (measured:
+    mean |error| 0.200 from one point, 0.028 from four)."""
+    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
+    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
+    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
+    reference = importlib.import_module(f"{pkg.__name__}.core.reference")
+    raycast = importlib.import_module(f"{pkg.__name__}.core.raycast")
+    vsgl = importlib.import_module(f"{pkg.__name__}.core.vsgl")
+    Q = syn.Quad
+    quads = [Q((-3, -3, 0), (6, 0, 0), (0, 6, 0), albedo=(0.5, 0.5, 0.5)),
+             Q((0.3, -3, 0), (0, 0, 0.8), (0, 6, 0)),             # the low wall, facing the light
+             Q((3, -3, 0), (0, 0, 2.5), (0, 6, 0))]               # the receivers, facing −x
+    rsm = syn.spot_rsm(quads, (-1.0, 0.0, 3.0), (0.0, 0.0, -1.0), math.radians(70), 32, np.array([30.0] * 3))
+    fwd = np.array([4.0, 0.0, -1.0]) / np.linalg.norm([4.0, 0.0, -1.0])
+    gb = syn.camera_gbuffer(quads, (-1.0, 0.0, 2.0), fwd, math.radians(60), 40, 24)
+    tris = syn.quad_triangles(quads)
+    geom = {"pos": tris.reshape(-1, 3).astype(np.float32),
+            "nor": np.repeat([q.normal for q in quads], 6, 0).astype(np.float32)}
+    occ = raycast.Occluders(tris, engine="embree")
+    free = reference.vpl_brute_force(gb, rsm).total.sum(1)
+    shad = reference.vpl_brute_force(gb, rsm, occluders=occ).total.sum(1)
+    wall = gb.valid & (gb.position[:, 0] > 2.99) & (free > 0)
+    expect = shad[wall] / free[wall]
+    assert expect.max() - expect.min() > 0.3                 # a penumbra across the wall
+    errors = []
+    for points in (1, 4):
+        _, vis = vsgl.generate_levels(rsm, "importance", counts=(8, 8 * points))
+        maps = _maps(pkg, vis, geom)
+        r = cvis.frame_ratio(gb, vis, maps, shading.variance_floor(vis, np.float64), 40, 24, 1)[:, 0]
+        errors.append(float(np.abs(r[wall] - expect).mean()))
+    assert errors[1] < 0.5 * errors[0] and errors[1] < 0.05, errors
 
 
 def test_open_room_is_not_shadowed(pkg):
@@ -182,8 +191,8 @@ def test_convex_emitter_does_not_shadow_itself(pkg):
 
 
 def test_ratio_parity_numpy_glsl(pkg):
-    """The GLSL ratio and upsampling against the numpy reference on the same maps, with the
-    paper's diffuse weights and the planar model's (box and spread)."""
+    """The GLSL ratio and upsampling against the numpy reference on the same maps, under the
+    paper's receiver model and the planar one (the ratio's weights are Eq. 3's under both)."""
     syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
     cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
     shading = importlib.import_module(f"{pkg.__name__}.core.shading")
@@ -195,7 +204,7 @@ def test_ratio_parity_numpy_glsl(pkg):
     w, h = 40, 24
     for scale, model in ((1, "pg2015"), (2, "pg2015"), (1, "planar"), (2, "planar")):
         ref = shading.shade(gb, vs, model, dtype=np.float64)
-        r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale, model)
+        r = cvis.frame_ratio(gb, vs, maps, shading.variance_floor(vs, np.float64), w, h, scale)
         assert r.min() < 0.5                  # the blocker casts a shadow
         ref_d, ref_g = ref.diffuse * r[:, :1], ref.glossy * r[:, 1:]
         out = gpu_call(lambda: gshade.shade(gb, vs, model=model, width=w, visibility=(maps, scale)))

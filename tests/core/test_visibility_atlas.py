@@ -60,6 +60,6 @@ def test_clamp_is_deterministic_and_shrinks_with_the_map_size():
     np.testing.assert_array_equal(a.centre, b.centre)
     fit = cvis.build_maps(vs, resolution=256, max_maps=cvis.atlas_capacity(256))   # the same rule
     np.testing.assert_array_equal(a.index, fit.index)
-    np.testing.assert_array_equal(a.variance, fit.variance)
+    np.testing.assert_array_equal(a.centre, fit.centre)
     counts = [cvis.build_maps(vs, resolution=r, max_maps=1024).count for r in (224, 240)] + [a.count]
     assert counts == [_most_that_fit(r) for r in (224, 240, 256)] and counts == sorted(counts, reverse=True)

@@ -1,15 +1,17 @@
-"""The visibility ratio's weights follow what each VSGL contributes to the shading (issue 27).
+"""The visibility ratio's weights follow what each cluster contributes to the shading.
 
-With a binary visibility per VSGL the ratio of Heitz et al. 2018 is exact when its weights are
-the shading's own pair contributions: ``R·U(all) = U(visible ones)``. A flat floor cluster lights
-a wall's foot beside it by its rectangle's form factor (tests/core/test_near_field.py), where
-Eq. 3's ball at its centre, grazing, gives it almost nothing; occluding it there must darken
-the foot by its share of the shading, not leave the far cluster's visibility alone in the ratio.
+With a binary visibility per cluster the ratio of Heitz et al. 2018 is exact when its weights are
+the shading's own pair contributions: ``R·U(all) = U(visible ones)``. The ratio's weights are
+Eq. 3's, the ``pg2015`` receiver's (core/visibility.ratio_weights): under that model, a floor
+cluster beside a wall's foot and a far wall cluster, one occluded, must share the ratio as they
+share the shading. (Under the planar model a flat cluster lights a wall's foot beside it by its
+rectangle's form factor, which Eq. 3 does not follow; over the visibility clusters, four to a
+VSGL, that moved the standard shots' shadowed/unshadowed energy by at most 0.6 %,
+docs/visibility.md.)
 """
 import dataclasses
 
 import numpy as np
-import pytest
 
 from vsgl_addon.core import shading, visibility, vsgl
 from vsgl_addon.core.numerics import normalize
@@ -30,8 +32,7 @@ def wall_rsm(n=16):
     return vsgl.RSM(pos, nx, 0.8 * ones, 0 * ones, np.ones(n * n), 3.0 * (4.0 / (n * n)) * ones, nx, (n, n))
 
 
-@pytest.mark.parametrize("model", ["planar", "pg2015"])
-def test_the_ratio_follows_a_nearby_flat_clusters_visibility(model):
+def test_the_ratio_follows_a_nearby_flat_clusters_visibility():
     """Floor cluster occluded (V = 0), far wall cluster visible (V = 1): the diffuse ratio at the
     receivers beside the floor is the far cluster's share of the shading within 0.01."""
     floor_vs = vsgl.generate(floor_rsm(), "two")
@@ -43,14 +44,12 @@ def test_the_ratio_follows_a_nearby_flat_clusters_visibility(model):
     nn = normalize(np.array([RECEIVERS[i][1] for i in NEAR], float))
     m = len(NEAR)
     g = GBuffer(p, nn, nn, np.ones((m, 3)), np.zeros((m, 3)), np.ones(m))
-    everything = shading.shade(g, vs, model, dtype=np.float64).diffuse[:, 0]
-    visible = shading.shade(g, dataclasses.replace(vs, power=vs.power * far[:, None]), model,
+    everything = shading.shade(g, vs, "pg2015", dtype=np.float64).diffuse[:, 0]
+    visible = shading.shade(g, dataclasses.replace(vs, power=vs.power * far[:, None]), "pg2015",
                             dtype=np.float64).diffuse[:, 0]
     share = visible / everything
     floor = shading.variance_floor(vs, np.float64)
-    box = shading.planar_boxes(vs, np.float64) if model == "planar" else None
-    spread = shading.planar_spread(vs, np.float64) if model == "planar" else None
-    wd, _ = visibility.ratio_weights(p - origin, nn, nn, np.ones(m), vs, floor, box, spread)
+    wd, _ = visibility.ratio_weights(p - origin, nn, nn, np.ones(m), vs, floor)
     ratio = wd[:, far].sum(1) / wd.sum(1)
     print(np.c_[share, ratio])
     assert np.all(share > 0.02) and np.all(share < 0.98), share     # both clusters matter

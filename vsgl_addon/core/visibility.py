@@ -1,14 +1,20 @@
-"""VSGL → receiver visibility from cube distance maps, PCSS-filtered by the cluster's spread.
+"""Visibility cluster → receiver visibility from cube distance maps, one point lookup each.
 
-The design (visibility.md §2–§3, its option 1, with cube maps in place of paraboloids so that
-large triangles need no tessellation):
+The design (visibility.md §2–§3, its option 1 with cube maps in place of paraboloids so that
+large triangles need no tessellation, and imperfect-shadow-map style viewpoints, §1.1):
 
-* **Centres.** Each shadow map is seen from ``c = μ + (δ + ε + 0.1σ)·n̄`` (a shared map from its
-  most powerful member's): the VSGL mean lifted
+* **Viewpoints.** A VSGL's shadows are not seen from its own centre: its cluster is split
+  further (Shadow Points, frame/run.cluster_counts: the same k-d splits carried on,
+  core/vsgl.importance_partitions), and each of these *visibility clusters* is a viewpoint. A
+  cluster metres wide seen from one point leaks where that point sees past a wall's edge and
+  over-shadows where its view is blocked but most of the cluster sees the receiver (measured on
+  Veach Ajar and Sponza, docs/visibility.md); its parts see what it sees.
+* **Centres.** Each map is seen from ``c = μ + (δ + ε + 0.1σ)·n̄`` (a shared map from its
+  most powerful member's): the cluster mean lifted
   along the cluster's mean surface normal n̄ by ``δ = max_texels (y − μ)·n̄`` (:func:`vsgl.generate`),
   so a convex cluster's mean, which lies inside the object, sits above its surface (a buried
-  centre would shadow everything), and 0.1σ more for the mesh between the texels. With more VSGLs than ``max_maps`` they share maps: power-weighted k-means on the
-  centres, each VSGL keeping its own σ and adding its distance to the shared centre to it.
+  centre would shadow everything), and 0.1σ more for the mesh between the texels. With more
+  clusters than ``max_maps`` they share maps: power-weighted k-means on the centres.
 * **Maps.** Six R×R faces per centre hold the depth of the nearest surface along the face's axis
   (gpu/visibility.py rasterizes them in one instanced draw into an atlas). A fragment behind the
   centre's tangent plane, ``(p − c)·n̄ ≤ 0``, on a surface facing along n̄ (``|n_p·n̄| > ½``) is the
@@ -16,18 +22,19 @@ large triangles need no tessellation):
   light sent behind the emitter, and drawn it would shadow the emitter's neighbourhood. The
   surface normal, not the emission axis: a glossy VSGL's axis is its tilted mirror direction,
   whose plane would keep half of its own floor.
-* **Lookup** (:func:`pair_visibility`). For receiver x at distance r from c: a blocker search over
-  :data:`SEARCH_TAPS` directions within ``θ_s = min(4σ/r + 2Δθ, 0.45)`` of the direction to x
-  (none blocked: V = 1; all blocked: V = 0, the umbra), then the PCSS kernel ``σ_sm = σ·(r − z̄_b)/(r·z̄_b)`` (visibility.md §2: a straight
-  edge gives ``V = Φ(θ/σ_sm)``) with :data:`PCF_TAPS` equal-weight samples of a 2D Gaussian of
-  that angular std. V is the share of unblocked taps.
-* **Comparison.** A tap compares the stored depth of its texel with the receiver's tangent
+* **Lookup** (:func:`pair_visibility`). V ∈ {0, 1}: whether the map's texel along the direction
+  from c to the receiver x holds a surface nearer than x. The penumbra of a VSGL is made by its
+  visibility clusters together (the ratio, :func:`visibility_ratio`), not by a filter: a PCSS
+  kernel as wide as a metre-wide cluster's spread sent its taps through Veach Ajar's door to
+  room A's floor (shadowed/unshadowed 0.172 against the ray-cast 0.093), and even taps two
+  texels wide kept 30 % too much of that light (docs/visibility.md).
+* **Comparison.** The tap compares the stored depth of its texel with the receiver's tangent
   plane along the *texel's centre* ray (receiver-plane depth, Isidoro 2006): exact for a planar
   receiver whatever the texel size or the slope, so no slope bias is needed; a small relative
   margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding.
 
-Everything here is the float64 reference of ``gpu/shaders/visibility.glsl``: same taps, same
-texels, same comparisons.
+Everything here is the float64 reference of ``gpu/shaders/visibility.glsl``: same texels, same
+comparisons.
 """
 from __future__ import annotations
 
@@ -36,20 +43,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lobes import reflection_asg
-from .numerics import dot, finite_or_zero, normalize, onb_duff
-from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio,
-                 sg_integral, sg_product, spread_cosine)
-from .shading import DEFAULT_MODEL, incident_sg, near_diffuse, planar_boxes, planar_spread
+from .numerics import dot, finite_or_zero, normalize
+from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio, sg_integral,
+                 sg_product)
+from .shading import incident_sg
 from .vsgl import DIFFUSE
 
 #: stored distance of a texel that sees no surface
 FAR = 1e30
-#: blocker-search and PCF taps (visibility.md §3.1 step 4)
-SEARCH_TAPS = 6
-PCF_TAPS = 12
-#: the search radius's ceiling (rad) and its σ/r multiple
-SEARCH_MAX = 0.45
-SEARCH_SIGMAS = 4.0
 #: a tap blocks where stored < plane depth · (1 − margin) − ε
 DEPTH_MARGIN = 2e-3
 #: surfaces at least this aligned with n̄ behind the centre's plane are the emitter's own
@@ -61,37 +62,17 @@ _U = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 _V = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def tap_pattern(n):
-    """``n`` (even) equal-weight samples of the 2D standard normal: ``n/2`` at radii
-    ``√(−2 ln(1 − u))``, ``u = (i + ½)/(n/2)``, on a golden-angle spiral, and their mirror
-    images — deterministic, well spread, and with mean exactly 0, so a penumbra is not shifted
-    (the same constants in GLSL)."""
-    m = n // 2
-    i = np.arange(m, dtype=np.float64)
-    r = np.sqrt(-2.0 * np.log(1.0 - (i + 0.5) / m))
-    phi = i * 2.399963229728653
-    half = np.stack([r * np.cos(phi), r * np.sin(phi)], -1)
-    return np.concatenate([half, -half])
-
-
-def search_pattern(n):
-    """The blocker search: the centre and ``n − 1`` directions on a unit disc's rim."""
-    phi = np.arange(n - 1) * (2.0 * np.pi / max(n - 1, 1))
-    return np.concatenate([[[0.0, 0.0]], np.stack([np.cos(phi), np.sin(phi)], -1)])
-
-
 @dataclass
 class Maps:
     """Cube distance maps: ``centre`` (M, 3) relative to ``origin`` (that of the VSGLs they
     were built from), ``axis`` (M, 3) the emitter's mean surface normal n̄ (the self-surface
     rule), ``resolution`` R per face side, ``eps`` the lift's and the comparisons' margin,
     ``atlas`` the :func:`atlas_layout` array of axial depths once rasterized (row 0 at the bottom);
-    per VSGL its map ``index`` (K,) and the σ² it filters with, ``variance`` (K,); ``warnings``:
+    per cluster its map ``index`` (K,); ``warnings``:
     why there are fewer maps than asked for (the atlas holds no more, :func:`build_maps`)."""
     centre: np.ndarray
     axis: np.ndarray
     index: np.ndarray
-    variance: np.ndarray
     resolution: int
     eps: float
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -169,9 +150,8 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
         ext = float(np.ptp(vsgls.mean, axis=0).max()) if k else 0.0
         eps = max(1e-4 * ext, 1e-30)
     c = centres(vsgls, eps)
-    var = np.asarray(vsgls.variance, float).copy()
     if k <= max_maps:
-        return Maps(c, surface_normals(vsgls).copy(), np.arange(k), var, int(resolution), float(eps),
+        return Maps(c, surface_normals(vsgls).copy(), np.arange(k), int(resolution), float(eps),
                     np.asarray(vsgls.origin, float), warnings=warnings)
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
@@ -200,9 +180,7 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     label = remap[label]
     centre = c[med[used]]
     ax = surface_normals(vsgls)[med[used]]
-    # a VSGL seen from its map's centre: its spread grows by its offset (visibility.md §3.1)
-    var = var + 0.5 * ((c - centre[label]) ** 2).sum(-1)
-    return Maps(centre, ax, label, var, int(resolution), float(eps), np.asarray(vsgls.origin, float),
+    return Maps(centre, ax, label, int(resolution), float(eps), np.asarray(vsgls.origin, float),
                 warnings=warnings)
 
 
@@ -214,25 +192,26 @@ def _face(w):
     return 2 * axis + neg, axis, np.where(neg, -1.0, 1.0)
 
 
-def _tap(maps, org, w, rel, num, n):
-    """One tap along (unnormalised) ``w`` of the map whose first face starts at atlas
-    (column, row) ``org`` (:meth:`Maps.tile_origins`), for the receiver at ``rel`` from the
-    centre (``num = rel·n``): ``(blocked, stored axial depth, texel ray)``.
+def _tap(maps, org, rel, num, n):
+    """One lookup of the map whose first face starts at atlas (column, row) ``org``
+    (:meth:`Maps.tile_origins`) along the direction to the receiver at ``rel`` from the centre
+    (``num = rel·n``): whether it is blocked.
 
     The atlas holds depths along each face's axis, and a texel's ray ``c + t·(D + u_c U + v_c V)``
     has axial depth t, so the receiver plane's depth at the texel centre is ``num / (ray·n)``
     with no normalisation anywhere; it is capped at twice the receiver's own axial depth (a
     texel ray that misses the plane, or meets it far behind the receiver at grazing angles,
     compares with that). A ray that meets the plane before the receiver keeps that depth: a
-    receiver seen at a grazing angle has its own plane nearer along the kernel's lower taps
-    (a floor 6 m from a wall's foot lost 25 % of its glossy light to a floor clamped to ½)."""
+    receiver seen at a grazing angle has its own plane nearer along a texel's ray than the
+    receiver itself (a floor 6 m from a wall's foot lost 25 % of its glossy light to a floor
+    clamped to ½)."""
     r = maps.resolution
-    face, axis, sign = _face(w)
-    major = np.take_along_axis(np.abs(w), axis[..., None], -1)[..., 0]
+    face, axis, sign = _face(rel)
+    major = np.take_along_axis(np.abs(rel), axis[..., None], -1)[..., 0]
     uu, vv = _U[axis], _V[axis]
-    i = np.clip(np.floor((dot(w, uu) / major * 0.5 + 0.5) * r), 0, r - 1)
-    j = np.clip(np.floor((dot(w, vv) / major * 0.5 + 0.5) * r), 0, r - 1)
-    d = np.zeros(w.shape)
+    i = np.clip(np.floor((dot(rel, uu) / major * 0.5 + 0.5) * r), 0, r - 1)
+    j = np.clip(np.floor((dot(rel, vv) / major * 0.5 + 0.5) * r), 0, r - 1)
+    d = np.zeros(rel.shape)
     np.put_along_axis(d, axis[..., None], sign[..., None], -1)
     ray = d + ((i + 0.5) / r * 2.0 - 1.0)[..., None] * uu + ((j + 0.5) / r * 2.0 - 1.0)[..., None] * vv
     stored = maps.atlas[org[..., 1] + j.astype(np.int64), org[..., 0] + face * r + i.astype(np.int64)]
@@ -241,7 +220,7 @@ def _tap(maps, org, w, rel, num, n):
     den = dot(ray, n)
     plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r_f)
     plane = np.minimum(plane, 2.0 * r_f)
-    return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps, stored, ray
+    return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps
 
 
 def pair_visibility(maps, vsgl_idx, x, n):
@@ -251,68 +230,36 @@ def pair_visibility(maps, vsgl_idx, x, n):
 
 
 def pairwise_visibility(maps, vsgl_idx, x, n):
-    """V of VSGL ``vsgl_idx[…]`` at receiver ``x[…]``, ``n[…]`` (broadcast together; x relative to
-    ``maps.origin``). Tap directions are ``w₀ + θ(a·t₁ + b·t₂)`` in the tangent plane of the
-    direction to the receiver (gnomonic offsets: no normalisation)."""
+    """V ∈ {0, 1} of cluster ``vsgl_idx[…]`` at receiver ``x[…]``, ``n[…]`` (broadcast together; x
+    relative to ``maps.origin``): its map's texel along the direction from the map's centre to
+    the receiver (module docstring)."""
     m = maps.index[vsgl_idx]
-    c = maps.centre[m]
-    sig = np.sqrt(np.maximum(maps.variance[vsgl_idx], 0.0))
-    rel = x - c
-    r = np.sqrt(np.maximum(dot(rel, rel), 1e-300))
-    w0 = rel / r[..., None]
-    num = dot(rel, n)
-    t1, t2 = onb_duff(w0)
-    dtheta = 2.0 / maps.resolution                       # a texel's angle at a face centre
-    theta_s = np.minimum(SEARCH_SIGMAS * sig / r + 2.0 * dtheta, SEARCH_MAX)
-    shape = r.shape
-    org = np.broadcast_to(maps.tile_origins()[m], shape + (2,))
-    hits = np.zeros(shape)
-    depth = np.zeros(shape)
-    for du, dv in search_pattern(SEARCH_TAPS):
-        b, s, ray = _tap(maps, org, w0 + theta_s[..., None] * (du * t1 + dv * t2), rel, num, n)
-        hits += b
-        depth += np.where(b, s * np.sqrt(dot(ray, ray)), 0.0)     # radial blocker distance
-    vis = np.ones(shape)
-    some = (hits > 0) & (hits < SEARCH_TAPS)     # none blocked: lit; all blocked: umbra (PCSS)
-    vis[hits == SEARCH_TAPS] = 0.0
-    if not some.any():
-        return vis
-    zb = np.maximum(depth / np.maximum(hits, 1.0), 1e-9)
-    sigma_sm = np.clip(sig * np.maximum(r - zb, 0.0) / (r * zb), 0.5 * dtheta, SEARCH_MAX)
-    lit = np.zeros(shape)
-    for du, dv in tap_pattern(PCF_TAPS):
-        b, _, _ = _tap(maps, org, w0 + sigma_sm[..., None] * (du * t1 + dv * t2), rel, num, n)
-        lit += ~b
-    return np.where(some, lit / PCF_TAPS, vis)
+    rel = x - maps.centre[m]
+    org = np.broadcast_to(maps.tile_origins()[m], rel.shape[:-1] + (2,))
+    return (~_tap(maps, org, rel, dot(rel, n), n)).astype(np.float64)
 
 
 # --- the visibility ratio (Heitz et al. 2018; visibility.md §3.1 step 4–5) ------------------------
-def ratio_weights(x, n, v, alpha, vsgls, floor, box=None, spread=None):
-    """Per pair (C, K) how much VSGL k lights receiver x, diffuse and glossy, up to per-pixel
-    factors (they cancel in the ratio): the diffuse term as the shading's (core/shading._chunk_kernel)
-    — Eq. 3 with the cluster's clamped-cosine emission (``pg2015``), and with the planar model's
-    ``box``, ``spread`` (core/shading.planar_boxes, planar_spread) its emission cosine smoothed by
-    the texels' spread and a flat cluster's rectangle form factor near it (shading.near_diffuse),
-    so that a cluster lighting a wall's foot weights its visibility there as it lights it — and,
-    for the glossy term, the SG product of the reflection lobe as an isotropic SG (sharpness
+def ratio_weights(x, n, v, alpha, vsgls, floor):
+    """Per pair (C, K) how much visibility cluster k lights receiver x, diffuse and glossy, up to
+    per-pixel factors (they cancel in the ratio): the diffuse term as the ``pg2015`` shading's
+    (core/shading._chunk_kernel: Eq. 3 with the cluster's clamped-cosine emission) and, for the
+    glossy term, the SG product of the reflection lobe as an isotropic SG (sharpness
     ``2√(λ_xλ_y)`` about its axis) with the SG light (supplement Eq. 1) — the ``sg`` receiver
     without its BRDF factor, cheap, and only used to weight visibilities. Both × luminance of J
-    (mean of RGB), × 1/σ²."""
+    (mean of RGB), × 1/σ². Whatever the receiver model: over the visibility clusters the planar
+    model's near-field terms (a flat cluster's rectangle beside the receiver) moved the standard
+    shots' shadowed/unshadowed energy by at most 0.6 % and took 55 % of the ratio kernel's time
+    (docs/visibility.md)."""
     axis_s = -vsgls.axis
     eta = vsgls.sharpness
     omega, var_t, eta_v, xi, kappa, log_a = incident_sg(x, n, vsgls.mean, vsgls.variance, floor, axis_s, eta)
     diffuse = (vsgls.component == DIFFUSE)[None]
     cos_e = dot(omega, axis_s[None])
     cos_n = np.maximum(dot(n[:, None], omega), 0.0)
-    clamped = None
-    if spread is not None:
-        ell = vsgls.mean[None] - x[:, None]
-        clamped = spread_cosine(cos_e, np.minimum(spread[None] / np.sqrt(np.maximum(dot(ell, ell), floor)), 1e6))
-    wd = np.where(diffuse, sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None], clamped) * cos_n,
+    wd = np.where(diffuse, sg_integral(eta_v) * lambert_cluster_emission(cos_e, eta[None]) * cos_n,
                   np.exp(log_a) * sg_integral(kappa) * np.maximum(dot(n[:, None], xi), 0.0))
     wd = finite_or_zero(wd / (np.pi * var_t))
-    if box is not None:
-        wd = near_diffuse(wd, x, n, vsgls.mean, box, eta)
     ratio = lambert_emission_ratio(cos_e, [c[None] for c in lambert_emission_constants(eta)])
     with np.errstate(divide="ignore"):
         log_a = log_a + np.where(diffuse, np.log(np.maximum(ratio, 1e-30)), 0.0)
@@ -343,16 +290,13 @@ def block_representatives(valid, width, height, factor):
     return rep, bw, bh
 
 
-def visibility_ratio(gbuffer, vsgls, maps, floor, pixels, model=DEFAULT_MODEL):
-    """``R = Σ_k V_k w_k / Σ_k w_k`` per component (:func:`ratio_weights`, its diffuse term that
-    of receiver ``model``) at G-buffer ``pixels`` — (len(pixels), 2), 1 where nothing lights the
+def visibility_ratio(gbuffer, vsgls, maps, floor, pixels):
+    """``R = Σ_k V_k w_k / Σ_k w_k`` per component over the visibility clusters k
+    (:func:`ratio_weights`) at G-buffer ``pixels`` — (len(pixels), 2), 1 where nothing lights the
     pixel."""
     out = np.ones((len(pixels), 2))
     if len(vsgls) == 0:
         return out
-    planar = model == "planar"
-    box = planar_boxes(vsgls, np.float64) if planar else None
-    spread = planar_spread(vsgls, np.float64) if planar else None
     chunk = max(1, 32768 // len(vsgls))
     for a in range(0, len(pixels), chunk):
         sel = pixels[a:a + chunk]
@@ -360,7 +304,7 @@ def visibility_ratio(gbuffer, vsgls, maps, floor, pixels, model=DEFAULT_MODEL):
         n = normalize(gbuffer.normal[sel])
         v = normalize(gbuffer.view[sel])
         al = np.clip(gbuffer.alpha[sel], 2.0 ** -31, 1.0)
-        wd, wg = ratio_weights(x, n, v, al, vsgls, floor, box, spread)
+        wd, wg = ratio_weights(x, n, v, al, vsgls, floor)
         pi, ki = np.nonzero((wd > 0) | (wg > 0))       # only pairs that carry light
         vis = np.zeros(wd.shape)
         if pi.size:
@@ -416,14 +360,15 @@ def upsample_ratio(ratio, rep, bw, bh, factor, position, normal, valid, width, h
     return out
 
 
-def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor, model=DEFAULT_MODEL):
-    """The full-resolution visibility ratio (w·h, 2) of a camera G-buffer: per block of
-    ``factor²`` pixels at its representative (:func:`block_representatives`,
-    :func:`visibility_ratio` with receiver ``model``'s diffuse weights), then :func:`upsample_ratio`. The product's composition is
-    ``L = R_d·L_diffuse + R_g·L_glossy`` over the unshadowed terms (Heitz et al. 2018)."""
+def frame_ratio(gbuffer, vsgls, maps, floor, width, height, factor):
+    """The full-resolution visibility ratio (w·h, 2) of a camera G-buffer over visibility clusters
+    ``vsgls``: per block of ``factor²`` pixels at its representative
+    (:func:`block_representatives`, :func:`visibility_ratio`), then :func:`upsample_ratio`. The
+    product's composition is ``L = R_d·L_diffuse + R_g·L_glossy`` over the unshadowed terms
+    (Heitz et al. 2018)."""
     rep, bw, bh = block_representatives(gbuffer.valid, width, height, factor)
     ratio = np.ones((rep.size, 2))
-    ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0], model)
+    ratio[rep >= 0] = visibility_ratio(gbuffer, vsgls, maps, floor, rep[rep >= 0])
     return upsample_ratio(ratio, rep, bw, bh, factor, gbuffer.position, gbuffer.normal, gbuffer.valid,
                           width, height)
 

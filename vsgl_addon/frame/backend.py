@@ -5,8 +5,10 @@ raster's textures stay on the GPU). Both take the same raster, clusters and σ²
 Each implements, on a :class:`run.Frame`:
 
 * ``camera(frame)``: the camera G-buffer from the raster; returns the Depth/Normal surface passes;
-* ``generate(frame, face, image, rsm, count, extent)``: one RSM face's VSGLs (core.vsgl.generate);
-* ``shade(frame, vsgls, vis)``: the indirect term, visibility ratio applied; ``(indirect, tiles)``;
+* ``generate(frame, face, image, rsm, counts, extent)``: one RSM face's VSGLs at each of ``counts``
+  (core.vsgl.generate_levels: the shading clusters, then the visibility clusters inside them);
+* ``shade(frame, vsgls, vis)``: the indirect term, the visibility ratio of ``vis``'s clusters
+  (frame/visibility.Visibility) applied; ``(indirect, tiles)``;
 * ``direct(frame, indirect, inputs)``: the VSGL direct path's ``VSGL Direct`` and ``Combined``
   (frame/direct.py's inputs); ``(passes, image)``, the image on the GPU (GLSL) or None;
 * ``indirect_passes(frame, indirect)``: the indirect term as :class:`core.shading.Indirect` arrays.
@@ -56,9 +58,9 @@ class NumPy:
     def camera(self, frame):
         return read_camera(frame)
 
-    def generate(self, frame, face, image, rsm, count, extent):
+    def generate(self, frame, face, image, rsm, counts, extent):
         s = frame.settings
-        return vsgl.generate(rsm, s.clustering, level=s.level, count=count, extent=extent)
+        return vsgl.generate_levels(rsm, s.clustering, level=s.level, counts=counts, extent=extent)
 
     def shade(self, frame, vs, vis):
         s, gbuf, timings = frame.settings, frame.gbuf, frame.timings
@@ -79,8 +81,8 @@ class NumPy:
         timings["shade"] = time.perf_counter() - t0
         if vis is not None:
             t0 = time.perf_counter()
-            full = cvis.frame_ratio(gbuf, vs, vis[0], shading.variance_floor(vs, np.float64), w, h,
-                                    s.visibility_scale, s.model)
+            full = cvis.frame_ratio(gbuf, vis.vsgls, vis.maps, shading.variance_floor(vis.vsgls, np.float64), w, h,
+                                    s.visibility_scale)
             ind.diffuse = (ind.diffuse * full[:, 0:1]).astype(ind.diffuse.dtype)
             ind.glossy = (ind.glossy * full[:, 1:2]).astype(ind.glossy.dtype)
             timings["visibility"] = time.perf_counter() - t0
@@ -132,12 +134,12 @@ class GLSL:
         nrm = download(tex["normal"])
         return surface_passes(pos[:, :3], nrm[:, :3], valid, frame.snapshot, frame.origin)
 
-    def generate(self, frame, face, image, rsm, count, extent):
+    def generate(self, frame, face, image, rsm, counts, extent):
         s = frame.settings
         args, kw = kind_of(face["light"]).flux_terms(face)
-        return gpu_generate.generate_textures(kernel_inputs(image["textures"]), (face["resolution"],) * 2,
-                                              gpu_generate.light_uniforms(*args, **kw), s.clustering, s.level,
-                                              count, extent)
+        return gpu_generate.generate_levels(kernel_inputs(image["textures"]), (face["resolution"],) * 2,
+                                            gpu_generate.light_uniforms(*args, **kw), s.clustering, s.level,
+                                            counts, extent)
 
     def shade(self, frame, vs, vis):
         """Shading straight from the camera raster's textures (VSGL means are frame-local), with
@@ -150,7 +152,7 @@ class GLSL:
         if len(vs) == 0:
             return None, None
         local = vs.about(np.zeros(3))   # the raster's frame: means about origin 0
-        table = gpu_shade.vsgl_table(local, None if vis is None else vis[0])
+        table = gpu_shade.vsgl_table(local)
         floor = shading.variance_floor(local)
         # a sliced frame (the viewport) keeps its culling, finished bands and whether the ratio is applied
         state = None if frame.partial is None else frame.partial.setdefault("shade", {})
@@ -174,10 +176,11 @@ class GLSL:
                                                 should_stop, frame.progress, eye, s.rough_cutoff, mask, state)
         if vis is not None and not (state or {}).get("ratio"):
             t1 = time.perf_counter()
-            ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, table, len(local), floor, vis[0], vis[1],
+            occ = vis.vsgls.about(np.zeros(3))
+            ratio, bw, bh = gpu_vis.ratio_textures(kernel_in, w, h, gpu_shade.vsgl_table(occ, vis.maps), len(occ),
+                                                   shading.variance_floor(occ), vis.maps, vis.atlas,
                                                    s.visibility_scale, eye, should_stop,
-                                                   state=None if state is None else state.setdefault("ratio bands", {}),
-                                                   model=s.model)
+                                                   state=None if state is None else state.setdefault("ratio bands", {}))
             gpu_vis.apply_ratio(kernel_in, w, h, ratio, bw, bh, s.visibility_scale, out_d, out_g)
             if state is not None:
                 state["ratio"] = True

@@ -64,13 +64,16 @@ class Frame:
 @dataclass
 class LightViews:
     """The frame's RSM faces and what was made of them: their reuse keys, the core RSMs (where
-    read back), the VSGLs and the direct path's shadow depths."""
+    read back), the VSGLs, the visibility clusters (the VSGLs' clusters split further: what
+    the indirect shadows are seen from, frame/visibility.py; the VSGLs themselves where shadows
+    are off) and the direct path's shadow depths."""
     faces: list
     keys: list
     reuse: Reuse
     extent: float
     rsms: list
     vsgls: object = None
+    occluded: object = None
     depths: list = None
     reused: int = 0
 
@@ -225,7 +228,7 @@ def light_views(frame, store=None, keep_intermediates=False):
     reuse = Reuse(reuse_store(snapshot, frame.reference or keep_intermediates, store), frame.geometry["stamp"])
     extent = scene_extent(snapshot)
     glsl = frame.backend.name == "glsl"
-    counts = face_counts(frame, faces)
+    counts = [cluster_counts(s, n) for n in face_counts(frame, faces)]
     keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, n, extent) for f, n in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
     if frame.direct:           # a face reused without its shadow depth is rasterized again
@@ -237,7 +240,7 @@ def light_views(frame, store=None, keep_intermediates=False):
             views.rsms.append(rsm_from_image(f, drawlist.raster_face(frame.raster, frame.geometry, f, material=True)))
         timings["raster"] = time.perf_counter() - t0
         return views
-    sets, views.depths = [], []
+    sets, occluded, views.depths = [], [], []
     try:
         for i, f in enumerate(faces):
             check(frame.should_stop)
@@ -247,14 +250,27 @@ def light_views(frame, store=None, keep_intermediates=False):
                 reuse.put(keys[i], view)
                 if keep_intermediates:
                     views.rsms.append(rsm)
-            sets.append(view["vsgls"])
+            sets.append(view["vsgls"][0])
+            occluded.append(view["vsgls"][-1])
             views.depths.append(view["depth"])
         check(frame.should_stop)
     except Cancelled:
         keep_finished(frame, views)
         raise
     views.vsgls = vsgl.VSGLSet.concatenate(sets)
+    views.occluded = (views.vsgls if all(a is b for a, b in zip(sets, occluded))
+                      else vsgl.VSGLSet.concatenate(occluded))
     return views
+
+
+def cluster_counts(settings, count):
+    """The cluster counts of one RSM face: its VSGLs and, with indirect shadows from maps, its
+    visibility clusters, Shadow Points × as many (core/visibility.py: each is seen from one point,
+    and a VSGL's shadows need several points of its cluster)."""
+    refine = int(settings.visibility_points)
+    if settings.visibility != "maps" or refine <= 1 or settings.clustering != "importance":
+        return (count,)           # the fixed clusterings (tiles, two, texels) have no finer level
+    return (count, count * refine)
 
 
 def keep_finished(frame, views):
@@ -264,18 +280,20 @@ def keep_finished(frame, views):
         views.reuse.commit(wanted=[*views.keys, visibility_key(views, frame.settings)])
 
 
-def _face_view(frame, face, count, extent):
-    """One RSM face rasterized and made into its VSGLs and, for the direct path, its shadow
-    depth: ``(view, core RSM or None)`` (the RSM where the frame reads the raster back). Its
-    textures go when it returns (GPU memory: one face's at a time)."""
+def _face_view(frame, face, counts, extent):
+    """One RSM face rasterized and made into its VSGLs at each of ``counts`` (:func:`cluster_counts`)
+    and, for the direct path, its shadow depth: ``(view, core RSM or None)`` (the RSM where the
+    frame reads the raster back). Its textures go when it returns (GPU memory: one face's at a
+    time)."""
     t0 = time.perf_counter()
     img = drawlist.raster_face(frame.raster, frame.geometry, face, read=frame.read)
     rsm = rsm_from_image(face, img) if frame.read else None
     t1 = time.perf_counter()
-    vs = frame.backend.generate(frame, face, img, rsm, count, extent)
+    sets = frame.backend.generate(frame, face, img, rsm, counts, extent)
     if "receivers" in face:
-        vs.receivers = np.tile(np.asarray(face["receivers"], float), (len(vs), 1))
-    view = {"vsgls": vs, "depth": depth_tile(img["textures"]["position"], face) if frame.direct else None}
+        for vs in sets:
+            vs.receivers = np.tile(np.asarray(face["receivers"], float), (len(vs), 1))
+    view = {"vsgls": sets, "depth": depth_tile(img["textures"]["position"], face) if frame.direct else None}
     t2 = time.perf_counter()
     frame.timings["raster"] = frame.timings.get("raster", 0.0) + t1 - t0
     frame.timings["generate"] = frame.timings.get("generate", 0.0) + t2 - t1

@@ -25,7 +25,8 @@ class FrameSettings:
     visibility: str = "maps"        # indirect shadows: "maps" (core/visibility.py) or "off"
     visibility_scale: int = 2       # the visibility ratio per block of scale × scale pixels
     visibility_resolution: int = 32  # cube-face side of each visibility map
-    visibility_maps: int = 64       # maps at most (one per VSGL at the default count); more VSGLs share them
+    visibility_points: int = 4      # each VSGL's cluster split into this many, each seen from its own point
+    visibility_maps: int = 256      # maps at most (one per visibility cluster at the default count); more share them
     chunk_pairs: int = 32768
     budget: tuple | None = None     # Time Budget quality: (ms, M pairs/s); vsgl_count from :func:`budget_vsgl_count`
     direct: bool = False            # the VSGL direct path: lights (RSM depths as shadows), world, emission

@@ -4,6 +4,7 @@ where nothing can occlude (a convex scene pays nothing)."""
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -13,9 +14,18 @@ from .backend import check
 from .casters import casters, occlusion_possible
 
 
+@dataclass
+class Visibility:
+    """A frame's indirect shadows: the visibility clusters they are seen from (``vsgls``: the
+    VSGLs' clusters split further, frame/run.cluster_counts), their maps and the atlas texture."""
+    maps: object
+    atlas: object
+    vsgls: object
+
+
 def visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read):
-    """The frame's visibility maps rasterized over :func:`casters.casters`: ``(Maps, atlas
-    texture)``; with ``read`` the atlas is also read back into ``Maps.atlas`` (the numpy
+    """The visibility maps of clusters ``vs`` rasterized over :func:`casters.casters`: a
+    :class:`Visibility`; with ``read`` the atlas is also read back into ``Maps.atlas`` (the numpy
     backend's lookup)."""
     maps = cvis.build_maps(vs, settings.visibility_resolution, settings.visibility_maps)
     cell = cvis.PROXY_SIGMAS * float(np.median(np.sqrt(np.maximum(vs.variance, 0.0))))
@@ -23,7 +33,7 @@ def visibility_maps(vs, snapshot, origin, extent, settings, should_stop, read):
                                 should_stop=should_stop)
     if read:
         maps.atlas = gpu_vis.download_atlas(atlas)
-    return maps, atlas
+    return Visibility(maps, atlas, vs)
 
 
 def visibility_key(views, settings):
@@ -32,10 +42,10 @@ def visibility_key(views, settings):
 
 
 def visibility(frame, views, stats):
-    """``(Maps, atlas)`` of the frame's VSGLs, reused while their keys are unchanged, or None
-    (indirect shadows off, no VSGLs, or nothing can occlude)."""
-    s, vs = frame.settings, views.vsgls
-    if s.visibility != "maps" or not len(vs):
+    """The :class:`Visibility` of the frame's visibility clusters, reused while their keys are
+    unchanged, or None (indirect shadows off, no VSGLs, or nothing can occlude)."""
+    s, vs = frame.settings, views.occluded
+    if s.visibility != "maps" or not len(views.vsgls):
         return None
     if not occlusion_possible(frame.snapshot):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
@@ -45,7 +55,8 @@ def visibility(frame, views, stats):
     vis = views.reuse.get(key) or views.reuse.put(key, visibility_maps(
         vs, frame.snapshot, frame.origin, views.extent, s, frame.should_stop, read=frame.backend.name == "numpy"))
     frame.timings["visibility maps"] = time.perf_counter() - t0
-    stats["visibility_maps"] = vis[0].count
-    frame.messages += vis[0].warnings       # more maps asked for than fit the atlas
+    stats["visibility_maps"] = vis.maps.count
+    stats["visibility_clusters"] = len(vis.vsgls)
+    frame.messages += vis.maps.warnings       # more maps asked for than fit the atlas
     check(frame.should_stop)
     return vis

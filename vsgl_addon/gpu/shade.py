@@ -67,11 +67,11 @@ def _shader(model, view_from_eye=True, cull=False):
 
 
 def vsgl_table(vsgls, maps=None):
-    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η', s), (map, σ²_vis,
+    """The table the kernel reads, rows (μ, σ²), (−ξ_e, η), (J, code), (ρ, ρI/π, η', s), (map, 0,
     box weight, 2I(η)/A), (e₁, a₁), (n̄, a₂) in the :func:`textures.pack_table` layout: ``(texture, width,
     height)``; code = component + 2·(hidden from diffuse receivers) + 4·(hidden from glossy
-    receivers) (``VSGLSet.receivers``); row 4 each VSGL's visibility map and filter variance
-    (:class:`core.visibility.Maps`); rows 5–6 and the box weight its planar rectangle
+    receivers) (``VSGLSet.receivers``); row 4 each visibility cluster's map (a table of visibility
+    clusters, :class:`core.visibility.Maps`; the ratio's); rows 5–6 and the box weight its planar rectangle
     (core/planar.box_frames; weight 0 without a covariance and for glossy clusters); s the texels'
     deviation along the axis (core/shading.planar_spread; 0 without a covariance)."""
     k = max(len(vsgls), 1)
@@ -86,7 +86,6 @@ def vsgl_table(vsgls, maps=None):
         tab[3, :, 3] = planar_spread(vsgls, np.float64)
     if maps is not None and len(vsgls):
         tab[4, :, 0] = maps.index
-        tab[4, :, 1] = maps.variance
     if len(vsgls):
         # row 3: a diffuse VSGL's emission constants (core/sg.lambert_emission_constants), once
         # per VSGL instead of a B⁻¹(η) per pair
@@ -208,7 +207,7 @@ def shade(gbuffer, vsgls, model="sg2024", should_stop=None, progress=None, width
         from . import visibility as gvis
         atlas = gvis.upload_atlas(maps.atlas)
         ratio, bw, bh = gvis.ratio_textures(gtex, w, h, table, k, variance_floor(vsgls), maps, atlas,
-                                            visibility[1], frame_origin=vsgls.origin, model=model)
+                                            visibility[1], frame_origin=vsgls.origin)
         gvis.apply_ratio(gtex, w, h, ratio, bw, bh, visibility[1], out_d, out_g)
     d = textures.download(out_d)[:n, :3]
     g = textures.download(out_g)[:n, :3]

@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import visibility as cvis
-from ..core.planar import FRONT_MIN, NEAR_FULL, NEAR_NONE
-from ..core.shading import DEFAULT_MODEL, Cancelled
+from ..core.shading import Cancelled
 from . import textures
 
 _SHADERS = {}
@@ -104,17 +103,11 @@ def upload_atlas(atlas):
 
 def _vis_constants():
     """The visibility lookup's constants as GLSL, from core/visibility.py (one source of truth)."""
-    def arr(name, pts):
-        body = ", ".join(f"vec2({x!r}, {y!r})" for x, y in pts.tolist())
-        return f"const vec2 {name}[{len(pts)}] = vec2[]({body});\n"
-    return (arr("VIS_SEARCH", cvis.search_pattern(cvis.SEARCH_TAPS)) + arr("VIS_PCF", cvis.tap_pattern(cvis.PCF_TAPS))
-            + f"#define VIS_SEARCH_N {cvis.SEARCH_TAPS}\n#define VIS_PCF_N {cvis.PCF_TAPS}\n"
-            + f"#define VIS_MARGIN {cvis.DEPTH_MARGIN!r}\n#define VIS_SEARCH_MAX {cvis.SEARCH_MAX!r}\n"
-            + f"#define VIS_SEARCH_SIGMAS {cvis.SEARCH_SIGMAS!r}\n")
+    return f"#define VIS_MARGIN {cvis.DEPTH_MARGIN!r}\n"
 
 
-def _ratio_shader(factor, view_from_eye, planar):
-    key = ("ratio", int(factor), bool(view_from_eye), bool(planar))
+def _ratio_shader(factor, view_from_eye):
+    key = ("ratio", int(factor), bool(view_from_eye))
     if key not in _SHADERS:
         import gpu
         info = gpu.types.GPUShaderCreateInfo()
@@ -132,30 +125,26 @@ def _ratio_shader(factor, view_from_eye, planar):
             info.push_constant("VEC4", "eye_axis")
         info.define("FACTOR", str(int(factor)))
         info.define("VIEW_FROM_EYE", "1" if view_from_eye else "0")
-        info.define("PLANAR", "1" if planar else "0")
-        for name, value in (("FRONT_MIN", FRONT_MIN), ("NEAR_FULL", NEAR_FULL), ("NEAR_NONE", NEAR_NONE)):
-            info.define(name, repr(float(value)))        # core/planar's constants
         info.local_group_size(8, 8)
-        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl", "box_diffuse.glsl") + "\n"
+        info.compute_source(textures.shader_source("sg_lib.glsl", "receiver.glsl") + "\n"
                             + _vis_constants() + textures.shader_source("visibility.glsl", "vis_ratio.glsl"))
         _SHADERS[key] = gpu.shader.create_from_info(info)
     return _SHADERS[key]
 
 
 def ratio_textures(gtex, width, height, table, k, floor, maps, atlas, factor, eye=None, should_stop=None,
-                   frame_origin=(0.0, 0.0, 0.0), state=None, model=DEFAULT_MODEL):
+                   frame_origin=(0.0, 0.0, 0.0), state=None):
     """The visibility ratio per block (``shaders/vis_ratio.glsl``) over a G-buffer on the GPU
-    (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = its VSGL table built with
-    ``maps``; positions about ``frame_origin``):
+    (``gtex`` as gpu/shade.shade_textures takes it; ``table`` = the visibility clusters' table
+    built with ``maps``, gpu/shade.vsgl_table; positions about ``frame_origin``):
     the texture of (R_d, R_g, representative pixel x, y) per block, and (bw, bh). ``state`` (a
     dict, optional) keeps the texture and the rows done across calls, as shade_textures does, in
-    bands of textures.SLICE_BAND_PAIRS pairs. ``model``: the receiver model whose diffuse term
-    weights the visibilities (core/visibility.ratio_weights)."""
+    bands of textures.SLICE_BAND_PAIRS pairs."""
     import gpu
     f = int(factor)
     bw, bh = -(-width // f), -(-height // f)
     from_eye = "view" not in gtex
-    shader = _ratio_shader(f, from_eye, model == "planar")
+    shader = _ratio_shader(f, from_eye)
     pairs = (1 << 23) if state is None else textures.SLICE_BAND_PAIRS
     state = {} if state is None else state
     if "out" not in state:

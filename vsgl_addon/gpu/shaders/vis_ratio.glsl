@@ -1,11 +1,11 @@
 /* The visibility ratio per block of FACTOR × FACTOR pixels: the GLSL twin of
  * core/visibility.visibility_ratio at core/visibility.block_representatives' pixel. One
- * invocation per block loops over every VSGL; out (R_d, R_g, representative pixel x, y), or
+ * invocation per block loops over every visibility cluster; out (R_d, R_g, representative pixel x, y), or
  * (1, 1, −1, −1) for an empty block. VSGL table rows as shade.glsl (gpu/shade.vsgl_table). */
 
-/* The ratio's weights of the VSGL at table position tp for the receiver (x, n), reflection SG
- * (rz, eta_r) (core/visibility.ratio_weights): the diffuse one as shade.glsl's, with PLANAR the
- * spread emission cosine and the box near its cluster. */
+/* The ratio's weights of the visibility cluster at table position tp for the receiver (x, n),
+ * reflection SG (rz, eta_r) (core/visibility.ratio_weights): the diffuse one as the pg2015
+ * shading's (Eq. 3, the cluster's clamped-cosine emission), the glossy one SG × SG. */
 void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, out float wd, out float wg)
 {
   vec4 t0 = texelFetch(vsgl_tab, tp, 0);
@@ -19,15 +19,7 @@ void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, o
   float cos_e = dot(omega, t1.xyz);
   if (diffuse) {
     vec4 t3 = texelFetch(vsgl_tab, tp + ivec2(0, 3 * tab_h), 0);
-#if PLANAR
-    /* the emission cosine smoothed by the texels' spread along the axis (core/sg.spread_cosine) */
-    vec3 ell = t0.xyz - x;
-    float r_s = min(t3.w * inversesqrt(max(dot(ell, ell), var_floor)), 1e6);
-    float emit = lambert_emission_clamped(cos_e, spread_cosine(cos_e, r_s), t1.w);
-#else
-    float emit = lambert_cluster_emission(cos_e, t1.w);
-#endif
-    wd = sg_integral(eta_v) * emit * max(dot(n, omega), 0.0);
+    wd = sg_integral(eta_v) * lambert_cluster_emission(cos_e, t1.w) * max(dot(n, omega), 0.0);
     float ratio = t3.y * max(cos_e, 0.0) * exp(t3.z * (1.0 - cos_e)) + (1.0 - t3.x);
     log_a += log(max(ratio, 1e-30));
   }
@@ -35,20 +27,6 @@ void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, o
     wd = exp(log_a) * sg_integral(kappa) * max(dot(n, xi), 0.0);
   }
   wd = finite_weight(wd / (M_PI_F * var_t));
-#if PLANAR
-  /* near a flat cluster its box's exact irradiance, faded in over distance (core/shading.near_diffuse) */
-  if (diffuse) {
-    vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
-    if (t4.z > 0.0) {
-      vec4 t5 = texelFetch(vsgl_tab, tp + ivec2(0, 5 * tab_h), 0);
-      vec4 t6 = texelFetch(vsgl_tab, tp + ivec2(0, 6 * tab_h), 0);
-      float share = t4.z * near_weight(length(x - t0.xyz), t5.w, t6.w);
-      if (share > 0.0) {
-        wd = (1.0 - share) * wd + share * finite_weight(t4.w * box_diffuse(x, n, t0.xyz, t5, t6));
-      }
-    }
-  }
-#endif
   vec3 xi2;
   float k2, la2;
   sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
@@ -94,7 +72,7 @@ void main()
     ratio_weights(tp, x, n, rz, eta_r, front, wd, wg);
     if (wd > 0.0 || wg > 0.0) {
       vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
-      float vis = pair_visibility(int(t4.x + 0.5), t4.y, x, n);
+      float vis = pair_visibility(int(t4.x + 0.5), x, n);
       nd += vis * wd;
       dd += wd;
       ng += vis * wg;
