@@ -245,8 +245,11 @@ def ratio_weights(x, n, v, alpha, vsgls, floor):
     per-pixel factors (they cancel in the ratio): the diffuse term as the ``pg2015`` shading's
     (core/shading._chunk_kernel: Eq. 3 with the cluster's clamped-cosine emission) and, for the
     glossy term, the SG product of the reflection lobe as an isotropic SG (sharpness
-    ``2√(λ_xλ_y)`` about its axis) with the SG light (supplement Eq. 1) — the ``sg`` receiver
-    without its BRDF factor, cheap, and only used to weight visibilities. Both × luminance of J
+    ``2√(λ_xλ_y)`` about its axis) with the SG light (supplement Eq. 1) times the receiver's
+    cosine at the product's axis — the ``sg`` receiver without its BRDF factor, cheap, and only
+    used to weight visibilities (without the cosine a cluster at grazing, on the receiver's own
+    floor, outweighed the ones it reflects: Sponza's glossy shadowed/unshadowed 0.457 against the
+    ray-cast 0.670, with it 0.614). Both × luminance of J
     (mean of RGB), × 1/σ². Whatever the receiver model: over the visibility clusters the planar
     model's near-field terms (a flat cluster's rectangle beside the receiver) moved the standard
     shots' shadowed/unshadowed energy by at most 0.6 % and took 55 % of the ratio kernel's time
@@ -264,8 +267,8 @@ def ratio_weights(x, n, v, alpha, vsgls, floor):
     with np.errstate(divide="ignore"):
         log_a = log_a + np.where(diffuse, np.log(np.maximum(ratio, 1e-30)), 0.0)
     (_, _, rz), (lx, ly) = reflection_asg(n, v, alpha)
-    _, k2, la2 = sg_product(rz[:, None], (2.0 * np.sqrt(lx * ly))[:, None], xi, kappa)
-    wg = np.exp(log_a + la2) * sg_integral(k2) * (dot(n, v) > 0)[:, None]
+    xi2, k2, la2 = sg_product(rz[:, None], (2.0 * np.sqrt(lx * ly))[:, None], xi, kappa)
+    wg = np.exp(log_a + la2) * sg_integral(k2) * np.maximum(dot(n[:, None], xi2), 0.0) * (dot(n, v) > 0)[:, None]
     lum = vsgls.intensity.mean(-1)[None]
     return finite_or_zero(wd * lum), finite_or_zero(wg * lum / var_t)
 

@@ -5,7 +5,8 @@
 
 /* The ratio's weights of the visibility cluster at table position tp for the receiver (x, n),
  * reflection SG (rz, eta_r) (core/visibility.ratio_weights): the diffuse one as the pg2015
- * shading's (Eq. 3, the cluster's clamped-cosine emission), the glossy one SG × SG. */
+ * shading's (Eq. 3, the cluster's clamped-cosine emission), the glossy one SG × SG × the
+ * receiver's cosine at the product's axis. */
 void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, out float wd, out float wg)
 {
   vec4 t0 = texelFetch(vsgl_tab, tp, 0);
@@ -30,7 +31,7 @@ void ratio_weights(ivec2 tp, vec3 x, vec3 n, vec3 rz, float eta_r, bool front, o
   vec3 xi2;
   float k2, la2;
   sg_product(rz, eta_r, xi, kappa, xi2, k2, la2);
-  wg = front ? exp(log_a + la2) * sg_integral(k2) : 0.0;
+  wg = front ? exp(log_a + la2) * sg_integral(k2) * max(dot(n, xi2), 0.0) : 0.0;
   float lum = (t2.r + t2.g + t2.b) / 3.0;
   wd = finite_weight(wd * lum);
   wg = finite_weight(wg * lum / var_t);
