@@ -81,3 +81,22 @@ def test_sponza_court_bounce_near_its_clusters(vsgl_module, tmp_path):
     ratio, corr = compare(vsgl(scene, tmp_path, indirect_shadows=False), ref)
     print(f"sponza_sun, shadows off: VSGL / Cycles {ratio:.3f}, correlation {corr:.3f}")
     assert 0.95 < ratio < 1.3 and corr > 0.65
+
+
+@pytest.mark.parametrize("name,blocks", [("veach_ajar", 0.7), ("veach_point", 0.3)])
+def test_veach_light_stays_in_its_room(vsgl_module, tmp_path, name, blocks):
+    """Veach Ajar lit from the room behind the door (its emitter, or a point light there): the
+    lit room's metres-wide clusters, each seen from one point, sent light through the 0.2 m wall
+    and the door (1.89 and 1.92× Cycles' mean at 192×108); seen from Shadow Points of each, one
+    lookup along the direction to the receiver, the bounce stays where Cycles has it
+    (core/visibility.py). The mean within 25 %; the luminance correlation over 4×4 blocks (Cycles
+    at 256 spp is noisy at 48×27) at least ``blocks``: the glossy floor still keeps 8× the ray
+    cast's share of its reflection of the other room (docs/visibility.md). Measured at 48×27: 0.849
+    and 1.020, block correlation 0.794 and 0.389."""
+    scene = shot(name)
+    ref, _ = cycles(scene, tmp_path, 256)
+    img = vsgl(scene, tmp_path)
+    ratio, _ = compare(img, ref)
+    corr = compare(*(a[:24, :48].reshape(6, 4, 12, 4, 3).mean((1, 3)) for a in (img, ref)))[1]
+    print(f"{name}: VSGL / Cycles {ratio:.3f}, correlation over 4×4 blocks {corr:.3f}")
+    assert abs(ratio - 1.0) < 0.25 and corr > blocks
