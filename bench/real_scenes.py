@@ -170,7 +170,11 @@ def variants(args, shot):
             "brute_noshadow": ({"indirect": "REFERENCE", "indirect_shadows": False, "rsm_resolution": rsm},
                                args.brute_scale),
             "brute": ({"indirect": "REFERENCE", "indirect_shadows": True, "rsm_resolution": shadow_rsm},
-                      args.brute_scale)}
+                      args.brute_scale),
+            # the shadowed brute force's own RSMs unshadowed: the shadows' share of its light, which
+            # moves with the RSM (washitsu 0.751 at 16², 0.714 at 32²), against VSGL's
+            "brute_noshadow_same": ({"indirect": "REFERENCE", "indirect_shadows": False, "rsm_resolution": shadow_rsm},
+                                    args.brute_scale)}
 
 
 def vsgl_image(shot, frame, settings, scale, tmp):
@@ -194,13 +198,19 @@ def downsample(img, scale):
     return img[:h * scale, :w * scale].reshape(h, scale, w, scale, 3).mean((1, 3))
 
 
+def correlation(img, ref):
+    """The luminance correlation of two images of one size (0 where either is flat)."""
+    a, b = (img @ LUMA).ravel(), (ref @ LUMA).ravel()
+    return float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else 0.0
+
+
 def metrics(img, ref):
     """Against the reference image of the same size: mean ratio and correlation of luminance,
     relMSE (core.metrics) and HDR-FLIP with exposures fixed from the reference."""
     from imaging import hdr_flip
     from vsgl_addon.core.metrics import relmse
     a, b = img @ LUMA, ref @ LUMA
-    corr = float(np.corrcoef(a.ravel(), b.ravel())[0, 1]) if a.std() > 0 and b.std() > 0 else 0.0
+    corr = correlation(img, ref)
     top = max(float(np.percentile(b, 99.5)), 1e-9)
     start = float(np.log2(0.85 / top))
     flip, _ = hdr_flip(ref, img, start, start + 4.0, 5)
@@ -242,8 +252,13 @@ def run_shot(shot, args, tmp):
             print(f"  {shot} frame {frame} {name}: {secs:.1f} s", flush=True)
             per_frame.setdefault(name, []).append((img, secs, scale))
     ref = per_frame["cycles"]
+    bs = args.brute_scale
     for name, rows in per_frame.items():
         ms = [metrics(img, downsample(r[0], scale)) for (img, _, scale), r in zip(rows, ref)]
+        # the correlation at the brute force's resolution as well: box-filtered, Cycles' noise
+        # (1024 spp at 192×108 still has fireflies) no longer caps it
+        for m, (img, _, scale), r in zip(ms, rows, ref):
+            m["corr_coarse"] = correlation(downsample(img, max(1, bs // scale)), downsample(r[0], max(bs, scale)))
         entry = {k: float(np.mean([m[k] for m in ms])) for k in ms[0]}
         entry["seconds"] = float(np.mean([r[1] for r in rows]))
         entry["scale"] = rows[0][2]
@@ -252,10 +267,15 @@ def run_shot(shot, args, tmp):
             entry["mean_ratio_frames"] = [m["mean_ratio"] for m in ms]
         out["sources"][name] = entry
     # the approximation against its own oracle, over the same light views
-    bs = args.brute_scale
     for a, b in (("vsgl_noshadow", "brute_noshadow"), ("vsgl", "brute")):
         if a in per_frame and b in per_frame:
             out[f"{a}_vs_{b}"] = metrics(downsample(per_frame[a][0][0], bs), per_frame[b][0][0])["mean_ratio"]
+    # the shadows' share of the light: VSGL's shadowed over unshadowed mean, and the ray-cast brute force's
+    src = out["sources"]
+    for name, (on, off) in (("vsgl_shadow_share", ("vsgl", "vsgl_noshadow")),
+                            ("brute_shadow_share", ("brute", "brute_noshadow_same"))):
+        if on in src and off in src:
+            out[name] = src[on]["mean_ratio"] / max(src[off]["mean_ratio"], 1e-30)
     return out, {k: v[len(v) // 2][0] for k, v in per_frame.items()}
 
 
@@ -291,19 +311,25 @@ def markdown(results, args, machine):
              "`../shared/scenes/README.md`; brute force at 1/%d resolution (others box-filtered to it), "
              "RSM %d² unshadowed, %d² shadowed (washitsu 32², 16²: its 62 light views). Command: `.venv/bin/python bench/real_scenes.py`. Machine: %s."
              % (args.brute_scale, args.brute_rsm, args.brute_shadow_rsm, machine), "",
-             "| shot | source | mean / Cycles | corr | relMSE | FLIP | s |", "|---|---|---|---|---|---|---|"]
+             "Correlation also at the brute force's resolution (`corr ¼`: both images box-filtered, so Cycles' "
+             "noise does not cap it).", "",
+             "| shot | source | mean / Cycles | corr | corr ¼ | relMSE | FLIP | s |", "|---|---|---|---|---|---|---|---|"]
     for r in results:
         for name, e in r["sources"].items():
             if name == "cycles":
-                lines.append(f"| {r['shot']} | Cycles, {r['cycles_samples']} spp | 1 | 1 | 0 | 0 | {e['seconds']:.1f} |")
+                lines.append(f"| {r['shot']} | Cycles, {r['cycles_samples']} spp | 1 | 1 | 1 | 0 | 0 | {e['seconds']:.1f} |")
                 continue
-            lines.append(f"| {r['shot']} | {name} | {e['mean_ratio']:.3f} | {e['corr']:.3f} | "
+            lines.append(f"| {r['shot']} | {name} | {e['mean_ratio']:.3f} | {e['corr']:.3f} | {e['corr_coarse']:.3f} | "
                          f"{e['relmse']:.3f} | {e['flip']:.3f} | {e['seconds']:.2f} |")
     lines += ["", "VSGL against the engine's brute force over the same light views (mean ratio):", "",
-              "| shot | shadows off | shadows on |", "|---|---|---|"]
+              "| shot | shadows off | shadows on | shadowed / unshadowed: VSGL | ray-cast brute force | VSGL / brute |",
+              "|---|---|---|---|---|---|"]
     for r in results:
         if "vsgl_vs_brute" in r:
-            lines.append(f"| {r['shot']} | {r['vsgl_noshadow_vs_brute_noshadow']:.3f} | {r['vsgl_vs_brute']:.3f} |")
+            share = (f"{r['vsgl_shadow_share']:.3f} | {r['brute_shadow_share']:.3f} | "
+                     f"{r['vsgl_shadow_share'] / max(r['brute_shadow_share'], 1e-30):.3f}"
+                     if "brute_shadow_share" in r else "– | – | –")
+            lines.append(f"| {r['shot']} | {r['vsgl_noshadow_vs_brute_noshadow']:.3f} | {r['vsgl_vs_brute']:.3f} | {share} |")
     moving = [r for r in results if r["frames"] > 2]
     if moving:
         lines += ["", "Flicker (moving shot): mean per-frame |ΔV|/V and the jerk J:", "",

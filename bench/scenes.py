@@ -13,7 +13,13 @@ for what the method can and cannot model).
                      them; a spot lights room A's far wall: room B (right half) gets no bounce
                      light at all in Cycles — the leak test (bench/visibility.py).
 * ``doorway``        the same with a 1 × 2 m door in the wall: room B is lit through it only.
-World strength 0 everywhere: the indirect term is all one-bounce light from the spots.
+* ``door_gap``       the same with a door ajar by 5 cm.
+* ``big_rooms``      ``two_rooms`` 3.75 × as large (30 m across), the wall still 10 cm thick.
+* ``colonnade``      an arcade's walkway under a roof, open to a sunlit court through six pillars:
+                     bounce light from the court, nothing in the way but the pillars.
+* ``window_room``    a closed 4 × 4 m room with a window on a sunlit 60 m ground (bench/window_room.py);
+  ``window_sky``     the same under a blue sky of strength 1 as well.
+World strength 0 everywhere but ``window_sky``: the indirect term is one-bounce light from the lights.
 """
 import math
 
@@ -22,7 +28,8 @@ from mathutils import Vector
 
 from vsgl_addon.demo import _box, _material, _plane, still_settings
 
-SCENES = ("open_room", "glossy_glossy", "occluded", "grazing", "two_rooms", "doorway")
+SCENES = ("open_room", "glossy_glossy", "occluded", "grazing", "two_rooms", "doorway", "door_gap", "big_rooms",
+          "colonnade", "window_room", "window_sky")
 
 
 def _slab(name, lo, hi, material, col):
@@ -32,23 +39,49 @@ def _slab(name, lo, hi, material, col):
     return ob
 
 
-def _two_rooms(col, door, wall=0.1):
-    """Rooms A (x < 0) and B (x > 0), 4 × 4 × 2.5 m, a middle wall ``wall`` m thick, no ceiling."""
+def _two_rooms(col, door, wall=0.1, scale=1.0):
+    """Rooms A (x < 0) and B (x > 0), 4 × 4 × 2.5 m times ``scale``, a middle wall ``wall`` m
+    thick (whatever the scale), no ceiling; ``door``: the door's width in m (0: none), 2 m × scale
+    high at y = 0. The spot in room A keeps its irradiance at every scale (energy × scale²)."""
     white = _material("White", (0.8, 0.8, 0.8), roughness=0.9)
     floor = _glossy("Floor", (0.5, 0.45, 0.4), 0.35)
-    _slab("Floor", (-4.1, -2.1, -0.1), (4.1, 2.1, 0.0), floor, col)
-    h = 2.5
-    for name, lo, hi in (("Wall A", (-4.1, -2.1, 0), (-4.0, 2.1, h)), ("Wall B", (4.0, -2.1, 0), (4.1, 2.1, h)),
-                         ("Wall S", (-4.1, -2.1, 0), (4.1, -2.0, h)), ("Wall N", (-4.1, 2.0, 0), (4.1, 2.1, h))):
+    s = float(scale)
+    x, y, h = 4.0 * s, 2.0 * s, 2.5 * s
+    _slab("Floor", (-x - 0.1, -y - 0.1, -0.1), (x + 0.1, y + 0.1, 0.0), floor, col)
+    for name, lo, hi in (("Wall A", (-x - 0.1, -y - 0.1, 0), (-x, y + 0.1, h)),
+                         ("Wall B", (x, -y - 0.1, 0), (x + 0.1, y + 0.1, h)),
+                         ("Wall S", (-x - 0.1, -y - 0.1, 0), (x + 0.1, -y, h)),
+                         ("Wall N", (-x - 0.1, y, 0), (x + 0.1, y + 0.1, h))):
         _slab(name, lo, hi, white, col)
-    t = 0.5 * wall
-    if door:      # a 1 m × 2 m door at y ∈ [−0.5, 0.5]
-        _slab("Middle S", (-t, -2.0, 0), (t, -0.5, h), white, col)
-        _slab("Middle N", (-t, 0.5, 0), (t, 2.0, h), white, col)
-        _slab("Lintel", (-t, -0.5, 2.0), (t, 0.5, h), white, col)
+    t, d = 0.5 * wall, 0.5 * door
+    if door:
+        _slab("Middle S", (-t, -y, 0), (t, -d, h), white, col)
+        _slab("Middle N", (-t, d, 0), (t, y, h), white, col)
+        _slab("Lintel", (-t, -d, 2.0 * s), (t, d, h), white, col)
     else:
-        _slab("Middle", (-t, -2.0, 0), (t, 2.0, h), white, col)
-    _spot(col, "Spot", (-1.0, 0.0, 2.2), (-4.0, 0.0, 1.0), 3000.0, 70.0)
+        _slab("Middle", (-t, -y, 0), (t, y, h), white, col)
+    _spot(col, "Spot", (-1.0 * s, 0.0, 2.2 * s), (-4.0 * s, 0.0, 1.0 * s), 3000.0 * s * s, 70.0)
+
+
+def _colonnade(col):
+    """An arcade: a walkway 3 m deep under a roof 3.5 m up, open to a sunlit court through a row of
+    six 0.4 m pillars 2 m apart; a back wall behind the walkway. The court floor, lit by the sun,
+    lights the walkway's ceiling and back wall between the pillars' shadows (false shadows: the
+    open arcade's failure of one viewpoint per cluster)."""
+    white = _material("White", (0.8, 0.8, 0.8), roughness=0.9)
+    stone = _material("Stone", (0.6, 0.55, 0.45), roughness=0.9)
+    _slab("Court", (-8.0, -8.0, -0.1), (8.0, 8.0, 0.0), stone, col)
+    _slab("Roof", (-7.0, 3.0, 3.5), (7.0, 6.2, 3.8), white, col)
+    _slab("Back Wall", (-7.0, 6.0, 0.0), (7.0, 6.2, 3.5), white, col)
+    for i in range(6):
+        xc = -5.0 + 2.0 * i
+        _slab(f"Pillar {i}", (xc - 0.2, 3.0, 0.0), (xc + 0.2, 3.4, 3.5), white, col)
+    sun = bpy.data.lights.new("Sun", "SUN")
+    sun.energy, sun.angle = 5.0, 0.0
+    ob = bpy.data.objects.new("Sun", sun)
+    ob.location = (0.0, 0.0, 10.0)
+    col.objects.link(ob)
+    _aim(ob, (0.3, -0.6, 9.0))            # from behind the arcade onto the court: the walkway in shade
 
 
 def _aim(obj, target):
@@ -122,9 +155,22 @@ def build(name, width, height, wall=0.1):
         _plane("Lit Wall", 6.0, (0, 10.0, 3.0), (math.pi / 2, 0, 0), _material("White", (0.85, 0.85, 0.85), roughness=1.0), col)
         _spot(col, "Spot", (0.0, 6.0, 3.5), (0.0, 10.0, 2.0), 6000.0, 60.0)
         _camera(scene, (0.0, -2.0, 0.35), (0.0, 8.0, 0.0), lens=35.0)
-    elif name in ("two_rooms", "doorway"):
-        _two_rooms(col, door=name == "doorway", wall=wall)
+    elif name in ("two_rooms", "doorway", "door_gap"):
+        _two_rooms(col, door={"two_rooms": 0.0, "doorway": 1.0, "door_gap": 0.05}[name], wall=wall)
         _camera(scene, (0.0, 0.0, 11.0), (0.0, 0.0, 0.0), lens=30.0)
+    elif name == "big_rooms":
+        _two_rooms(col, door=0.0, wall=wall, scale=3.75)        # 30 m across, the wall still 10 cm
+        _camera(scene, (0.0, 0.0, 41.0), (0.0, 0.0, 0.0), lens=30.0)
+    elif name == "colonnade":
+        _colonnade(col)
+        _camera(scene, (-4.0, 4.2, 1.6), (3.0, 5.2, 2.4), lens=20.0)
+    elif name in ("window_room", "window_sky"):
+        import window_room
+        bpy.data.scenes.remove(scene)
+        scene = window_room.build(width, height)
+        if name == "window_sky":       # a blue sky of strength 1 as well as the sun
+            scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.3, 0.5, 1.0, 1.0)
+            scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
     else:
         raise ValueError(f"unknown bench scene {name!r}; expected one of {SCENES}")
     still_settings(scene, width, height)

@@ -2,14 +2,15 @@
 
     .venv/bin/python bench/visibility.py [--scenes …] [--size 96x54] [--no-brute]
 
-Per scene: Cycles one bounce (2 × 128 spp), the brute-force VPL sum over the same RSMs with
-every pair ray cast (Embree), and VSGL (GLSL, 128 VSGLs, RSM 128²) with indirect shadows off and
-on at block scales 1, 2 and 4 — relMSE against both references, the frame's stage times (median
-of 3 after a warm-up), and for ``two_rooms``/``doorway`` the leak: room B's mean indirect over
-room A's (the image's right and left halves, the wall's columns left out). Writes
-``docs/visibility.md`` (with the cost table of ``docs/visibility_cost.json``, written by
-``bench/visibility_cost.py --json docs/visibility_cost.json``), ``docs/visibility.json`` and
-``docs/visibility.png``.
+Per scene (bench/scenes.py): Cycles one bounce (2 × 128 spp), the brute-force VPL sum over the
+same RSMs with every pair ray cast (Embree), and VSGL (GLSL, the defaults) with indirect shadows
+off, seen from each VSGL's centre (1 Shadow Point) and from 4 points of its cluster at block scales
+1, 2 and 4 — relMSE against both references, mean and luminance correlation against Cycles, the
+frame's stage times (median of 3 after a warm-up), and for the two-room scenes the leak: room B's
+mean indirect over room A's (the image's right and left halves, the wall's columns left out).
+Writes its tables into ``docs/visibility.md`` between its markers (with the cost table of
+``docs/visibility_cost.json``, written by ``bench/visibility_cost.py --json
+docs/visibility_cost.json``), ``docs/visibility.json`` and ``docs/visibility.png``.
 """
 import argparse
 import json
@@ -23,8 +24,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-#: (shadows, block scale, maps at most): the default is ("maps", 2, 32)
-CONFIGS = [("off", 1, 32), ("maps", 4, 32), ("maps", 2, 32), ("maps", 1, 32), ("maps", 2, 16), ("maps", 2, 64)]
+#: (label, FrameSettings over the defaults: 64 VSGLs, Shadow Points 4, 256 maps, Half): the default
+#: is "4 points"; "1 point" sees each VSGL's shadows from its own centre (one map per VSGL)
+CONFIGS = [("off", dict(visibility="off")), ("1 point", dict(visibility_points=1, visibility_maps=64)),
+           ("4 points", {}), ("4 points, quarter", dict(visibility_scale=4)),
+           ("4 points, full", dict(visibility_scale=1)), ("4 points, 64 maps", dict(visibility_maps=64))]
+#: the scenes whose leak (room B over room A) is measured
+LEAK_SCENES = ("two_rooms", "doorway", "door_gap", "big_rooms")
 
 
 def leak(img, w, h):
@@ -59,30 +65,33 @@ def run_scene(name, w, h, brute, tmp):
         t = time.perf_counter()
         bf = bench_run.to_image_rows(sum(reference.vpl_brute_force(gbuf, r, occluders=occ).total for r in rsms), w, h)
         out["brute_force"] = {"rsm": 64, "seconds": time.perf_counter() - t, "vs_cycles": relmse(bf, cyc),
-                              "engine": occ.engine}
+                              "mean_vs_cycles": float(bf.mean() / max(cyc.mean(), 1e-30)), "engine": occ.engine}
         images["brute force, ray cast"] = bf
-    if name in ("two_rooms", "doorway"):
+    if name in LEAK_SCENES:
         out["cycles"]["leak"] = leak(cyc, w, h)
         if bf is not None:
             out["brute_force"]["leak"] = leak(bf, w, h)
-    for vis, scale, maps in CONFIGS:
-        st = FrameSettings(rsm_resolution=128, clustering="importance", vsgl_count=128, backend="glsl",
-                           visibility=vis, visibility_scale=scale, visibility_maps=maps)
+    for label, kw in CONFIGS:
+        st = FrameSettings(rsm_resolution=128, clustering="importance", vsgl_count=64, backend="glsl", **kw)
         img, stages = frames(st, 3)
         img = bench_run.to_image_rows(img, w, h)
-        row = {"visibility": vis, "scale": scale, "maps": maps, "stage_ms": {k: 1e3 * v for k, v in stages.items()},
+        a, b = img.mean(-1), cyc.mean(-1)
+        row = {"config": label, "settings": kw, "stage_ms": {k: 1e3 * v for k, v in stages.items()},
                "ms": 1e3 * sum(stages.values()), "vs_cycles": relmse(img, cyc),
-               "mean_vs_cycles": float(img.mean() / max(cyc.mean(), 1e-30))}
+               "mean_vs_cycles": float(img.mean() / max(cyc.mean(), 1e-30)),
+               "corr": float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else 0.0}
         if bf is not None:
             row["vs_brute_force"] = relmse(img, bf)
-        if name in ("two_rooms", "doorway"):
+            row["mean_vs_brute_force"] = float(img.mean() / max(bf.mean(), 1e-30))
+        if name in LEAK_SCENES:
             row["leak"] = leak(img, w, h)
         out["configs"].append(row)
-        print(f"  {name} {vis:4s} ×{scale} {maps:3d} maps: {row['ms']:7.1f} ms, relMSE vs Cycles {row['vs_cycles']:.4f}"
+        print(f"  {name} {label}: {row['ms']:7.1f} ms, relMSE vs Cycles {row['vs_cycles']:.4f}, "
+              f"mean {row['mean_vs_cycles']:.3f}, corr {row['corr']:.3f}"
               + (f", vs brute {row['vs_brute_force']:.4f}" if bf is not None else "")
               + (f", leak {row['leak']:.4f}" if "leak" in row else ""), flush=True)
-        if maps == 32 and scale in (1, 2) and (vis == "off" or scale == 2):
-            images[f"VSGL, shadows {vis}" + (f" ×{scale}" if vis == "maps" else "")] = img
+        if label in ("off", "1 point", "4 points"):
+            images[f"VSGL, shadows {label}"] = img
     bpy.data.scenes.remove(scene)
     return out, images
 
@@ -119,61 +128,54 @@ def cost_table(path):
     return out
 
 
+BEGIN, END = "<!-- bench/visibility.py writes from here -->", "<!-- end of bench/visibility.py -->"
+
+
 def markdown(results, command, cost_path):
-    lines = ["# Indirect visibility: measurements", "",
-             f"Command: `{command}` (2-core CI machine, Mesa llvmpipe; GLSL backend, 128 VSGLs, RSM 128², "
-             "shadow maps 32² per cube face, at most 32 maps unless the row says otherwise; the default is "
-             "Half, 32 maps). relMSE against Cycles one bounce (2 × 128 spp) "
+    """The measurement tables (written between :data:`BEGIN` and :data:`END` of docs/visibility.md)."""
+    lines = [f"Command: `{command}` (2-core CI machine, Mesa llvmpipe; GLSL backend at the defaults: 64 VSGLs, "
+             "RSM 128², Shadow Points 4, 256 maps of 32² per cube face, Half, unless the row says otherwise). "
+             "relMSE against Cycles one bounce (2 × 128 spp) "
              "and against the brute-force VPL sum over RSM 64² with every pair ray cast (Embree). "
              "*Leak*: room B's mean indirect over room A's. Times: median frame stages in ms at 96×54 (small "
              "and noisy; the cost at 480×270 is `python bench/visibility_cost.py`, in the table below it).", "",
-             "| scene | shadows | block | maps | relMSE vs Cycles | vs brute force | mean / Cycles | leak | visibility ms | shading ms | frame ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| scene | shadows | relMSE vs Cycles | vs brute force | mean / Cycles | corr | leak | visibility ms | shading ms | frame ms |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for res in results:
         bf = res.get("brute_force")
-        lines.append(f"| {res['scene']} | brute force (ray cast) | — | — | {bf['vs_cycles']:.4f} | — | — | "
-                     f"{bf.get('leak', float('nan')):.4f} | — | — | {1e3 * bf['seconds']:.0f} |" if bf else
-                     f"| {res['scene']} | — | — | — | — | — | — | — | — | — | — |")
+        if bf:
+            lines.append(f"| {res['scene']} | brute force (ray cast) | {bf['vs_cycles']:.4f} | — | "
+                         f"{bf.get('mean_vs_cycles', float('nan')):.3f} | — | {bf.get('leak', float('nan')):.4f} | — | — | "
+                         f"{1e3 * bf['seconds']:.0f} |")
         for c in res["configs"]:
             st = c["stage_ms"]
             vis_ms = st.get("visibility maps", 0.0) + st.get("visibility", 0.0)
-            on = c['visibility'] != 'off'
-            lines.append(f"| {res['scene']} | {c['visibility']} | {c['scale'] if on else '—'} | {c['maps'] if on else '—'} | "
-                         f"{c['vs_cycles']:.4f} | {c.get('vs_brute_force', float('nan')):.4f} | "
-                         f"{c['mean_vs_cycles']:.3f} | {c.get('leak', float('nan')):.4f} | {vis_ms:.1f} | "
+            lines.append(f"| {res['scene']} | {c['config']} | {c['vs_cycles']:.4f} | {c.get('vs_brute_force', float('nan')):.4f} | "
+                         f"{c['mean_vs_cycles']:.3f} | {c['corr']:.3f} | {c.get('leak', float('nan')):.4f} | {vis_ms:.1f} | "
                          f"{st.get('shade', 0.0):.1f} | {c['ms']:.1f} |")
-        if "leak" in res["cycles"]:
-            lines.append(f"| {res['scene']} | Cycles | — | — | {res['cycles']['noise_relmse']:.4f} (noise) | — | 1 | "
-                         f"{res['cycles']['leak']:.4f} | — | — | {1e3 * res['cycles']['seconds']:.0f} |")
+        lines.append(f"| {res['scene']} | Cycles | {res['cycles']['noise_relmse']:.4f} (noise) | — | 1 | 1 | "
+                     f"{res['cycles'].get('leak', float('nan')):.4f} | — | — | {1e3 * res['cycles']['seconds']:.0f} |")
     lines += ["", "## Cost at 480×270", "",
-              "`python bench/visibility_cost.py` (GLSL, 128 VSGLs, median of 5 interleaved frames, llvmpipe): the "
+              "`python bench/visibility_cost.py` (GLSL at the defaults, median of interleaved frames, llvmpipe): the "
               "visibility's cost is the frame's excess over shadows off, as a multiple of the shading's own time.", "",
-              *cost_table(cost_path), "", "![visibility](visibility.png)", "",
-              "## Limits", "",
-              "* **Open scenes are not darkened.** On the synthetic wall-and-floor scene, where the oracle has "
-              "V ≡ 1, the ratio's mean is 0.99999 / 0.99996 (diffuse / glossy), its minimum 0.992 "
-              "(`tests/blender/test_visibility.py::test_open_room_is_not_shadowed`). It was 0.98 with a "
-              "minimum of 0.84 while the receiver-plane depth of a tap was clamped to at least half the "
-              "receiver's: a receiver seen at a grazing angle meets its own plane nearer along the "
-              "kernel's lower taps, and the clamp made its own floor a blocker (`grazing` lost 3.9 % of its "
-              "light, 25 % of the glossy on the floor 4–8 m from the wall).",
-              "* **12 taps.** V is resolved in steps of 1/12; a penumbra tail under two taps' worth reads 0 "
-              "(edge test: max |error| 0.12, mean 0.034 against float64 quadrature).",
-              "* **Single centre.** A VSGL whose spread is comparable to its distance to the blocker is "
-              "shadowed as a point (visibility.md §2: σ = 0.3 m, blocker 0.1 m away).",
-              "* **Cost grows with triangles × maps.** The atlas draws the casters 6 × maps times. "
-              "Above 20 000 triangles the casters are a vertex-clustering "
-              "proxy (cell ¼ of the VSGLs' median σ): a 102 k-triangle scene's maps take 1.1 s instead of 2.6 s "
-              "at relMSE 5·10⁻⁸ between the two images (`python bench/visibility_cost.py --proxy`). "
-              "Culling casters per map, and caching the maps of lights that did not move, belong to the "
-              "scene-cache issue.", ""]
-    return "\n".join(lines)
+              *cost_table(cost_path), "", "![visibility](visibility.png)", ""]
+    return "\n".join(lines) + "\n"
+
+
+def write_tables(path, tables):
+    """The tables between the markers of ``path``, the hand-written text around them kept."""
+    text = open(path).read() if os.path.exists(path) else f"# Indirect visibility: measurements\n\n{BEGIN}\n{END}\n"
+    head, rest = text.split(BEGIN, 1) if BEGIN in text else (text + "\n", END)
+    tail = rest.split(END, 1)[1] if END in rest else ""
+    with open(path, "w") as fh:
+        fh.write(f"{head}{BEGIN}\n{tables}{END}{tail}")
 
 
 def main():
     import scenes
     ap = argparse.ArgumentParser()
-    ap.add_argument("--scenes", nargs="*", default=["two_rooms", "doorway", "occluded", "open_room",
+    ap.add_argument("--scenes", nargs="*", default=["two_rooms", "doorway", "door_gap", "big_rooms", "occluded",
+                                                     "open_room", "colonnade", "window_room", "window_sky",
                                                      "glossy_glossy", "grazing"])
     ap.add_argument("--size", default="96x54")
     ap.add_argument("--no-brute", action="store_true")
@@ -194,8 +196,7 @@ def main():
     figure(images, w, h, os.path.join(args.out, "visibility.png"))
     command = "python bench/visibility.py " + " ".join(sys.argv[1:])
     text = markdown(results, command.strip(), os.path.join(args.out, "visibility_cost.json"))
-    with open(os.path.join(args.out, "visibility.md"), "w") as fh:
-        fh.write(text)
+    write_tables(os.path.join(args.out, "visibility.md"), text)
     print(text)
 
 
