@@ -43,6 +43,7 @@ import numpy as np  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "bench"), os.path.join(ROOT, "tools")]
 CACHE = os.path.join(ROOT, "bench", "cache", "real_scenes")
+from doc_tables import write_tables  # noqa: E402
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 #: bump when the way a cached reference is made changes
 CACHE_VERSION = 1
@@ -344,15 +345,6 @@ def markdown(results, args, machine):
 BEGIN, END = "<!-- scoreboard: bench/real_scenes.py writes from here -->", "<!-- end of scoreboard -->"
 
 
-def write_tables(path, tables):
-    """The tables between the markers of ``path``, the hand-written text around them kept."""
-    text = open(path).read() if os.path.exists(path) else f"# Real-scene scoreboard\n\n{BEGIN}\n{END}\n"
-    head, rest = text.split(BEGIN, 1) if BEGIN in text else (text + "\n", END)
-    tail = rest.split(END, 1)[1] if END in rest else ""
-    with open(path, "w") as fh:
-        fh.write(f"{head}{BEGIN}\n{tables}{END}{tail}")
-
-
 def install():
     import subprocess
 
@@ -396,7 +388,7 @@ def main():
     with open(args.out + ".json", "w") as fh:
         json.dump({"machine": machine, "samples": args.samples, "brute_scale": args.brute_scale,
                    "brute_rsm": args.brute_rsm, "results": results}, fh, indent=1)
-    write_tables(args.out + ".md", markdown(results, args, machine))
+    write_tables(args.out + ".md", markdown(results, args, machine), BEGIN, END, "Real-scene scoreboard")
     strip(results, images, args.out + ".png")
     print(f"wrote {args.out}.{{json,md,png}}")
 

@@ -24,6 +24,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+from doc_tables import write_tables  # noqa: E402
+
 #: (label, FrameSettings over the defaults: 64 VSGLs, Shadow Points 4, 256 maps, Half): the default
 #: is "4 points"; "1 point" sees each VSGL's shadows from its own centre (one map per VSGL)
 CONFIGS = [("off", dict(visibility="off")), ("1 point", dict(visibility_points=1, visibility_maps=64)),
@@ -162,15 +164,6 @@ def markdown(results, command, cost_path):
     return "\n".join(lines) + "\n"
 
 
-def write_tables(path, tables):
-    """The tables between the markers of ``path``, the hand-written text around them kept."""
-    text = open(path).read() if os.path.exists(path) else f"# Indirect visibility: measurements\n\n{BEGIN}\n{END}\n"
-    head, rest = text.split(BEGIN, 1) if BEGIN in text else (text + "\n", END)
-    tail = rest.split(END, 1)[1] if END in rest else ""
-    with open(path, "w") as fh:
-        fh.write(f"{head}{BEGIN}\n{tables}{END}{tail}")
-
-
 def main():
     import scenes
     ap = argparse.ArgumentParser()
@@ -196,7 +189,7 @@ def main():
     figure(images, w, h, os.path.join(args.out, "visibility.png"))
     command = "python bench/visibility.py " + " ".join(sys.argv[1:])
     text = markdown(results, command.strip(), os.path.join(args.out, "visibility_cost.json"))
-    write_tables(os.path.join(args.out, "visibility.md"), text)
+    write_tables(os.path.join(args.out, "visibility.md"), text, BEGIN, END, "Indirect visibility: measurements")
     print(text)
 
 
