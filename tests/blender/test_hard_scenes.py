@@ -161,16 +161,15 @@ def test_light_inside_geometry(demo_scene, tmp_path):
     assert np.array_equal(img, indirect(demo_scene, tmp_path / "in2.exr"))
 
 
-@pytest.mark.xfail(strict=True, reason="light leaks out of a closed box through its walls: every pixel outside "
-                   "is lit, the mean 0.76 of the light-outside render's and a floor pixel by the box's corner 23× "
-                   "its peak (1.07 and 38× without indirect shadows): the visibility maps (core/visibility.py, "
-                   "gpu/visibility.py) do not stop VSGLs inside the box, the leak README's limitations name for "
-                   "sunlit ground outside a closed room")
+@pytest.mark.xfail(strict=True, reason="light leaks out of a closed box through its walls: the mean 0.64 of the "
+                   "light-outside render's (0.76 with one PCSS lookup per VSGL, 1.07 without indirect shadows): "
+                   "behind a cluster's own plane its visibility map holds nothing that blocks (core/visibility.py), "
+                   "the leak README's limitations name for a closed room on sunlit ground (docs/visibility.md)")
 def test_light_inside_a_closed_box_lights_nothing_outside(demo_scene, tmp_path):
     """A spot inside the closed Diffuse Box, lifted 5 cm off the floor (no face shared with it):
     no one-bounce path leaves the box and the camera sees only its outside, so Cycles' indirect
     is 0 everywhere. Held to 1 % of the mean of the same scene with the spot where it was (the
-    README's closed-room leak with indirect shadows: 0.35 %)."""
+    bench's closed-room leak with indirect shadows: 0.05 %)."""
     base = indirect(demo_scene, tmp_path / "out.exr")
     box = bpy.data.objects["Diffuse Box"]
     box.location.z += 0.05

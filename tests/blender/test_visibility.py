@@ -27,6 +27,11 @@ def pkg(vsgl_module):
     return importlib.import_module("bl_ext.user_default.vsgl.vsgl_addon")
 
 
+def core_modules(pkg, *names):
+    """The installed extension's ``core.<name>`` modules, in order."""
+    return tuple(importlib.import_module(f"{pkg.__name__}.core.{n}") for n in names)
+
+
 def gpu_call(fn):
     from bl_ext.user_default.vsgl.vsgl_addon.gpu.context import call_with_gpu_context
     return call_with_gpu_context(fn)
@@ -107,12 +112,8 @@ def test_a_wide_clusters_shadow_is_seen_from_its_points(pkg):
     clusters each seen from its own centre is wrong by a step per cluster; seen from 4 points of
     each (the visibility clusters, core/vsgl.generate_levels) it follows the penumbra (measured:
     mean |error| 0.200 from one point, 0.028 from four)."""
-    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
-    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
-    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
-    reference = importlib.import_module(f"{pkg.__name__}.core.reference")
-    raycast = importlib.import_module(f"{pkg.__name__}.core.raycast")
-    vsgl = importlib.import_module(f"{pkg.__name__}.core.vsgl")
+    syn, cvis, shading, reference, raycast, vsgl = core_modules(pkg, "synthetic", "visibility", "shading",
+                                                                 "reference", "raycast", "vsgl")
     Q = syn.Quad
     quads = [Q((-3, -3, 0), (6, 0, 0), (0, 6, 0), albedo=(0.5, 0.5, 0.5)),
              Q((0.3, -3, 0), (0, 0, 0.8), (0, 6, 0)),             # the low wall, facing the light
@@ -157,11 +158,8 @@ def test_open_room_is_not_shadowed(pkg):
 def test_convex_emitter_does_not_shadow_itself(pkg):
     """A lit box on a floor: its VSGLs' means lie inside it; lifted (VSGLSet.lift) they light the
     floor around it as the ray-cast brute force does (ratio of shadowed to unshadowed)."""
-    syn = importlib.import_module(f"{pkg.__name__}.core.synthetic")
-    cvis = importlib.import_module(f"{pkg.__name__}.core.visibility")
-    shading = importlib.import_module(f"{pkg.__name__}.core.shading")
-    reference = importlib.import_module(f"{pkg.__name__}.core.reference")
-    raycast = importlib.import_module(f"{pkg.__name__}.core.raycast")
+    syn, cvis, shading, reference, raycast = core_modules(pkg, "synthetic", "visibility", "shading", "reference",
+                                                          "raycast")
     Q = syn.Quad
     box = [Q((-0.5, -0.5, 1.0), (1, 0, 0), (0, 1, 0)), Q((-0.5, -0.5, 0), (0, 0, 1), (0, 1, 0)),
            Q((0.5, -0.5, 0), (0, 1, 0), (0, 0, 1)), Q((-0.5, -0.5, 0), (1, 0, 0), (0, 0, 1)),
