@@ -498,8 +498,6 @@ def importance_labels(shape, weight, count, positions=None, normals=None):
     return importance_partition(shape, weight, count, positions, normals)[1]
 
 
-
-
 def _cluster_moments(labels, power, weight, axis, mean_length, positions, n_clusters, columns):
     """Float64 power-weighted moments per cluster (§2.6), the covariance (and σ² = tr Σ/2) and
     the position's covariance with the texel column (``columns``) in a second pass about μ."""
@@ -575,14 +573,11 @@ def generate_levels(rsm: RSM, clustering="two", level=None, counts=(None,), orig
         mean_length = lobe if comp == DIFFUSE else to_len(lobe)
         if comp == DIFFUSE and mean_length_map != "banerjee":
             mean_length = np.full_like(mean_length, float(to_len(np.float64(2.292504))))
-        if clustering == "texels":
+        if clustering == "texels":     # a label per texel (not a rectangle per texel to paint)
             levels = [np.arange(rsm.n_texels)] * len(counts)
-        elif clustering == "importance" and any(c is None for c in counts):
-            raise ValueError("clustering='importance' needs a count")
         else:
             per = [None if c is None else max(1, int(c) // len(present)) for c in counts]
-            levels = [np.zeros(rsm.n_texels, np.int64) if lab is None and clustering == "two"
-                      else (rectangle_labels(rsm.shape, r) if lab is None else lab)
+            levels = [rectangle_labels(rsm.shape, r) if lab is None else lab
                       for r, lab in cluster_partitions(rsm.shape, clustering, level, per, weight, rel, rsm.normal)]
         for out, labels in zip(parts, levels):
             out.append(_component_part(labels, comp, power, weight, axis, mean_length, rel, rsm, to_eta))
