@@ -27,7 +27,7 @@ from .output import culling_stats, passes
 from .reference import reference_frame
 from .settings import NO_SOURCE, FrameResult, budget_vsgl_count
 from .views import rsm_faces
-from .visibility import visibility, visibility_key
+from .visibility import casts_shadows, visibility, visibility_key
 
 
 @dataclass
@@ -54,6 +54,7 @@ class Frame:
     receivers: np.ndarray = None  # a sample of the camera's visible points (frame-local) the suns fit to
     kernel_in: dict = None
     partial: dict = None         # what earlier slices of a sliced frame finished (the viewport's)
+    occludes: bool = None        # indirect shadows asked for and something can occlude (visibility.casts_shadows)
 
     @property
     def eye(self):
@@ -65,15 +66,15 @@ class Frame:
 class LightViews:
     """The frame's RSM faces and what was made of them: their reuse keys, the core RSMs (where
     read back), the VSGLs, the visibility clusters (the VSGLs' clusters split further: what
-    the indirect shadows are seen from, frame/visibility.py; the VSGLs themselves where shadows
-    are off) and the direct path's shadow depths."""
+    the indirect shadows are seen from, frame/visibility.py; the VSGLs themselves where the frame
+    casts no shadows) and the direct path's shadow depths."""
     faces: list
     keys: list
     reuse: Reuse
     extent: float
     rsms: list
     vsgls: object = None
-    occluded: object = None
+    visibility_clusters: object = None
     depths: list = None
     reused: int = 0
 
@@ -228,7 +229,7 @@ def light_views(frame, store=None, keep_intermediates=False):
     reuse = Reuse(reuse_store(snapshot, frame.reference or keep_intermediates, store), frame.geometry["stamp"])
     extent = scene_extent(snapshot)
     glsl = frame.backend.name == "glsl"
-    counts = [cluster_counts(s, n) for n in face_counts(frame, faces)]
+    counts = [cluster_counts(frame, n) for n in face_counts(frame, faces)]
     keys = [value_key(f, s.rsm_resolution, glsl, s.clustering, s.level, n, extent) for f, n in zip(faces, counts)]
     reused = [reuse.get(key) for key in keys]
     if frame.direct:           # a face reused without its shadow depth is rasterized again
@@ -240,7 +241,7 @@ def light_views(frame, store=None, keep_intermediates=False):
             views.rsms.append(rsm_from_image(f, drawlist.raster_face(frame.raster, frame.geometry, f, material=True)))
         timings["raster"] = time.perf_counter() - t0
         return views
-    sets, occluded, views.depths = [], [], []
+    sets, finer, views.depths = [], [], []
     try:
         for i, f in enumerate(faces):
             check(frame.should_stop)
@@ -251,24 +252,26 @@ def light_views(frame, store=None, keep_intermediates=False):
                 if keep_intermediates:
                     views.rsms.append(rsm)
             sets.append(view["vsgls"][0])
-            occluded.append(view["vsgls"][-1])
+            finer.append(view["vsgls"][-1])
             views.depths.append(view["depth"])
         check(frame.should_stop)
     except Cancelled:
         keep_finished(frame, views)
         raise
     views.vsgls = vsgl.VSGLSet.concatenate(sets)
-    views.occluded = (views.vsgls if all(a is b for a, b in zip(sets, occluded))
-                      else vsgl.VSGLSet.concatenate(occluded))
+    views.visibility_clusters = (views.vsgls if all(a is b for a, b in zip(sets, finer))
+                                 else vsgl.VSGLSet.concatenate(finer))
     return views
 
 
-def cluster_counts(settings, count):
-    """The cluster counts of one RSM face: its VSGLs and, with indirect shadows from maps, its
-    visibility clusters, Shadow Points × as many (core/visibility.py: each is seen from one point,
-    and a VSGL's shadows need several points of its cluster)."""
-    refine = int(settings.visibility_points)
-    if settings.visibility != "maps" or refine <= 1 or settings.clustering != "importance":
+def cluster_counts(frame, count):
+    """The cluster counts of one RSM face: its VSGLs and, where the frame casts indirect shadows
+    (visibility.casts_shadows: not the oracle's, not a convex scene's), its visibility clusters,
+    Shadow Points × as many (core/visibility.py: each is seen from one point, and a VSGL's
+    shadows need several points of its cluster)."""
+    s = frame.settings
+    refine = int(s.visibility_points)
+    if frame.reference or refine <= 1 or s.clustering != "importance" or not casts_shadows(frame):
         return (count,)           # the fixed clusterings (tiles, two, texels) have no finer level
     return (count, count * refine)
 

@@ -41,13 +41,22 @@ def visibility_key(views, settings):
     return ("visibility", tuple(views.keys), settings.visibility_resolution, settings.visibility_maps)
 
 
+def casts_shadows(frame):
+    """Whether the frame casts indirect shadows: maps asked for and something can occlude
+    (:func:`casters.occlusion_possible`, tested once per frame: the light views ask too, so a
+    convex scene makes no visibility clusters either)."""
+    if frame.occludes is None:
+        frame.occludes = frame.settings.visibility == "maps" and occlusion_possible(frame.snapshot)
+    return frame.occludes
+
+
 def visibility(frame, views, stats):
     """The :class:`Visibility` of the frame's visibility clusters, reused while their keys are
     unchanged, or None (indirect shadows off, no VSGLs, or nothing can occlude)."""
-    s, vs = frame.settings, views.occluded
+    s, vs = frame.settings, views.visibility_clusters
     if s.visibility != "maps" or not len(views.vsgls):
         return None
-    if not occlusion_possible(frame.snapshot):
+    if not casts_shadows(frame):
         stats["visibility"] = "skipped: nothing can occlude (convex scene)"
         return None
     t0 = time.perf_counter()
