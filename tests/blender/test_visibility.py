@@ -1,7 +1,7 @@
 """Indirect visibility (core/visibility.py, gpu/visibility.py) against what must hold: no light
 through a closed wall of any thickness, the brute force's ray-cast shadows on a real scene, a
 wide cluster's penumbra seen from its shadow points against the ray cast, no self-shadowing on open geometry, and the GLSL
-kernels in parity with the numpy reference."""
+kernels in parity with the numpy reference; a sunlit house does not light its own inside."""
 import importlib
 import math
 import os
@@ -137,6 +137,44 @@ def test_a_wide_clusters_shadow_is_seen_from_its_points(pkg):
         r = cvis.frame_ratio(gb, vis, maps, shading.variance_floor(vis, np.float64), 40, 24, 1)[:, 0]
         errors.append(float(np.abs(r[wall] - expect).mean()))
     assert errors[1] < 0.5 * errors[0] and errors[1] < 0.05, errors
+
+
+def test_a_sunlit_houses_walls_do_not_light_its_inside(pkg):
+    """A closed 4 × 4 × 3 m house (10 cm walls and roof, each face one-sided) on a 20 m ground, a
+    spot on the ground and two of its walls from outside, receivers inside: the ray cast gives
+    them nothing. Its outer walls' clusters, and those folded over the walls' corners, see the
+    inside past their own culled surface (core/visibility.py); with the visibility levels cut
+    at folds and no light behind a cluster (visibility.behind_planes) the light-weighted ratio
+    inside is ≤ 0.01 (measured 0.0016 / 0.0008 at 8 / 16 VSGLs; before, 0.063 / 0.046)."""
+    syn, cvis, shading, reference, raycast, vsgl = core_modules(pkg, "synthetic", "visibility", "shading",
+                                                                 "reference", "raycast", "vsgl")
+    Q = syn.Quad
+    o, i = 2.1, 2.0
+    quads = [Q((-10, -10, 0), (20, 0, 0), (0, 20, 0), albedo=(0.5, 0.5, 0.5)),
+             Q((-o, -o, 0), (0, 0, 3.1), (0, 2 * o, 0)), Q((o, -o, 0), (0, 2 * o, 0), (0, 0, 3.1)),
+             Q((-o, -o, 0), (2 * o, 0, 0), (0, 0, 3.1)), Q((-o, o, 0), (0, 0, 3.1), (2 * o, 0, 0)),
+             Q((-o, -o, 3.1), (2 * o, 0, 0), (0, 2 * o, 0)),                       # outside, facing out
+             Q((-i, -i, 0), (0, 2 * i, 0), (0, 0, 3)), Q((i, -i, 0), (0, 0, 3), (0, 2 * i, 0)),
+             Q((-i, -i, 0), (0, 0, 3), (2 * i, 0, 0)), Q((-i, i, 0), (2 * i, 0, 0), (0, 0, 3)),
+             Q((-i, -i, 3), (0, 2 * i, 0), (2 * i, 0, 0))]                         # inside, facing in
+    axis = np.array([7.0, 5.0, -5.5]) / np.linalg.norm([7.0, 5.0, -5.5])
+    rsm = syn.spot_rsm(quads, (-7.0, -5.0, 6.0), axis, math.radians(60), 32, np.array([300.0] * 3))
+    fwd = np.array([0.3, 1.0, -0.5]) / np.linalg.norm([0.3, 1.0, -0.5])
+    gb = syn.camera_gbuffer(quads, (0.0, -1.6, 1.5), fwd, math.radians(70), 40, 24)
+    tris = syn.quad_triangles(quads)
+    geom = {"pos": tris.reshape(-1, 3).astype(np.float32),
+            "nor": np.repeat([q.normal for q in quads], 6, 0).astype(np.float32)}
+    free = reference.vpl_brute_force(gb, rsm).total.sum(1)
+    shad = reference.vpl_brute_force(gb, rsm, occluders=raycast.Occluders(tris, engine="embree")).total.sum(1)
+    inside = gb.valid & (free > 0)
+    assert inside.sum() > 400 and shad[inside].max() == 0.0
+    for count in (8, 16):
+        _, vis = vsgl.generate_levels(rsm, "importance", counts=(count, 4 * count))
+        maps = cvis.build_maps(vis, resolution=32, max_maps=256)
+        gvis = importlib.import_module(f"{pkg.__name__}.gpu.visibility")
+        maps.atlas = gpu_call(lambda: gvis.download_atlas(gvis.render_maps(geom, maps, far=100.0)))
+        r = cvis.frame_ratio(gb, vis, maps, shading.variance_floor(vis, np.float64), 40, 24, 1)[:, 0]
+        assert (r[inside] * free[inside]).sum() / free[inside].sum() <= 0.01, count
 
 
 def test_open_room_is_not_shadowed(pkg):

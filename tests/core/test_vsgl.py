@@ -145,23 +145,53 @@ def test_importance_cuts_a_cluster_straddling_a_depth_jump_along_its_normal():
     assert sorted(np.round(vs.origin[2] + vs.mean[:, 2], 6)) == [-7.0, 8.0]
 
 
+def _fold(shape=(16, 16)):
+    """A sunlit ground (columns 0–7, z = 0, normals up, power 10 a texel) folding over a house's
+    wall at x = 0.8 (columns 8–15 up the wall, normals −x, power 0.03: the sun grazes it): one
+    continuous surface, no jump in depth."""
+    h, w = shape
+    y, x = (v.astype(float) for v in np.divmod(np.arange(h * w), w))
+    wall = x >= 8
+    pos = np.stack([np.where(wall, 0.8, 0.1 * x), 0.1 * y, np.where(wall, 0.1 * (x - 7), 0.0)], -1)
+    nor = np.where(wall[:, None], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    return np.where(wall, 0.03, 10.0), pos, nor, wall
+
+
+def test_visibility_levels_are_cut_at_folds():
+    """Past the shading count the clusters are split folded ones first and between their faces
+    (core/vsgl._fold_cut: the row or column whose sides' normals are most coherent, whatever
+    their power): a folded cluster's viewpoint culls the walls behind its plane, and the wall's
+    clusters carry too little power to be split for it (a sunlit house lit its own inside). At
+    (2, 8) the shading level keeps a cluster over the fold, as the partition at 8 by power
+    does; every visibility cluster lies on one face."""
+    wts, pos, nor, wall = _fold()
+    (_, coarse), (_, fine) = vsgl.importance_partitions((16, 16), wts, (2, 8), pos, nor)
+    assert any(len(set(wall[coarse == c])) == 2 for c in np.unique(coarse))
+    assert all(len(set(wall[fine == c])) == 1 for c in np.unique(fine))
+    alone = vsgl.importance_partition((16, 16), wts, 8, pos, nor)[1]      # by power, as a shading level
+    assert any(len(set(wall[alone == c])) == 2 for c in np.unique(alone))
+
+
 def test_nested_partitions_refine_the_coarser_ones():
     """The visibility clusters (core/vsgl.generate_levels): partitions at ascending counts from one
-    run of the splits. Each level is what :func:`importance_partition` gives at its count alone,
-    and every cluster of a finer level lies inside one cluster of each coarser level — also on
-    the court, whose first cut is along the normal (clusters sharing a rectangle)."""
+    run of the splits. The first level is what :func:`importance_partition` gives at its count
+    alone (the shading clusters do not depend on Shadow Points), and where nothing folds so is
+    every level; every cluster of a finer level lies inside one cluster of each coarser level —
+    also on the court, whose first cut is along the normal (clusters sharing a rectangle), and
+    over a fold."""
     shape = (24, 20)
     rng = np.random.default_rng(11)
     wts = (rng.exponential(size=shape) * (rng.uniform(size=shape) > 0.2)).reshape(-1)
     y, x = np.divmod(np.arange(wts.size), shape[1])
     pos = np.stack([0.1 * x, 0.1 * y, np.where(x > 12, 3.0, 0.0)], -1)   # a step: layer cuts happen
     nor = np.broadcast_to([0.0, 0.0, 1.0], pos.shape)
-    for args in ((wts, None, None), (wts, pos, nor), _court()[:3]):
+    for args in ((wts, None, None), (wts, pos, nor), _court()[:3], _fold()[:3]):
         sh = (16, 16) if args[0].size == 256 else shape
         levels = vsgl.importance_partitions(sh, args[0], (2, 8, 32), args[1], args[2])
         for count, (rects, labels) in zip((2, 8, 32), levels):
             alone = vsgl.importance_partition(sh, args[0], count, args[1], args[2])
-            assert rects == alone[0] and np.array_equal(labels, alone[1])
+            if count == 2 or args[0] is wts:
+                assert rects == alone[0] and np.array_equal(labels, alone[1])
         on = args[0] > 0
         for (_, coarse), (_, fine) in zip(levels, levels[1:]):
             parents = [set(coarse[on][fine[on] == f]) for f in np.unique(fine[on])]

@@ -22,6 +22,16 @@ large triangles need no tessellation, and imperfect-shadow-map style viewpoints,
   light sent behind the emitter, and drawn it would shadow the emitter's neighbourhood. The
   surface normal, not the emission axis: a glossy VSGL's axis is its tilted mirror direction,
   whose plane would keep half of its own floor.
+* **Behind the cluster.** A receiver more than :data:`BEHIND_SPREADS` of the cluster's own
+  thickness ``s = √(n̄ᵀΣn̄)`` behind its mean plane, ``(x − μ)·n̄ < −κs``, has V = 0: a flat
+  surface sends nothing behind itself, and there the map cannot tell — its culled own surface
+  (above) is also the other face of a wall the receiver stands behind (a sunlit wall's
+  clusters lit the closed room inside it: docs/visibility.md). A folded cluster, whose texels
+  face both ways, keeps its light within κs; the visibility levels are cut at folds
+  (core/vsgl.importance_partitions), so few are. A shared map is seen from its medoid and
+  culls the medoid's own surface, so behind the medoid's plane it cannot tell either: there
+  V = 0 for every cluster sharing it (Veach Ajar's glossy floor was lit through the wall by
+  clusters whose map's medoid lay on that wall's far face: per-pixel bias +17 % → +1.5 %).
 * **Lookup** (:func:`pair_visibility`). V ∈ {0, 1}: whether the map's texel along the direction
   from c to the receiver x holds a surface nearer than x. The penumbra of a VSGL is made by its
   visibility clusters together (the ratio, :func:`visibility_ratio`), not by a filter: a PCSS
@@ -31,7 +41,12 @@ large triangles need no tessellation, and imperfect-shadow-map style viewpoints,
 * **Comparison.** The tap compares the stored depth of its texel with the receiver's tangent
   plane along the *texel's centre* ray (receiver-plane depth, Isidoro 2006): exact for a planar
   receiver whatever the texel size or the slope, so no slope bias is needed; a small relative
-  margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding.
+  margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding. Where the texel's surface lies beyond
+  the receiver's plane along that ray, the texel does not show the receiver's own surface (the
+  texel's ray passed the plane where the receiver's surface had ended) and the tap compares
+  with the receiver's own depth, as a plain shadow map: a table top against a wall seen past
+  the wall's edge was lit through it (the texel's ray met the table's plane just before the
+  wall, so the plane's depth alone said nothing blocked).
 
 Everything here is the float64 reference of ``gpu/shaders/visibility.glsl``: same texels, same
 comparisons.
@@ -43,6 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lobes import reflection_asg
+from .planar import axial_deviation
 from .numerics import dot, finite_or_zero, normalize
 from .sg import (lambert_cluster_emission, lambert_emission_constants, lambert_emission_ratio, sg_integral,
                  sg_product)
@@ -55,6 +71,9 @@ FAR = 1e30
 DEPTH_MARGIN = 2e-3
 #: surfaces at least this aligned with n̄ behind the centre's plane are the emitter's own
 SELF_COS = 0.5
+#: κ: a receiver this many of a cluster's thicknesses behind its mean plane has V = 0
+#: (:func:`behind_planes`; 0, 1, 2 and 3 measured alike on the standard shots)
+BEHIND_SPREADS = 2.0
 #: the centre's lift beyond the highest texel, in cluster σ (:func:`centres`)
 LIFT_SIGMAS = 0.1
 #: |cube-face axis|, U, V of face f = 2·axis + (0: +, 1: −)
@@ -68,7 +87,9 @@ class Maps:
     were built from), ``axis`` (M, 3) the emitter's mean surface normal n̄ (the self-surface
     rule), ``resolution`` R per face side, ``eps`` the lift's and the comparisons' margin,
     ``atlas`` the :func:`atlas_layout` array of axial depths once rasterized (row 0 at the bottom);
-    per cluster its map ``index`` (K,); ``warnings``:
+    per cluster its map ``index`` (K,) and its ``behind`` plane (K, 4) ``(n̄, d)``: V = 0 where
+    ``x·n̄ < d`` (:func:`behind_planes`, x relative to ``origin``), and per map its medoid's,
+    ``map_behind`` (M, 4); ``warnings``:
     why there are fewer maps than asked for (the atlas holds no more, :func:`build_maps`)."""
     centre: np.ndarray
     axis: np.ndarray
@@ -76,6 +97,8 @@ class Maps:
     resolution: int
     eps: float
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    behind: np.ndarray | None = None
+    map_behind: np.ndarray | None = None
     atlas: np.ndarray | None = None
     warnings: tuple = ()
 
@@ -124,6 +147,15 @@ def centres(vsgls, eps):
     return vsgls.mean + (lift + eps + LIFT_SIGMAS * sigma)[:, None] * surface_normals(vsgls)
 
 
+def behind_planes(vsgls, eps):
+    """Per cluster ``(n̄, d)`` (K, 4): its receivers with ``x·n̄ < d = μ·n̄ − κs − ε`` are behind
+    it (module docstring; κ = :data:`BEHIND_SPREADS`, s = √(n̄ᵀΣn̄) its thickness along n̄,
+    core/planar.axial_deviation, 0 without a covariance)."""
+    n = surface_normals(vsgls)
+    s = np.zeros(len(vsgls)) if vsgls.covariance is None else axial_deviation(vsgls.covariance, n)
+    return np.concatenate([n, (dot(vsgls.mean, n) - BEHIND_SPREADS * s - eps)[:, None]], -1)
+
+
 def surface_normals(vsgls):
     """Each VSGL's mean surface normal n̄ (its axis where the set has none)."""
     return vsgls.axis if vsgls.normal is None else normalize(vsgls.normal, fallback=(0.0, 0.0, 1.0))
@@ -150,9 +182,10 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
         ext = float(np.ptp(vsgls.mean, axis=0).max()) if k else 0.0
         eps = max(1e-4 * ext, 1e-30)
     c = centres(vsgls, eps)
+    behind = behind_planes(vsgls, eps)
     if k <= max_maps:
         return Maps(c, surface_normals(vsgls).copy(), np.arange(k), int(resolution), float(eps),
-                    np.asarray(vsgls.origin, float), warnings=warnings)
+                    np.asarray(vsgls.origin, float), behind, behind, warnings=warnings)
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
     # (another unit scale, another backend) cannot swap near-equal VSGLs and move every map
@@ -181,7 +214,7 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     centre = c[med[used]]
     ax = surface_normals(vsgls)[med[used]]
     return Maps(centre, ax, label, int(resolution), float(eps), np.asarray(vsgls.origin, float),
-                warnings=warnings)
+                behind, behind[med[used]], warnings=warnings)
 
 
 def _face(w):
@@ -204,7 +237,8 @@ def _tap(maps, org, rel, num, n):
     compares with that). A ray that meets the plane before the receiver keeps that depth: a
     receiver seen at a grazing angle has its own plane nearer along a texel's ray than the
     receiver itself (a floor 6 m from a wall's foot lost 25 % of its glossy light to a floor
-    clamped to ½)."""
+    clamped to ½). A stored surface beyond the plane's depth is not the receiver's: then the
+    receiver's own depth r_f decides (module docstring)."""
     r = maps.resolution
     face, axis, sign = _face(rel)
     major = np.take_along_axis(np.abs(rel), axis[..., None], -1)[..., 0]
@@ -220,7 +254,8 @@ def _tap(maps, org, rel, num, n):
     den = dot(ray, n)
     plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r_f)
     plane = np.minimum(plane, 2.0 * r_f)
-    return stored < plane * (1.0 - DEPTH_MARGIN) - maps.eps
+    beyond = stored > plane * (1.0 + DEPTH_MARGIN) + maps.eps
+    return (stored < np.where(beyond, r_f, plane) * (1.0 - DEPTH_MARGIN) - maps.eps)
 
 
 def pair_visibility(maps, vsgl_idx, x, n):
@@ -231,12 +266,17 @@ def pair_visibility(maps, vsgl_idx, x, n):
 
 def pairwise_visibility(maps, vsgl_idx, x, n):
     """V ∈ {0, 1} of cluster ``vsgl_idx[…]`` at receiver ``x[…]``, ``n[…]`` (broadcast together; x
-    relative to ``maps.origin``): its map's texel along the direction from the map's centre to
+    relative to ``maps.origin``): 0 behind the cluster or its map's medoid (:attr:`Maps.behind`,
+    :attr:`Maps.map_behind`), else its map's texel along the direction from the map's centre to
     the receiver (module docstring)."""
     m = maps.index[vsgl_idx]
     rel = x - maps.centre[m]
     org = np.broadcast_to(maps.tile_origins()[m], rel.shape[:-1] + (2,))
-    return (~_tap(maps, org, rel, dot(rel, n), n)).astype(np.float64)
+    vis = ~_tap(maps, org, rel, dot(rel, n), n)
+    for planes, at in ((maps.behind, vsgl_idx), (maps.map_behind, m)):
+        if planes is not None:
+            vis &= dot(x, planes[at][..., :3]) >= planes[at][..., 3]
+    return vis.astype(np.float64)
 
 
 # --- the visibility ratio (Heitz et al. 2018; visibility.md §3.1 step 4–5) ------------------------

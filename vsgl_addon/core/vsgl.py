@@ -227,6 +227,9 @@ COHERENCE_WEIGHT = 8.0
 #: t₀: tilts below it count as flat (a float32 RSM's rounding gives a flat floor t ≈ 1e-4, which
 #: must not break the power ties of a symmetric scene between the backends)
 FLAT_TILT = 0.02
+#: past the first count (the visibility clusters), clusters tilted beyond this are split first,
+#: whatever their power (0.05 and 0.1 measured alike on the standard shots; :func:`_fold_cut`)
+FOLD_TILT = 0.1
 
 
 def _moment_columns(weight, positions, normals):
@@ -325,6 +328,43 @@ def _layer_cut(depth, weight, footprint):
     return 0.5 * float(ds[i] + ds[i + 1])
 
 
+def _fold_cut(rows, cols, rect, normals, weight):
+    """Where a tilted cluster with no jump in depth folds over an edge (a wall's outer face and
+    its top, the ground and a wall's foot), its k-d cut between the faces: the row or column of
+    its rectangle ``rect`` whose two sides' power-weighted normals are the most coherent — the
+    largest ``|Σ_a w n| + |Σ_b w n|`` (rounded to :data:`TIE_DIGITS`, the first of ties, so both
+    backends cut alike) among the cuts leaving a texel on each side, whatever its power (the
+    sun grazes a house's walls, and a fold's dim face is the one that leaks):
+    ``(kind, at)`` as the power-median cut's, or None. A rectangle's cut, not a
+    split of the texels by normal: a floor's texels on both sides of a low wall stay apart (cut
+    by normal, the floor's half spanned the wall and its one viewpoint behind the wall saw past
+    it). The point a visibility map is seen from lies above the cluster's plane through n̄,
+    and a folded cluster's plane cuts through the solid at the fold, so its map loses the walls
+    behind that plane (culled as the emitter's own surface, core/visibility.py): sunlit ground
+    beside a closed room lit the room through its wall (docs/visibility.md)."""
+    y0, y1, x0, x1 = rect
+    best = None
+    total = float(weight.sum())
+    for kind, key, lo, size in (("row", rows, y0, y1 - y0), ("col", cols, x0, x1 - x0)):
+        if size < 2:
+            continue
+        k = key - lo
+        cw = np.cumsum(np.bincount(k, weights=weight, minlength=size))[:-1]
+        cn = np.stack([np.cumsum(np.bincount(k, weights=weight * normals[:, i], minlength=size))
+                       for i in range(3)], -1)
+        low = np.linalg.norm(cn[:-1], axis=-1)
+        high = np.linalg.norm(cn[-1] - cn[:-1], axis=-1)
+        n_low = np.cumsum(np.bincount(k, minlength=size))[:-1]
+        ok = (n_low > 0) & (n_low < k.size)
+        if not ok.any():
+            continue
+        score = np.where(ok, np.round((low + high) / max(total, 1e-300), TIE_DIGITS - 1), -1.0)
+        i = int(np.argmax(score))
+        if best is None or score[i] > best[0]:
+            best = (score[i], kind, lo + i + 1)
+    return None if best is None else (best[1], best[2])
+
+
 #: least gap between two depth layers of a tilted cluster, as a fraction of its depth range,
 #: that :func:`_layer_cut` separates (0.1, 0.25, 0.5 measured on sponza_sun: 0.25 best)
 LAYER_GAP = 0.25
@@ -356,6 +396,14 @@ def importance_partitions(shape, weight, counts, positions=None, normals=None):
     its normal (:func:`_layer_cut`): its two halves then share its rectangle, each holding the
     texels on its side of the cut. Zero-power clusters are never split.
 
+    Past the first count (the shading clusters; the finer counts are the visibility clusters,
+    seen from one point each) a cluster tilted beyond :data:`FOLD_TILT` is split before any
+    flat one, whatever its power, and one with no jump in depth is cut between the faces it
+    folds over (:func:`_fold_cut`): a folded cluster's viewpoint culls the walls behind its
+    plane (core/visibility.py), and on a sunlit house the folds over its walls' corners carry
+    little power, so power alone never split them (a closed room's walls leaked 99.8 % of the
+    ratio's light inside it).
+
     Returns per count ``(rects, labels)``: per cluster id a (y0, y1, x0, x1) rectangle holding all
     its texels, and the cluster id of every texel (row-major). Without ``positions`` the clusters
     are exactly the rectangles.
@@ -372,20 +420,24 @@ def importance_partitions(shape, weight, counts, positions=None, normals=None):
     moments = {}
     if positions is not None:
         cols, y = _moment_columns(wt, positions, normals)
+        nrm = np.asarray(normals, np.float64)
         steps = texel_footprints(positions, wt, shape)
         moments[0] = cols.sum(0)
 
     def priority(cid, power):
         if positions is None or power <= 0:
-            return -_tie_key(power)
-        return -_tie_key(power * (1.0 + COHERENCE_WEIGHT * max(cluster_tilt(moments[cid]) - FLAT_TILT, 0.0)))
+            return (0, -_tie_key(power))
+        tilt = cluster_tilt(moments[cid])
+        # past the shading level, folded clusters first, whatever their power
+        first = -1 if levels and tilt > FOLD_TILT else 0
+        return (first, -_tie_key(power * (1.0 + COHERENCE_WEIGHT * max(tilt - FLAT_TILT, 0.0))))
 
     rects = {0: (0, h, 0, w)}
+    levels = []
     heap = [(priority(0, wt.sum()), 0)]
     targets = [int(c) for c in counts]
     if targets != sorted(targets):
         raise ValueError(f"counts must ascend: {counts}")
-    levels = []
 
     def record(final=False):
         """The partition as it stands, for every count it has reached (all of them at the end)."""
@@ -395,9 +447,12 @@ def importance_partitions(shape, weight, counts, positions=None, normals=None):
             for cid, idx in members.items():
                 labels[idx] = cid
             levels.append((rl, labels))
+            if len(levels) == 1 and not final:
+                heap[:] = [(priority(cid, wt[members[cid]].sum()), cid) for _, cid in heap]
+                heapq.heapify(heap)
     record()
     while heap and len(rects) < targets[-1]:
-        neg_priority, cid = heapq.heappop(heap)
+        (_, neg_priority), cid = heapq.heappop(heap)
         y0, y1, x0, x1 = rects[cid]
         idx = members[cid]
         if -neg_priority <= 0 or idx.size <= 1 or (y1 - y0) * (x1 - x0) <= 1:
@@ -406,7 +461,9 @@ def importance_partitions(shape, weight, counts, positions=None, normals=None):
         if positions is not None and cluster_tilt(moments[cid]) > FLAT_TILT:
             nbar = np.array(_frame_of(moments[cid])[1])
             at = _layer_cut(y[idx] @ nbar, wt[idx], steps[idx])
-            cut = None if at is None else ("depth", at)
+            cut = None if at is None else ("depth", y[idx] @ nbar < at)
+            if cut is None and levels:
+                cut = _fold_cut(rows[idx], cbs[idx], rects[cid], nrm[idx], wt[idx])
         if cut is None:
             axis = 0 if (y1 - y0) >= (x1 - x0) else 1
             if (y1 - y0, x1 - x0)[axis] == 1:
@@ -427,16 +484,16 @@ def importance_partitions(shape, weight, counts, positions=None, normals=None):
             low = cbs[idx] < at
         else:
             a = b = rects[cid]
-            low = (y[idx] @ nbar) < at
+            low = at
         new_id = len(rects)
         rects[cid], rects[new_id] = a, b
         members[cid], members[new_id] = idx[low], idx[~low]
         if positions is not None:
             moments[cid] = cols[members[cid]].sum(0)
             moments[new_id] = cols[members[new_id]].sum(0)
+        record()
         heapq.heappush(heap, (priority(cid, wt[members[cid]].sum()), cid))
         heapq.heappush(heap, (priority(new_id, wt[members[new_id]].sum()), new_id))
-        record()
     record(final=True)
     return levels
 

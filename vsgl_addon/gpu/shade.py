@@ -71,11 +71,12 @@ def vsgl_table(vsgls, maps=None):
     box weight, 2I(η)/A), (e₁, a₁), (n̄, a₂) in the :func:`textures.pack_table` layout: ``(texture, width,
     height)``; code = component + 2·(hidden from diffuse receivers) + 4·(hidden from glossy
     receivers) (``VSGLSet.receivers``); row 4 each visibility cluster's map (a table of visibility
-    clusters, :class:`core.visibility.Maps`; the ratio's); rows 5–6 and the box weight its planar rectangle
+    clusters, :class:`core.visibility.Maps`; the ratio's, which also has row 7, each cluster's
+    behind plane (n̄, d) about the VSGLs' origin); rows 5–6 and the box weight its planar rectangle
     (core/planar.box_frames; weight 0 without a covariance and for glossy clusters); s the texels'
     deviation along the axis (core/shading.planar_spread; 0 without a covariance)."""
     k = max(len(vsgls), 1)
-    tab = np.zeros((7, k, 4), np.float32)
+    tab = np.zeros((7 if maps is None else 8, k, 4), np.float32)
     boxes = planar_boxes(vsgls, np.float64)
     if boxes is not None and len(vsgls):
         normal, e1, _, half, weight = boxes
@@ -86,6 +87,9 @@ def vsgl_table(vsgls, maps=None):
         tab[3, :, 3] = planar_spread(vsgls, np.float64)
     if maps is not None and len(vsgls):
         tab[4, :, 0] = maps.index
+        # the planes about the maps' origin re-expressed about the VSGLs' (x·n̄ ≥ d)
+        tab[7, :, :3] = maps.behind[:, :3]
+        tab[7, :, 3] = maps.behind[:, 3] + maps.behind[:, :3] @ (np.asarray(maps.origin, float) - vsgls.origin)
     if len(vsgls):
         # row 3: a diffuse VSGL's emission constants (core/sg.lambert_emission_constants), once
         # per VSGL instead of a B⁻¹(η) per pair

@@ -213,14 +213,21 @@ def apply_ratio(gtex, width, height, ratio, bw, bh, factor, out_d, out_g):
 
 
 def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
-    """Rows (c, ε), (n̄, R), (atlas origin of its first face) per map in the
-    :func:`textures.pack_table` layout, the centres re-expressed about ``frame_origin`` (that of
-    the geometry or G-buffer they meet)."""
+    """Rows (c, ε), (n̄, R), (atlas origin of its first face), (its medoid's behind plane n̄, d:
+    core/visibility.Maps.map_behind) per map in the :func:`textures.pack_table` layout, the
+    centres and planes re-expressed about ``frame_origin`` (that of the geometry or G-buffer
+    they meet)."""
     m = max(maps.count, 1)
-    tab = np.zeros((3, m, 4), np.float32)
+    tab = np.zeros((4, m, 4), np.float32)
+    shift = np.asarray(maps.origin, float) - np.asarray(frame_origin, float)
     if maps.count:
         tab[2, :, :2] = maps.tile_origins()
-        tab[0, :, :3] = maps.centre + (maps.origin - np.asarray(frame_origin, float))
+        if maps.map_behind is not None:
+            tab[3, :, :3] = maps.map_behind[:, :3]
+            tab[3, :, 3] = maps.map_behind[:, 3] + maps.map_behind[:, :3] @ shift
+        else:              # no plane: nothing is behind it
+            tab[3, :, 3] = -cvis.FAR
+        tab[0, :, :3] = maps.centre + shift
         tab[0, :, 3] = maps.eps
         tab[1, :, :3] = maps.axis
         tab[1, :, 3] = maps.resolution

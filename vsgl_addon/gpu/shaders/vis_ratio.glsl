@@ -1,7 +1,8 @@
 /* The visibility ratio per block of FACTOR × FACTOR pixels: the GLSL twin of
  * core/visibility.visibility_ratio at core/visibility.block_representatives' pixel. One
  * invocation per block loops over every visibility cluster; out (R_d, R_g, representative pixel x, y), or
- * (1, 1, −1, −1) for an empty block. VSGL table rows as shade.glsl (gpu/shade.vsgl_table). */
+ * (1, 1, −1, −1) for an empty block. VSGL table rows as shade.glsl (gpu/shade.vsgl_table), and
+ * row 7 each cluster's behind plane (n̄, d). */
 
 /* The ratio's weights of the visibility cluster at table position tp for the receiver (x, n),
  * reflection SG (rz, eta_r) (core/visibility.ratio_weights): the diffuse one as the pg2015
@@ -73,7 +74,9 @@ void main()
     ratio_weights(tp, x, n, rz, eta_r, front, wd, wg);
     if (wd > 0.0 || wg > 0.0) {
       vec4 t4 = texelFetch(vsgl_tab, tp + ivec2(0, 4 * tab_h), 0);
-      float vis = pair_visibility(int(t4.x + 0.5), x, n);
+      vec4 t7 = texelFetch(vsgl_tab, tp + ivec2(0, 7 * tab_h), 0);
+      /* nothing behind the cluster (core/visibility.behind_planes), else its map's texel */
+      float vis = dot(x, t7.xyz) < t7.w ? 0.0 : pair_visibility(int(t4.x + 0.5), x, n);
       nd += vis * wd;
       dd += wd;
       ng += vis * wg;

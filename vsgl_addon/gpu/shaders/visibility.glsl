@@ -25,7 +25,9 @@ bool vis_tap(ivec2 org, vec3 rel, float num, vec3 n, float eps)
   float den = dot(ray, n);
   float plane = den < -1e-6 ? num / den : 2.0 * r_f;
   plane = min(plane, 2.0 * r_f);
-  return stored < plane * (1.0 - VIS_MARGIN) - eps;
+  /* a stored surface beyond the receiver's plane is not the receiver's: its own depth decides */
+  bool beyond = stored > plane * (1.0 + VIS_MARGIN) + eps;
+  return stored < (beyond ? r_f : plane) * (1.0 - VIS_MARGIN) - eps;
 }
 
 /* V ∈ {0, 1} of a visibility cluster seen from map m at the receiver (x, n): the texel along the
@@ -35,6 +37,10 @@ float pair_visibility(int m, vec3 x, vec3 n)
   ivec2 tp = ivec2(m % vis_tab_w, m / vis_tab_w);
   vec4 c4 = texelFetch(vis_tab, tp, 0);
   ivec2 org = ivec2(texelFetch(vis_tab, tp + ivec2(0, 2 * vis_tab_h), 0).xy + 0.5);
+  vec4 behind = texelFetch(vis_tab, tp + ivec2(0, 3 * vis_tab_h), 0);
+  if (dot(x, behind.xyz) < behind.w) {
+    return 0.0;        /* behind the map's medoid (core/visibility.Maps.map_behind) */
+  }
   vec3 rel = x - c4.xyz;
   return vis_tap(org, rel, dot(rel, n), n, c4.w) ? 0.0 : 1.0;
 }
