@@ -6,11 +6,11 @@ import numpy as np
 from vsgl_addon.core import visibility as cvis
 from vsgl_addon.core.vsgl import DIFFUSE, VSGLSet
 
-R = 4
+R = 32
 
 
 def _maps(depth_px):
-    """One map at the origin, resolution 4, empty but for its +x face at axial depth ``depth_px``
+    """One map at the origin, resolution 32, empty but for its +x face at axial depth ``depth_px``
     (a wall x = depth_px across that face)."""
     atlas = np.full((R, 6 * R), cvis.FAR, np.float32)
     atlas[:, 0:R] = depth_px
@@ -18,19 +18,22 @@ def _maps(depth_px):
 
 
 def test_a_surface_beyond_the_receivers_plane_is_compared_with_the_receiver():
-    """A receiver on a floor z = −0.357 at x = 7.14, behind a wall x = 6.55: its texel's centre ray
-    (v = −0.25 against the receiver's −0.05) meets the floor's plane at depth 1.43, before the
+    """A receiver on a floor z = −0.464 at x = 7.14, behind a wall x = 6.55: its texel's centre ray
+    (v = −0.094 against the receiver's −0.065) meets the floor's plane at depth 4.95, before the
     wall, so the plane's depth alone says nothing blocks (a table top against a wall was lit
     through it on Veach Ajar). The texel holds the wall, beyond that plane: not the receiver's own
-    surface, so the receiver's depth decides — blocked. Where the texel holds the floor itself
-    (depth 1.43, the plane's), nothing blocks: the receiver-plane depth keeps its purpose."""
-    x = np.array([[7.14, 0.0, -0.357]])
+    surface, so the receiver's depth less a texel's width (7.14 · (1 − 2/32) = 6.69) decides —
+    blocked. Where the texel holds the floor itself (depth 4.95, the plane's), nothing blocks: the
+    receiver-plane depth keeps its purpose; nor where the wall lies within a texel's width of the
+    receiver (6.8) or past it (7.5)."""
+    x = np.array([[7.14, 0.0, -0.065 * 7.14]])
     n = np.array([[0.0, 0.0, 1.0]])
-    ray = np.array([1.0, 0.0, -0.25])                      # the texel's centre ray (v = −0.25)
-    plane = 0.357 / 0.25
-    assert np.floor((x[0, 2] / x[0, 0] * 0.5 + 0.5) * R) == 1 and np.isclose(-plane * ray[2], 0.357)
+    ray = np.array([1.0, 0.0, -0.09375])                   # the texel's centre ray (texel 14)
+    plane = -x[0, 2] / 0.09375
+    assert np.floor((x[0, 2] / x[0, 0] * 0.5 + 0.5) * R) == 14 and np.isclose(-plane * ray[2], -x[0, 2])
     assert cvis.pairwise_visibility(_maps(6.55), np.array([0]), x, n)[0] == 0.0
     assert cvis.pairwise_visibility(_maps(plane), np.array([0]), x, n)[0] == 1.0
+    assert cvis.pairwise_visibility(_maps(6.8), np.array([0]), x, n)[0] == 1.0    # within a texel
     assert cvis.pairwise_visibility(_maps(7.5), np.array([0]), x, n)[0] == 1.0    # the wall past it
 
 

@@ -44,9 +44,10 @@ large triangles need no tessellation, and imperfect-shadow-map style viewpoints,
   margin (:data:`DEPTH_MARGIN`) absorbs float32 rounding. Where the texel's surface lies beyond
   the receiver's plane along that ray, the texel does not show the receiver's own surface (the
   texel's ray passed the plane where the receiver's surface had ended) and the tap compares
-  with the receiver's own depth, as a plain shadow map: a table top against a wall seen past
-  the wall's edge was lit through it (the texel's ray met the table's plane just before the
-  wall, so the plane's depth alone said nothing blocked).
+  with the receiver's own depth less a texel's width (a curved receiver's own surface may fill
+  its texel), as a plain shadow map: a table top against a wall seen past the wall's edge was
+  lit through it (the texel's ray met the table's plane just before the wall, so the plane's
+  depth alone said nothing blocked).
 
 Everything here is the float64 reference of ``gpu/shaders/visibility.glsl``: same texels, same
 comparisons.
@@ -238,7 +239,7 @@ def _tap(maps, org, rel, num, n):
     receiver seen at a grazing angle has its own plane nearer along a texel's ray than the
     receiver itself (a floor 6 m from a wall's foot lost 25 % of its glossy light to a floor
     clamped to ½). A stored surface beyond the plane's depth is not the receiver's: then the
-    receiver's own depth r_f decides (module docstring)."""
+    receiver's own depth r_f decides, less a texel's width ``2r_f/R`` (module docstring)."""
     r = maps.resolution
     face, axis, sign = _face(rel)
     major = np.take_along_axis(np.abs(rel), axis[..., None], -1)[..., 0]
@@ -255,7 +256,10 @@ def _tap(maps, org, rel, num, n):
     plane = np.where(den < -1e-6, num / np.where(den < -1e-6, den, -1.0), 2.0 * r_f)
     plane = np.minimum(plane, 2.0 * r_f)
     beyond = stored > plane * (1.0 + DEPTH_MARGIN) + maps.eps
-    return (stored < np.where(beyond, r_f, plane) * (1.0 - DEPTH_MARGIN) - maps.eps)
+    # beyond the plane the receiver's own surface, curved, may still fill the texel: a texel's
+    # width nearer than the receiver is its own (Sponza's columns, 3 % darker without it)
+    limit = np.where(beyond, r_f * (1.0 - DEPTH_MARGIN - 2.0 / r), plane * (1.0 - DEPTH_MARGIN))
+    return stored < limit - maps.eps
 
 
 def pair_visibility(maps, vsgl_idx, x, n):

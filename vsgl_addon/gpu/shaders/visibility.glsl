@@ -25,9 +25,11 @@ bool vis_tap(ivec2 org, vec3 rel, float num, vec3 n, float eps)
   float den = dot(ray, n);
   float plane = den < -1e-6 ? num / den : 2.0 * r_f;
   plane = min(plane, 2.0 * r_f);
-  /* a stored surface beyond the receiver's plane is not the receiver's: its own depth decides */
+  /* a stored surface beyond the receiver's plane is not the receiver's: its own depth decides,
+   * less a texel's width (core/visibility._tap) */
   bool beyond = stored > plane * (1.0 + VIS_MARGIN) + eps;
-  return stored < (beyond ? r_f : plane) * (1.0 - VIS_MARGIN) - eps;
+  float limit = beyond ? r_f * (1.0 - VIS_MARGIN - 2.0 / r) : plane * (1.0 - VIS_MARGIN);
+  return stored < limit - eps;
 }
 
 /* V ∈ {0, 1} of a visibility cluster seen from map m at the receiver (x, n): the texel along the
