@@ -83,16 +83,17 @@ def test_sponza_court_bounce_near_its_clusters(vsgl_module, tmp_path):
     assert 0.95 < ratio < 1.3 and corr > 0.65
 
 
-@pytest.mark.parametrize("name,blocks", [("veach_ajar", 0.7), ("veach_point", 0.3)])
+@pytest.mark.parametrize("name,blocks", [("veach_ajar", 0.8), ("veach_point", 0.5)])
 def test_veach_light_stays_in_its_room(vsgl_module, tmp_path, name, blocks):
     """Veach Ajar lit from the room behind the door (its emitter, or a point light there): the
     lit room's metres-wide clusters, each seen from one point, sent light through the 0.2 m wall
     and the door (1.89 and 1.92× Cycles' mean at 192×108); seen from Shadow Points of each, one
     lookup along the direction to the receiver, the bounce stays where Cycles has it
     (core/visibility.py). The mean within 25 %; the luminance correlation over 4×4 blocks (Cycles
-    at 256 spp is noisy at 48×27) at least ``blocks``: the glossy floor still keeps 8× the ray
-    cast's share of its reflection of the other room (docs/visibility.md). Measured at 48×27: 0.849
-    and 1.020, block correlation 0.794 and 0.389."""
+    at 256 spp is noisy at 48×27) at least ``blocks``. Measured at 48×27: 0.780 and 0.977, block
+    correlation 0.890 and 0.621 — 0.794 and 0.389 before the closed-room rules (folded clusters
+    cut, nothing lit behind a cluster's or its shared map's plane), when the glossy floor kept 8×
+    the ray cast's share of its reflection of the other room (docs/visibility.md)."""
     scene = shot(name)
     ref, _ = cycles(scene, tmp_path, 256)
     img = vsgl(scene, tmp_path)
