@@ -89,8 +89,9 @@ class Maps:
     rule), ``resolution`` R per face side, ``eps`` the lift's and the comparisons' margin,
     ``atlas`` the :func:`atlas_layout` array of axial depths once rasterized (row 0 at the bottom);
     per cluster its map ``index`` (K,) and its ``behind`` plane (K, 4) ``(n̄, d)``: V = 0 where
-    ``x·n̄ < d`` (:func:`behind_planes`, x relative to ``origin``), and per map its medoid's,
-    ``map_behind`` (M, 4); ``warnings``:
+    ``x·n̄ < d`` (:func:`behind_planes`, x relative to ``origin``), and per shared map its
+    medoid's, ``map_behind`` (M, 4; None where every cluster has a map of its own, whose plane
+    is then its ``behind``); ``warnings``:
     why there are fewer maps than asked for (the atlas holds no more, :func:`build_maps`)."""
     centre: np.ndarray
     axis: np.ndarray
@@ -157,6 +158,14 @@ def behind_planes(vsgls, eps):
     return np.concatenate([n, (dot(vsgls.mean, n) - BEHIND_SPREADS * s - eps)[:, None]], -1)
 
 
+def planes_about(planes, shift):
+    """Planes ``(n̄, d)`` (…, 4) of points x (``x·n̄ ≥ d`` in front) re-expressed for the same
+    points given as ``x + shift`` (about an origin moved by −``shift``): ``d + n̄·shift``."""
+    out = np.array(planes, np.float64)
+    out[..., 3] += out[..., :3] @ np.asarray(shift, np.float64)
+    return out
+
+
 def surface_normals(vsgls):
     """Each VSGL's mean surface normal n̄ (its axis where the set has none)."""
     return vsgls.axis if vsgls.normal is None else normalize(vsgls.normal, fallback=(0.0, 0.0, 1.0))
@@ -186,7 +195,7 @@ def build_maps(vsgls, resolution=32, max_maps=32, eps=None, iterations=8):
     behind = behind_planes(vsgls, eps)
     if k <= max_maps:
         return Maps(c, surface_normals(vsgls).copy(), np.arange(k), int(resolution), float(eps),
-                    np.asarray(vsgls.origin, float), behind, behind, warnings=warnings)
+                    np.asarray(vsgls.origin, float), behind, warnings=warnings)
     w = np.maximum(vsgls.power.sum(-1), 0.0) + 1e-300
     # seeds: the most powerful, ranked at 5 significant digits (then by index), so rounding noise
     # (another unit scale, another backend) cannot swap near-equal VSGLs and move every map

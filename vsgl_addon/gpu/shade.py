@@ -16,6 +16,7 @@ from ..core.planar import (BANDWIDTH_MIN, BOX_REACH, EDGE_SOFTNESS, ERF_CLIP, FR
                            PARALLEL_MIN, box_radiance)
 from ..core.sg import lambert_emission_constants
 from ..core.shading import MODELS, Cancelled, Indirect, planar_boxes, planar_spread, variance_floor
+from ..core.visibility import planes_about
 from . import textures
 from .mask import mask_texture
 
@@ -88,8 +89,7 @@ def vsgl_table(vsgls, maps=None):
     if maps is not None and len(vsgls):
         tab[4, :, 0] = maps.index
         # the planes about the maps' origin re-expressed about the VSGLs' (x·n̄ ≥ d)
-        tab[7, :, :3] = maps.behind[:, :3]
-        tab[7, :, 3] = maps.behind[:, 3] + maps.behind[:, :3] @ (np.asarray(maps.origin, float) - vsgls.origin)
+        tab[7] = planes_about(maps.behind, np.asarray(maps.origin, float) - vsgls.origin)
     if len(vsgls):
         # row 3: a diffuse VSGL's emission constants (core/sg.lambert_emission_constants), once
         # per VSGL instead of a B⁻¹(η) per pair

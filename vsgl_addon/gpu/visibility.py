@@ -223,9 +223,8 @@ def map_table(maps, frame_origin=(0.0, 0.0, 0.0)):
     if maps.count:
         tab[2, :, :2] = maps.tile_origins()
         if maps.map_behind is not None:
-            tab[3, :, :3] = maps.map_behind[:, :3]
-            tab[3, :, 3] = maps.map_behind[:, 3] + maps.map_behind[:, :3] @ shift
-        else:              # no plane: nothing is behind it
+            tab[3] = cvis.planes_about(maps.map_behind, shift)
+        else:              # no shared map: its clusters' own planes (vsgl_table's row 7) decide
             tab[3, :, 3] = -cvis.FAR
         tab[0, :, :3] = maps.centre + shift
         tab[0, :, 3] = maps.eps
